@@ -1,0 +1,53 @@
+"""Atomic, deterministic file output: write to a temporary file, then rename."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+__all__ = ["write_text", "write_bytes", "write_json", "dumps_json"]
+
+
+def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically (same-directory temp file + rename)."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return target
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write UTF-8 ``text`` atomically."""
+    return write_bytes(path, text.encode("utf-8"))
+
+
+def _round_floats(obj: Any, digits: int) -> Any:
+    if isinstance(obj, float):
+        return float(f"{obj:.{digits}g}") if obj == obj and abs(obj) != float("inf") else obj
+    if isinstance(obj, dict):
+        return {k: _round_floats(v, digits) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_round_floats(v, digits) for v in obj]
+    return obj
+
+
+def dumps_json(obj: Any, *, digits: int = 12) -> str:
+    """Deterministic JSON: floats to ``digits`` significant digits, fixed indent."""
+    return json.dumps(_round_floats(obj, digits), indent=2, sort_keys=False, allow_nan=True) + "\n"
+
+
+def write_json(path: str | os.PathLike[str], obj: Any, *, digits: int = 12) -> Path:
+    """Write ``obj`` as deterministic JSON atomically."""
+    return write_text(path, dumps_json(obj, digits=digits))

@@ -1,0 +1,1 @@
+"""One module per ``ctilc`` subcommand (see :mod:`ctilc_runtime.cli`)."""

@@ -1,0 +1,33 @@
+"""``ctilc check --kp KP --kd KD --T T [--json]``: one gain pair, numerically."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import IO
+
+
+def register(subs: argparse._SubParsersAction) -> None:
+    p = subs.add_parser("check", help="check impulse-invariant G_bar, Gr_bar for one gain pair",
+                        description=__doc__)
+    p.add_argument("--kp", type=float, required=True, help="proportional gain kp > 0 (1/s^2)")
+    p.add_argument("--kd", type=float, required=True, help="derivative gain kd > 0 (1/s)")
+    p.add_argument("--T", type=float, required=True, dest="T", help="sampling period T > 0 (s)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace, out: IO[str]) -> int:
+    from ilc_analysis.gain_check import check_gain_pair
+
+    res = check_gain_pair(args.kp, args.kd, args.T)
+    if args.json:
+        out.write(json.dumps(res.to_dict(), indent=2) + "\n")
+    else:
+        out.write(f"kp = {res.gains.kp:g}, kd = {res.gains.kd:g}, T = {res.dt_s:g} s, "
+                  f"zeta = {res.gains.zeta:.6g} ({'critically damped' if res.critically_damped else 'not critically damped'})\n")
+        for name, p in (("G_bar", res.G), ("Gr_bar", res.Gr)):
+            out.write(f"{name}: relative degree {p.relative_degree}; minimum phase: {p.minimum_phase.holds} "
+                      f"({p.minimum_phase.reason}); stable: {p.stable.holds}\n")
+        out.write(f"verdict: {'PASS' if res.passes else 'FAIL'}\n")
+    return 0 if res.passes else 1
