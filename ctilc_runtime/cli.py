@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 from typing import IO, Sequence
 
@@ -22,7 +23,15 @@ COMMANDS: tuple[str, ...] = ("lemma", "check", "region", "reproduce")
 
 
 class _Parser(argparse.ArgumentParser):
-    """ArgumentParser whose errors are one line and exit with status 2."""
+    """ArgumentParser whose errors are one line and exit with status 2.
+
+    Negative numbers in scientific notation (``--T -1e-3``) are taken as
+    values, not options, so they reach validation and get a clear message.
+    """
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$")
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message}\n")

@@ -8,8 +8,8 @@ paper's convention h[k] = T g(kT), partial fractions give
 
 with a_i = exp(p_i T), phi = (a1 - a2) / (p1 - p2) and
 c = kd (a1 - p1 phi) - kp phi.  phi is a divided difference of exp,
-evaluated as a2 T expm1(dT)/(dT), d = p1 - p2, which stays accurate as the
-poles merge (critical damping, phi -> T e^{rT}).  So G_bar's only finite
+evaluated as a2 T expm1(dT)/(dT), d = p1 - p2, when |dT| < 1, which stays
+accurate as the poles merge (critical damping, phi -> T e^{rT}).  So G_bar's only finite
 zero is z = 0 and Gr_bar's are z = 0 and z0 = c / kd.  A test checks these
 against the state-space route (:mod:`ilc_analysis.discretize`), scipy and
 sympy.
@@ -93,7 +93,13 @@ def impulse_invariant_pair(kp: Any, kd: Any, dt_s: Any, *, tol: float = DEFAULT_
     p2 = (-kd_a - root) / 2.0
     a1, a2 = np.exp(p1 * t_a), np.exp(p2 * t_a)
     delta_t = (p1 - p2) * t_a
-    phi = a2 * t_a * _expm1_over_x(delta_t)            # (a1 - a2)/(p1 - p2)
+    # phi = (a1 - a2)/(p1 - p2): by expm1 when the poles are close (no
+    # cancellation), directly when they are far apart (no overflow).
+    near = np.abs(delta_t) < 1.0
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        phi_near = a2 * t_a * _expm1_over_x(np.where(near, delta_t, 0.0))
+        phi_far = (a1 - a2) / np.where(near, 1.0, p1 - p2)
+    phi = np.where(near, phi_near, phi_far)
     c = kd_a * (a1 - p1 * phi) - kp_a * phi
     g_gain = np.real(t_a * phi)
     z0 = np.real(c) / kd_a

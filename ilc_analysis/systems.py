@@ -195,9 +195,10 @@ def from_zpk(zeros: Any, poles: Any, gain: float, *, dt_s: float | None = None,
              label: str = "", method: str = "zpk") -> Lti:
     """Build an :class:`Lti` from zeros, poles and gain without polynomials.
 
-    The system is a cascade of real first/second-order sections
-    (``scipy.signal.zpk2sos``), each realized in state space and joined by
-    :func:`series`, so no high-degree polynomial is ever formed.
+    Roots are grouped into real first/second-order factors (complex roots
+    must come in conjugate pairs), each section (at most two poles and
+    two zeros) is realized in state space and the sections are joined by
+    :func:`series`: no polynomial of degree > 2 is ever formed.
     """
     z = np.atleast_1d(np.asarray(zeros, dtype=np.complex128))
     p = np.atleast_1d(np.asarray(poles, dtype=np.complex128))
@@ -205,25 +206,40 @@ def from_zpk(zeros: Any, poles: Any, gain: float, *, dt_s: float | None = None,
         raise InvalidParameter(f"zeros: expected at most {p.size} zeros (a proper system), got {z.size}")
     if p.size == 0:
         return Lti(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[gain]], dt_s, label, method)
-    sos = sig.zpk2sos(z, p, gain, pairing="nearest" if p.size % 2 == 0 else "keep_odd")
+    pq, pl = _real_factors("poles", p)
+    zq, zl = _real_factors("zeros", z)
+    # Pair quadratic zero factors with quadratic pole factors (always
+    # possible: deg zeros <= deg poles forces len(zq) <= len(pq)).
+    sections = [[den, zq[i] if i < len(zq) else None] for i, den in enumerate(pq)]
+    sections += [[den, None] for den in pl]
+    for zf in zl:
+        free = next(sec for sec in sections if sec[1] is None)
+        free[1] = zf
     out: Lti | None = None
-    for b2, a2 in ((row[:3], row[3:]) for row in sos):
-        sec = _section_ss(b2, a2, dt_s)
+    for i, (den, num) in enumerate(sections):
+        num = np.array([1.0]) if num is None else num
+        num = num * (gain if i == 0 else 1.0)
+        a_, b_, c_, d_ = sig.tf2ss(num, den)
+        sec = Lti(a_, b_, c_, d_, dt_s, "", "zpk")
         out = sec if out is None else series(out, sec)
     assert out is not None
     return out.with_label(label, method=method)
 
 
-def _section_ss(b2: FloatArray, a2: FloatArray, dt_s: float | None) -> Lti:
-    """Realize one section given in z^{-1} (sos) coefficients as an Lti."""
-    # sos rows are polynomials in the variable (s or z) of degree <= 2,
-    # padded at the end (highest powers first).  Strip trailing zero pairs.
-    b2 = np.array(b2, float)
-    a2 = np.array(a2, float)
-    while a2.size > 1 and a2[-1] == 0.0 and b2[-1] == 0.0:
-        a2, b2 = a2[:-1], b2[:-1]
-    a_, b_, c_, d_ = sig.tf2ss(b2, a2)
-    return Lti(a_, b_, c_, d_, dt_s, "", "zpk")
+def _real_factors(name: str, roots: ComplexArray) -> tuple[list[FloatArray], list[FloatArray]]:
+    """Split roots into real quadratic and (at most one) linear factors."""
+    tol = 1e-12
+    cplx = [r for r in roots if abs(r.imag) > tol * max(1.0, abs(r))]
+    reals = sorted(float(r.real) for r in roots if abs(r.imag) <= tol * max(1.0, abs(r)))
+    upper = sorted((r for r in cplx if r.imag > 0), key=lambda r: (r.real, r.imag))
+    lower = sorted((r.conjugate() for r in cplx if r.imag < 0), key=lambda r: (r.real, r.imag))
+    if len(upper) != len(lower) or not np.allclose(upper, lower, rtol=1e-9, atol=1e-12):
+        raise InvalidParameter(f"{name}: expected complex roots in conjugate pairs, got {roots}")
+    quads = [np.array([1.0, -2.0 * r.real, abs(r) ** 2]) for r in upper]
+    while len(reals) >= 2:
+        r1, r2 = reals.pop(), reals.pop()
+        quads.append(np.array([1.0, -(r1 + r2), r1 * r2]))
+    return quads, [np.array([1.0, -r]) for r in reals]
 
 
 def _check_same_domain(g1: Lti, g2: Lti) -> None:

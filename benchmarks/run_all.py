@@ -1,0 +1,37 @@
+"""Run every benchmark script in this folder and print one table.
+
+Each script accepts ``--json`` and prints one JSON object whose
+``targets`` entry lists ``{name: {"op", "value", "met"}}``.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+
+def main() -> int:
+    here = Path(__file__).resolve().parent
+    rows = []
+    for script in sorted(here.glob("*.py")):
+        if script.name == "run_all.py":
+            continue
+        proc = subprocess.run([sys.executable, str(script), "--json"], capture_output=True, text=True)
+        if proc.returncode != 0:
+            rows.append((script.stem, "FAILED", proc.stderr.strip().splitlines()[-1:] or [""], ""))
+            continue
+        res = json.loads(proc.stdout.strip().splitlines()[-1])
+        for name, tgt in res.get("targets", {}).items():
+            rows.append((script.stem, name, f"{res[name]:.4g}", f"{tgt['op']} {tgt['value']:g}: "
+                         f"{'met' if tgt['met'] else 'MISSED'}"))
+    width = max(len(r[1]) for r in rows) if rows else 10
+    print(f"{'benchmark':16s} {'figure':{width}s} {'measured':>12s}  target")
+    for bench, name, value, target in rows:
+        print(f"{bench:16s} {name:{width}s} {str(value):>12s}  {target}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
