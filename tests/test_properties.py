@@ -71,3 +71,17 @@ def test_to_dict_is_json_ready():
     d = system_properties(loop_Gr(kp=1.0, kd=2.0)).to_dict()
     json.dumps(d)
     assert d["relative_degree"] == 1 and isinstance(d["zeros"][0], list)
+
+
+def test_gain_validation_error_paths():
+    from ilc_analysis.exceptions import InvalidParameter, InvalidType
+    with pytest.raises(InvalidParameter, match=r"kp: expected a finite number > 0, got -3"):
+        PdGains(kp=-3.0, kd=1.0)
+    with pytest.raises(InvalidParameter, match=r"kd: expected a finite number, got inf"):
+        PdGains(kp=1.0, kd=float("inf"))
+    with pytest.raises(InvalidType, match=r"kp: expected a real number, got 'x'"):
+        PdGains(kp="x", kd=1.0)
+    with pytest.raises(InvalidType, match=r"kp: expected a real number, got NoneType"):
+        PdGains(kp=None, kd=1.0)
+    with pytest.raises(InvalidParameter, match=r"zeta: expected a finite number > 0"):
+        PdGains.from_wn_zeta(10.0, 0.0)
