@@ -1,0 +1,89 @@
+"""DOB figures: disturbance sensitivity |1 - Q| and stability margin versus cutoff.
+
+Computation lives in :mod:`ilc_analysis.dob` and :mod:`ilc_analysis.dob_robust`;
+these functions only draw (Agg backend) and return a ``Figure``.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from ilc_analysis.dob import QFilter  # noqa: E402
+from ilc_analysis.dob_robust import CutoffBound, MarginSweep  # noqa: E402
+
+__all__ = ["sensitivity_figure", "margin_figure"]
+
+
+def sensitivity_figure(filters: Sequence[QFilter], *, f_hz: np.ndarray | None = None,
+                       sampled: Sequence[np.ndarray] | None = None,
+                       labels: Sequence[str] | None = None) -> Figure:
+    """|1 - Q(j 2 pi f)| in dB over frequency (Hz), one curve per filter.
+
+    Parameters
+    ----------
+    filters : sequence of QFilter
+    f_hz : ndarray, keyword-only
+        Frequencies in Hz (default 0.1 .. 500 Hz, log).
+    sampled : sequence of ndarray, keyword-only
+        Optional sampled-loop ratios (:func:`ilc_analysis.sampled.disturbance_ratio`)
+        on the same grid, drawn dashed.
+    labels : sequence of str, keyword-only
+        Curve labels (default "joint i, fc Hz").
+    """
+    f = np.geomspace(0.1, 500.0, 400) if f_hz is None else np.asarray(f_hz, dtype=np.float64)
+    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    for i, q in enumerate(filters):
+        lab = labels[i] if labels is not None else f"joint {i + 1}, {q.cutoff_hz:g} Hz"
+        (line,) = ax.semilogx(f, 20 * np.log10(np.abs(q.sensitivity(2 * np.pi * f))), label=lab)
+        if sampled is not None:
+            ax.semilogx(f, 20 * np.log10(sampled[i]), ls="--", color=line.get_color(), lw=0.9)
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel(r"$|1 - Q_{DOB}(j\omega)|$ (dB)")
+    ax.set_title("Disturbance sensitivity of the DOB, eq. (6)" + (" (dashed: sampled loop)" if sampled else ""),
+                 fontsize=9)
+    ax.grid(True, which="both", lw=0.3)
+    ax.legend(fontsize=7)
+    return fig
+
+
+def margin_figure(sweeps: Sequence[MarginSweep], *, bounds: Sequence[CutoffBound] | None = None,
+                  cutoffs_hz: Sequence[float | None] | None = None, phase_margin_deg: float | None = None) -> Figure:
+    """Phase margin (alpha = 1, solid; worst over [alpha_min, alpha_max], dashed) versus cutoff, per joint.
+
+    Vertical lines: the given (paper's) cutoff (dotted) and the largest
+    stable cutoff (solid); a horizontal line at ``phase_margin_deg``.
+    """
+    n = len(sweeps)
+    cols = min(3, n)
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
+    for i, (ax, sw) in enumerate(zip(axes.flat, sweeps)):
+        ax.semilogx(sw.cutoffs_hz, sw.phase_margin_deg, "-", label=r"PM at $\alpha$ = 1")
+        ax.semilogx(sw.cutoffs_hz, sw.worst_phase_margin_deg, "--",
+                    label=rf"worst PM, $\alpha\in$[{sw.alpha_min:g}, {sw.alpha_max:g}]")
+        if phase_margin_deg is not None:
+            ax.axhline(phase_margin_deg, color="gray", lw=0.6)
+        if cutoffs_hz is not None and cutoffs_hz[i] is not None:
+            ax.axvline(cutoffs_hz[i], color="k", ls=":", lw=0.9, label=f"given {cutoffs_hz[i]:g} Hz")
+        if bounds is not None and bounds[i].max_stable_cutoff_hz is not None:
+            ax.axvline(bounds[i].max_stable_cutoff_hz, color="r", lw=0.9,
+                       label=f"max stable {bounds[i].max_stable_cutoff_hz:.3g} Hz")
+        ax.set_ylim(0, 90)
+        ax.set_title(f"kp = {sw.kp:g}, kd = {sw.kd:g}, delay {sw.delay_samples}", fontsize=8)
+        ax.set_xlabel("DOB cutoff (Hz)")
+        ax.set_ylabel("phase margin (deg)")
+        ax.grid(True, which="both", lw=0.3)
+        ax.legend(fontsize=6)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    fig.suptitle("Sampled PD + DOB loop: phase margin at the plant input versus DOB cutoff", fontsize=10)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.95))
+    return fig
