@@ -1,0 +1,218 @@
+"""Configuration: TOML files with a schema, the paper's setup as default.
+
+A schema maps ``section -> key -> Field``.  :func:`load_config` reads the
+embedded default (``ilc_analysis/data/paper.toml``), overlays an optional
+user file and ``--set SECTION.KEY=VALUE`` overrides, and validates every
+value.  Unknown sections or keys, wrong lengths and invalid values raise
+:class:`~ilc_analysis.exceptions.ConfigError` naming the key.  A scalar
+given for a per-joint key applies to all joints.
+
+The analysis schema is :data:`ANALYSIS_SCHEMA`; the runtime extends it
+with its own sections by passing a merged schema (``ilc_analysis`` knows
+nothing of the runtime).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+from .exceptions import ConfigError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["Field", "ANALYSIS_SCHEMA", "Config", "load_config", "parse_override", "N_JOINTS", "default_toml"]
+
+N_JOINTS = 6
+
+
+@dataclass(frozen=True)
+class Field:
+    """One configuration key.
+
+    Attributes
+    ----------
+    kind : {"float", "int", "bool", "str"}
+        Element type.
+    per_joint : bool
+        A list of ``N_JOINTS`` values (a scalar is broadcast).
+    check : callable or None
+        ``check(value) -> str | None``: an error description or None.
+    choices : tuple or None
+        Allowed values for strings.
+    doc : str
+        What the key means, with its unit.
+    """
+
+    kind: str
+    per_joint: bool = False
+    check: Callable[[Any], str | None] | None = None
+    choices: tuple[str, ...] | None = None
+    doc: str = ""
+
+
+def _positive(v: Any) -> str | None:
+    return None if v > 0 else "a value > 0"
+
+
+def _nonneg(v: Any) -> str | None:
+    return None if v >= 0 else "a value >= 0"
+
+
+def _at_least_one(v: Any) -> str | None:
+    return None if v >= 1 else "an integer >= 1"
+
+
+ANALYSIS_SCHEMA: dict[str, dict[str, Field]] = {
+    "sampling": {"T_s": Field("float", check=_positive, doc="sampling period (s)")},
+    "pd": {"kp": Field("float", True, _positive, doc="proportional gains (1/s^2)"),
+           "kd": Field("float", True, _positive, doc="derivative gains (1/s)")},
+    "dob": {"enabled": Field("bool", doc="DOB in the loop"),
+            "order": Field("int", check=_at_least_one, doc="Butterworth order of Q_DOB"),
+            "cutoff_hz": Field("float", True, _positive, doc="Q_DOB cutoff per joint (Hz)"),
+            "method": Field("str", choices=("tustin", "zoh"), doc="discretization of the DOB filters")},
+    "ilc": {"type": Field("str", choices=("control", "command"), doc="ILC type analysed by default"),
+            "robust_order": Field("int", check=_at_least_one, doc="Butterworth order of the robust filter Q"),
+            "robust_cutoff_hz": Field("float", True, _positive, doc="robust filter cutoff per joint (Hz)"),
+            "zero_phase": Field("bool", doc="forward-backward (zero-phase) robust filter"),
+            "learning": Field("str", choices=("derived", "printed"),
+                              doc="learning law: derived (sign-corrected, L = (zP)^-1) or as printed")},
+    "plant": {"delay_samples": Field("int", check=_nonneg, doc="computation delay (samples)"),
+              "inertia_ratio": Field("float", True, _positive, doc="alpha = M_true / M_nominal per joint")},
+}
+
+
+def default_toml() -> str:
+    """Text of the embedded default configuration (the paper's setup)."""
+    return resources.files("ilc_analysis").joinpath("data/paper.toml").read_text(encoding="utf-8")
+
+
+def _coerce(where: str, field: Field, value: Any) -> Any:
+    kinds = {"float": (int, float), "int": (int,), "bool": (bool,), "str": (str,)}
+    ok = kinds[field.kind]
+    if isinstance(value, bool) and field.kind != "bool" or not isinstance(value, ok):
+        article = "an" if field.kind == "int" else "a"
+        raise ConfigError(f"{where}: expected {article} {field.kind}, got {type(value).__name__} {value!r}")
+    if field.kind == "float":
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(f"{where}: expected a finite number, got {value}")
+    if field.choices is not None and value not in field.choices:
+        raise ConfigError(f"{where}: expected one of {list(field.choices)}, got {value!r}")
+    if field.check is not None:
+        problem = field.check(value)
+        if problem:
+            raise ConfigError(f"{where}: expected {problem}, got {value!r}")
+    return value
+
+
+def _validate_value(section: str, key: str, field: Field, value: Any) -> Any:
+    where = f"{section}.{key}"
+    if not field.per_joint:
+        if isinstance(value, list):
+            raise ConfigError(f"{where}: expected a single {field.kind}, got a list")
+        return _coerce(where, field, value)
+    values = value if isinstance(value, list) else [value] * N_JOINTS
+    if len(values) != N_JOINTS:
+        raise ConfigError(f"{where}: expected {N_JOINTS} values (one per joint) or one scalar, got {len(values)}")
+    return tuple(_coerce(f"{where}[{i}]", field, v) for i, v in enumerate(values))
+
+
+@dataclass(frozen=True)
+class Config:
+    """A validated configuration: ``values[section][key]``.
+
+    Per-joint values are tuples of length ``N_JOINTS``.
+    """
+
+    values: Mapping[str, Mapping[str, Any]]
+    source: str = "paper default"
+
+    def __getitem__(self, section: str) -> Mapping[str, Any]:
+        return self.values[section]
+
+    def get(self, dotted: str) -> Any:
+        """``config.get("pd.kp")``."""
+        section, key = dotted.split(".", 1)
+        return self.values[section][key]
+
+    def joint(self, dotted: str, joint: int) -> Any:
+        """Value of a per-joint key for 0-based ``joint``."""
+        return self.get(dotted)[joint]
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """JSON-ready nested dict (tuples as lists)."""
+        return {s: {k: list(v) if isinstance(v, tuple) else v for k, v in kv.items()} for s, kv in self.values.items()}
+
+
+def _merge(schema: Mapping[str, Mapping[str, Field]], base: dict[str, dict[str, Any]],
+           layer: Mapping[str, Any], origin: str) -> None:
+    for section, content in layer.items():
+        if section not in schema:
+            raise ConfigError(f"{section}: unknown section in {origin}; expected one of {sorted(schema)}")
+        if not isinstance(content, Mapping):
+            raise ConfigError(f"{section}: expected a table in {origin}, got {type(content).__name__}")
+        for key, value in content.items():
+            if key not in schema[section]:
+                raise ConfigError(f"{section}.{key}: unknown key in {origin}; expected one of "
+                                  f"{sorted(schema[section])}")
+            base.setdefault(section, {})[key] = _validate_value(section, key, schema[section][key], value)
+
+
+def parse_override(text: str) -> tuple[str, str, Any]:
+    """Parse ``SECTION.KEY=VALUE`` (VALUE in TOML syntax; bare words are strings)."""
+    if "=" not in text or "." not in text.split("=", 1)[0]:
+        raise ConfigError(f"--set: expected SECTION.KEY=VALUE, got {text!r}")
+    lhs, rhs = text.split("=", 1)
+    section, key = lhs.strip().split(".", 1)
+    try:
+        value = tomllib.loads(f"v = {rhs.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = rhs.strip()
+    return section.strip(), key.strip(), value
+
+
+def load_config(path: str | Path | None = None, overrides: Sequence[str] = (), *,
+                schema: Mapping[str, Mapping[str, Field]] = ANALYSIS_SCHEMA,
+                defaults: Sequence[str] | None = None) -> Config:
+    """Load the default configuration, a user file and overrides.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        A TOML file; its keys replace the defaults.
+    overrides : sequence of str
+        ``SECTION.KEY=VALUE`` strings applied last.
+    schema : mapping, keyword-only
+        Allowed sections and keys.
+    defaults : sequence of str, keyword-only
+        TOML texts of the defaults (default: the embedded paper setup).
+    """
+    values: dict[str, dict[str, Any]] = {}
+    for text in (defaults if defaults is not None else [default_toml()]):
+        _merge(schema, values, tomllib.loads(text), "defaults")
+    source = "paper default"
+    if path is not None:
+        p = Path(path)
+        try:
+            layer = tomllib.loads(p.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise ConfigError(f"--config: expected an existing TOML file, got {str(p)!r}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"--config: expected valid TOML in {str(p)!r}, got: {exc}") from None
+        _merge(schema, values, layer, str(p))
+        source = str(p)
+    for text in overrides:
+        section, key, value = parse_override(text)
+        _merge(schema, values, {section: {key: value}}, "--set")
+    missing = [f"{s}.{k}" for s, fields in schema.items() for k in fields if k not in values.get(s, {})]
+    if missing:
+        raise ConfigError(f"{missing[0]}: missing from the configuration (no default)")
+    return Config({s: dict(kv) for s, kv in values.items()}, source)

@@ -1,0 +1,239 @@
+"""ILC laws, their trial-to-trial error operator, convergence and e_inf.
+
+One implementation of the update serves the analysis (lifted operators,
+trial simulations) and the runtime (between trials on the MuJoCo arm):
+
+    v^{j+1} = Q [ v^j + sign * K e^j ],     K = z L (may be non-causal),
+
+with ``sign = -1`` for the derived law (:mod:`proofs.ilc_error_propagation`)
+and ``+1`` for the law as printed.  For a plant P from v to e (e = P v + d'),
+the error operator is E = Q (1 + sign K P); the derived law with
+K = P_nom^{-1} gives E = Q (1 - P_nom^{-1} P), zero on the nominal plant.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.signal as sig
+from numpy.typing import NDArray
+
+from .exceptions import InvalidParameter
+from .ilc_filters import RobustFilter, learning_operator, robust_filter
+from .norms import NormResult, linf_norm
+from .operators import Advanced, delay
+from .systems import Lti, as_lti
+
+__all__ = ["LtiFilter", "lti_filter", "LearningLaw", "make_law", "error_operator", "Convergence",
+           "convergence", "simulate_trials", "converged_error_spectrum", "default_law"]
+
+
+@dataclass(frozen=True)
+class LtiFilter:
+    """A causal discrete Lti as second-order sections plus a pure delay.
+
+    ``scipy.signal.zpk2sos`` writes every section as b(z^-1)/a(z^-1), which
+    silently advances a strictly proper system by its relative degree; the
+    delay restores it.  Filtering is along the last axis.
+    """
+
+    sos: NDArray[np.float64]
+    delay: int
+
+    def apply(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """y = H x with zero initial state (the lifted lower-triangular Toeplitz)."""
+        y = sig.sosfilt(self.sos, x, axis=-1)
+        if self.delay:
+            y = np.concatenate([np.zeros(y.shape[:-1] + (self.delay,)), y[..., :-self.delay]], axis=-1)
+        return y
+
+    def apply_transpose(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """y = H^T x (time reversal around the causal filter)."""
+        return self.apply(x[..., ::-1])[..., ::-1]
+
+
+def lti_filter(system: Any) -> LtiFilter:
+    """Build an :class:`LtiFilter` from a discrete system (zpk from the pencil)."""
+    sys = as_lti(system)
+    if not sys.is_discrete:
+        raise InvalidParameter("system: expected a discrete-time system, got a continuous one")
+    z, p, k = sys.zpk()
+    rel = p.size - z.size
+    if p.size == 0:
+        return LtiFilter(np.array([[k, 0.0, 0.0, 1.0, 0.0, 0.0]]), 0)
+    sos = sig.zpk2sos(z, p, k, pairing="nearest" if p.size % 2 == 0 else "keep_odd")
+    return LtiFilter(sos, rel)
+
+
+def _advance(x: NDArray[np.float64], m: int) -> NDArray[np.float64]:
+    """x[k + m] with zeros past the end of the trial."""
+    if m == 0:
+        return x
+    return np.concatenate([x[..., m:], np.zeros(x.shape[:-1] + (m,))], axis=-1)
+
+
+@dataclass(frozen=True)
+class LearningLaw:
+    """v^{j+1} = Q [v^j + sign K e^j] on whole trials.
+
+    Attributes
+    ----------
+    kind : {"control", "command"}
+        Which input v is: u_ILC or r.
+    q : RobustFilter
+        Robust filter.
+    k : Advanced
+        K = z L, the operator applied to the recorded error e^j(k).
+    k_filter : LtiFilter
+        K's causal part as sections (applied after the advance).
+    sign : float
+        -1 for the derived law, +1 for the law as printed.
+    """
+
+    kind: str
+    q: RobustFilter
+    k: Advanced
+    k_filter: LtiFilter
+    sign: float = -1.0
+
+    def learning_term(self, e: NDArray[np.float64], n: int | None = None) -> NDArray[np.float64]:
+        """K e for the ``n`` input samples of a trial.
+
+        ``e`` may hold ``n + advance`` samples (the error recorded one
+        relative degree past the last input: exact, the lifted Toeplitz
+        form) or ``n`` samples (zero-padded past the end: the last
+        ``advance`` samples learn from a truncated error).
+        """
+        e = np.asarray(e, float)
+        m = self.k.advance
+        n = e.shape[-1] if n is None else n
+        if e.shape[-1] == n + m:
+            shifted = e[..., m:]
+        elif e.shape[-1] == n:
+            shifted = _advance(e, m)
+        else:
+            raise InvalidParameter(f"e: expected {n} or {n + m} samples, got {e.shape[-1]}")
+        return self.k_filter.apply(shifted)
+
+    def update(self, v: NDArray[np.float64], e: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The next trial's input from this trial's input ``v`` (n samples)
+        and error ``e`` (n or n + advance samples, see :meth:`learning_term`)."""
+        v = np.asarray(v, float)
+        return self.q.apply(v + self.sign * self.learning_term(e, v.shape[-1]))
+
+    def update_transpose(self, w: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Adjoint of (v, e) -> update(v, e) with e of n + advance samples:
+        returns (dv, de) with de of n + advance samples."""
+        qt = self.q.apply_transpose(np.asarray(w, float))
+        kt = self.k_filter.apply_transpose(qt)
+        de = np.concatenate([np.zeros(kt.shape[:-1] + (self.k.advance,)), kt], axis=-1)
+        return qt, self.sign * de
+
+
+def make_law(kind: str, plant_nominal: Any, q: RobustFilter, *, variant: str = "derived") -> LearningLaw:
+    """The learning law of ``kind`` by plant inversion of ``plant_nominal``.
+
+    ``variant="derived"`` uses L = (z P)^{-1} and sign -1; ``"printed"``
+    uses the paper's L = P^{-1} and sign +1 exactly as printed.
+    """
+    if kind not in ("control", "command"):
+        raise InvalidParameter(f"type: expected 'control' or 'command', got {kind!r}")
+    k = learning_operator(plant_nominal, variant=variant)
+    return LearningLaw(kind, q, k, lti_filter(k.causal), -1.0 if variant == "derived" else 1.0)
+
+
+def error_operator(law: LearningLaw, plant: Any) -> Advanced:
+    """E = Q (1 + sign K P) with Q replaced by a magnitude-equivalent causal
+    system for zero-phase filters (same |E| on the unit circle)."""
+    p = Advanced.of(plant)
+    one = Advanced.of(delay(0, p.dt_s))
+    kp = p.then(law.k)
+    inner = one.plus(kp) if law.sign > 0 else one.minus(kp)
+    return inner.then(law.q.magnitude_equivalent())
+
+
+@dataclass(frozen=True)
+class Convergence:
+    """Verdict of ||E||_inf < 1 for one plant.
+
+    Attributes
+    ----------
+    hinf : float
+        Certified ||Q (1 - z L P)||_inf.
+    holds : bool
+        hinf < 1.
+    margin : float
+        1 - hinf.
+    peak_hz : float
+        Frequency of the peak in Hz.
+    norm : NormResult
+        Full norm result with the grid cross-check.
+    """
+
+    hinf: float
+    holds: bool
+    margin: float
+    peak_hz: float
+    norm: NormResult
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (the analyze contract keys first)."""
+        return {"hinf": self.hinf, "holds": self.holds, "margin": self.margin, "peak_hz": self.peak_hz,
+                "grid_hinf": self.norm.grid_value, "grid_consistent": self.norm.grid_consistent}
+
+
+def convergence(law: LearningLaw, plant: Any) -> Convergence:
+    """Certified convergence verdict of ``law`` on ``plant`` (Bristow et al. 2006, eq. 6)."""
+    n = linf_norm(error_operator(law, plant))
+    return Convergence(n.value, bool(n.value < 1.0), 1.0 - n.value, n.peak_hz, n)
+
+
+def simulate_trials(law: LearningLaw, plant: Any, d: NDArray[np.float64], n_trials: int) -> NDArray[np.float64]:
+    """Errors e^0..e^n of the lifted linear loop e = P v + d, v^0 = 0.
+
+    ``d`` holds the error record of a trial: ``law.k.advance`` samples more
+    than the input (the error is recorded past the last input).
+    """
+    pf = lti_filter(plant)
+    d = np.asarray(d, float)
+    m = law.k.advance
+    n = d.shape[-1] - m
+    v = np.zeros(d.shape[:-1] + (n,))
+    out = np.empty((n_trials + 1,) + d.shape)
+    pad = np.zeros(d.shape[:-1] + (m,))
+    for j in range(n_trials + 1):
+        e = pf.apply(np.concatenate([v, pad], axis=-1)) + d
+        out[j] = e
+        if not np.all(np.isfinite(e)):
+            out[j:] = np.nan
+            break
+        v = law.update(v, e)
+    return out
+
+
+def converged_error_spectrum(law: LearningLaw, plant: Any, d: NDArray[np.float64]) -> NDArray[np.float64]:
+    """e_inf = (1 - Q) / (1 - E) d' evaluated by FFT (periodic extension).
+
+    The frequency-domain fixed point of the recursion; :mod:`ilc_analysis.lifted`
+    gives the exact finite-trial value.
+    """
+    d = np.asarray(d, float)
+    n = d.shape[-1]
+    dt = Advanced.of(plant).dt_s
+    w = 2 * np.pi * np.fft.rfftfreq(n, dt)
+    q = law.q.freqresp(w)
+    kp = law.k.freqresp(w) * Advanced.of(plant).freqresp(w)
+    e_op = q * (1.0 + law.sign * kp)
+    h = (1.0 - q) / (1.0 - e_op)
+    return np.fft.irfft(h * np.fft.rfft(d, axis=-1), n=n, axis=-1)
+
+
+def default_law(kind: str, plant_nominal: Lti, *, order: int, cutoff_hz: float, zero_phase: bool = False,
+                variant: str = "derived") -> LearningLaw:
+    """Shortcut: Butterworth Q of (order, cutoff) and plant-inversion L."""
+    dt = plant_nominal.dt_s
+    assert dt is not None
+    return make_law(kind, plant_nominal, robust_filter(order, cutoff_hz, dt, zero_phase=zero_phase), variant=variant)
+

@@ -1,0 +1,149 @@
+"""ILC filters: robust filters Q (causal or zero-phase Butterworth) and
+learning filters L by plant inversion.
+
+Conventions (derived in :mod:`proofs.ilc_error_propagation`): the update
+of trial j+1 is
+
+    v^{j+1}(k) = Q [ v^j(k) - L e^j(k+1) ],
+
+with v = u_ILC (control-based) or r (command-based) and e = q~.  The
+plant from v to e is P (G_bar or Gr_bar), with a *positive* sign, so the
+trial-to-trial error operator is Q (1 - z L P).  Plant inversion that
+honours the one-step advance is therefore L = (z P_nom)^{-1}; the
+operator actually applied to the recorded error, K = z L = P_nom^{-1},
+is non-causal by rel.deg(P_nom) samples — harmless, because the whole
+trial is filtered offline between trials.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.signal as sig
+
+from .exceptions import InvalidParameter
+from .operators import Advanced, inverse_zpk
+from .properties import system_properties
+from .systems import Lti, as_lti, from_zpk, series
+from .validation import positive_float, positive_int
+
+__all__ = ["RobustFilter", "robust_filter", "learning_operator", "causality_requirement"]
+
+
+@dataclass(frozen=True)
+class RobustFilter:
+    """A robust filter Q of the ILC.
+
+    Attributes
+    ----------
+    order : int
+        Butterworth order.
+    cutoff_hz : float
+        -3 dB cutoff in Hz (of the single pass).
+    dt_s : float
+        Sampling period in seconds.
+    zero_phase : bool
+        True for forward-backward filtering (|Q|^2, no phase).
+    sos : ndarray
+        Second-order sections of the single causal pass (scipy layout).
+    causal : Lti
+        The single causal pass Q1(z) as an Lti.
+    """
+
+    order: int
+    cutoff_hz: float
+    dt_s: float
+    zero_phase: bool
+    sos: np.ndarray
+    causal: Lti
+
+    def magnitude_equivalent(self) -> Lti:
+        """A causal system with the same magnitude on the unit circle as Q:
+        Q1 for causal, Q1^2 for zero-phase (|Q1(z) Q1(1/z)| = |Q1|^2)."""
+        return series(self.causal, self.causal) if self.zero_phase else self.causal
+
+    def freqresp(self, w_rad_s: Any) -> np.ndarray:
+        """Q(e^{jwT}): Q1 for causal, |Q1|^2 (real, >= 0) for zero-phase."""
+        h = self.causal.freqresp(w_rad_s)
+        return np.abs(h) ** 2 + 0j if self.zero_phase else h
+
+    def apply(self, x: np.ndarray) -> np.ndarray:
+        """Filter a whole trial (last axis): sosfilt, or sosfilt forward and
+        backward with zero initial state (exactly the lifted F^T F)."""
+        y = sig.sosfilt(self.sos, x, axis=-1)
+        if self.zero_phase:
+            y = sig.sosfilt(self.sos, y[..., ::-1], axis=-1)[..., ::-1]
+        return y
+
+    def apply_transpose(self, x: np.ndarray) -> np.ndarray:
+        """The transpose of :meth:`apply` as a lifted matrix."""
+        if self.zero_phase:
+            return self.apply(x)
+        return sig.sosfilt(self.sos, x[..., ::-1], axis=-1)[..., ::-1]
+
+
+def robust_filter(order: int, cutoff_hz: float, dt_s: float, *, zero_phase: bool = False) -> RobustFilter:
+    """Digital Butterworth low-pass (``scipy.signal.butter``, bilinear with prewarping).
+
+    Parameters
+    ----------
+    order : int
+        Filter order >= 1.
+    cutoff_hz : float
+        Cutoff in Hz, 0 < cutoff < Nyquist.
+    dt_s : float
+        Sampling period in seconds.
+    zero_phase : bool, keyword-only
+        Forward-backward (non-causal, zero phase) instead of causal.
+    """
+    n = positive_int("robust_order", order)
+    t = positive_float("T_s", dt_s)
+    fc = positive_float("robust_cutoff_hz", cutoff_hz)
+    if fc >= 0.5 / t:
+        raise InvalidParameter(f"robust_cutoff_hz: expected below the Nyquist frequency {0.5 / t:g} Hz, got {fc:g}")
+    sos = sig.butter(n, fc, btype="low", output="sos", fs=1.0 / t)
+    z, p, k = sig.butter(n, fc, btype="low", output="zpk", fs=1.0 / t)
+    causal = from_zpk(z, p, k, dt_s=t, label="Q", method="butter")
+    return RobustFilter(n, fc, t, bool(zero_phase), sos, causal)
+
+
+def learning_operator(plant_nominal: Any, *, variant: str = "derived") -> Advanced:
+    """K = z L applied to the recorded error e^j(k), by plant inversion.
+
+    Parameters
+    ----------
+    plant_nominal : Lti or convertible
+        Minimum-phase discrete nominal plant (G_bar or Gr_bar).
+    variant : {"derived", "printed"}, keyword-only
+        "derived": L = (z P)^{-1}, so K = P^{-1} and z L P = 1.
+        "printed": the paper's L = P^{-1}, so K = z P^{-1} and z L P = z.
+
+    Returns
+    -------
+    Advanced
+        z^m times a causal system.
+    """
+    p = as_lti(plant_nominal)
+    props = system_properties(p)
+    if not props.minimum_phase.holds:
+        raise InvalidParameter(f"plant_nominal: expected a minimum-phase plant to invert, got {props.minimum_phase.reason}")
+    inv = inverse_zpk(props.zeros, props.poles, p.gain(), dt_s=p.dt_s)
+    if variant == "derived":
+        return inv
+    if variant == "printed":
+        return Advanced(inv.causal, inv.advance + 1)
+    raise InvalidParameter(f"variant: expected 'derived' or 'printed', got {variant!r}")
+
+
+def causality_requirement(plant_relative_degree: int, *, variant: str = "derived") -> int:
+    """Smallest rel. degree of Q making Q z L causal (a proper operator on e(k)).
+
+    Q z L = Q K with K improper by r (derived) or r + 1 (printed), where r
+    is the plant's relative degree: Q must have relative degree >= that.
+    """
+    extra = {"derived": 0, "printed": 1}.get(variant)
+    if extra is None:
+        raise InvalidParameter(f"variant: expected 'derived' or 'printed', got {variant!r}")
+    return int(plant_relative_degree) + extra

@@ -1,0 +1,172 @@
+"""Lifted (finite-trial) analysis of an ILC law on a plant, matrix-free.
+
+For trial length N the input recursion v^{j+1} = M v^j + c has
+M = Q_N (I + sign K_N P_N), where P_N, the causal part of K_N and a causal
+Q_N are lower-triangular Toeplitz matrices, K_N contains an N x N advance
+(upper shift) and a zero-phase Q_N = F^T F is full and symmetric.  The
+N x N matrix is never formed: the mat-vec is the very update used by the
+runtime (:meth:`LearningLaw.update` with e = P v), O(N) through
+second-order sections, and the transpose runs the filters in reversed
+time.  Then
+
+* sigma_max(M) by ARPACK Lanczos on M^T M (``scipy.sparse.linalg.svds``),
+* rho(M) by ARPACK Arnoldi (``eigs``) — for a causal law M is lower
+  triangular with constant diagonal and rho is that diagonal exactly,
+  which is returned instead (Arnoldi on a defective Toeplitz matrix is
+  unreliable), and
+* the converged error of the finite trial by GMRES on (I - M) v = c.
+
+Relation to the H-infinity bound: the error is recorded rel.deg samples
+past the last input, so for a causal Q, M = T_N(E) is the Toeplitz
+truncation of the error operator and sigma_max(M) <= ||E||_inf, with
+equality approached as N grows; for a zero-phase Q = F^T F,
+sigma_max(M) <= ||Q1||_inf^2 ||1 + sign K P||_inf.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse.linalg as spla
+from numpy.typing import NDArray
+
+from .exceptions import ConditionViolated
+from .ilc import LearningLaw, lti_filter
+from .validation import positive_int
+
+__all__ = ["LiftedAnalysis", "lifted_operator", "lifted_analysis", "lifted_converged_error", "dense_matrix"]
+
+
+def lifted_operator(law: LearningLaw, plant: Any, n: int) -> spla.LinearOperator:
+    """M = Q (I + sign K P) as a matrix-free N x N LinearOperator.
+
+    The error is recorded ``law.k.advance`` samples past the last input
+    (P maps N inputs to N + advance errors), so K P is the exact Toeplitz
+    truncation T_N(z^m H P) and, for a causal Q, M = T_N(E).
+    """
+    pf = lti_filter(plant)
+    m = law.k.advance
+    pad = np.zeros(m)
+
+    def matvec(v: NDArray[np.float64]) -> NDArray[np.float64]:
+        v = np.ravel(v)
+        return law.update(v, pf.apply(np.concatenate([v, pad])))
+
+    def rmatvec(w: NDArray[np.float64]) -> NDArray[np.float64]:
+        dv, de = law.update_transpose(np.ravel(w))
+        return dv + pf.apply_transpose(de)[:n]
+
+    return spla.LinearOperator((n, n), matvec=matvec, rmatvec=rmatvec, dtype=np.float64)
+
+
+def dense_matrix(op: spla.LinearOperator) -> NDArray[np.float64]:
+    """Form the dense matrix column by column (tests and benchmarks only)."""
+    n = op.shape[1]
+    return np.column_stack([op.matvec(np.eye(n)[:, i]) for i in range(n)])
+
+
+@dataclass(frozen=True)
+class LiftedAnalysis:
+    """Finite-trial verdicts of one law on one plant.
+
+    Attributes
+    ----------
+    n : int
+        Trial length in samples.
+    sigma_max : float
+        Largest singular value of M (monotone convergence in the 2-norm iff < 1).
+    spectral_radius : float
+        rho(M) (asymptotic convergence iff < 1).
+    rho_method : str
+        "diagonal" (exact, lower-triangular M) or "arnoldi".
+    """
+
+    n: int
+    sigma_max: float
+    spectral_radius: float
+    rho_method: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return {"n": self.n, "sigma_max": self.sigma_max, "spectral_radius": self.spectral_radius,
+                "rho_method": self.rho_method, "monotone": self.sigma_max < 1.0,
+                "asymptotic": self.spectral_radius < 1.0}
+
+
+def _unit(n: int, i: int) -> NDArray[np.float64]:
+    e = np.zeros(n)
+    e[i] = 1.0
+    return e
+
+
+def _triangular_diagonal(law: LearningLaw, op: spla.LinearOperator) -> NDArray[np.float64] | None:
+    """The diagonal of M if M is lower triangular, else None.
+
+    M is lower triangular when Q is causal and the advance of K does not
+    exceed the plant's relative degree; this is checked numerically on
+    the columns where truncation acts (the first, the middle and the last
+    ``advance + 1``).  Toeplitz structure makes the interior diagonal the
+    first column's first entry; only the last ``advance`` rows may differ.
+    """
+    if law.q.zero_phase:
+        return None
+    n = op.shape[0]
+    cols = sorted({0, n // 2, *range(max(0, n - law.k.advance - 1), n)})
+    diag = []
+    for j in cols:
+        col = op.matvec(_unit(n, j))
+        scale = np.max(np.abs(col)) + 1e-300
+        if np.any(np.abs(col[:j]) > 1e-12 * scale):
+            return None
+        diag.append(col[j])
+    return np.asarray(diag)
+
+
+def lifted_analysis(law: LearningLaw, plant: Any, n: int, *, seed: int = 0) -> LiftedAnalysis:
+    """sigma_max and rho of the trial-to-trial matrix for trial length ``n``.
+
+    Parameters
+    ----------
+    law : LearningLaw
+    plant : Lti or convertible
+        Discrete plant from v to e.
+    n : int
+        Trial length in samples (>= 3).
+    seed : int, keyword-only
+        Seed of the ARPACK starting vector (reproducible results).
+    """
+    n = positive_int("n", n)
+    op = lifted_operator(law, plant, n)
+    v0 = np.random.default_rng(seed).standard_normal(n)
+    smax = float(spla.svds(op, k=1, v0=v0, return_singular_vectors=False, tol=1e-10)[0])
+    diag = _triangular_diagonal(law, op)
+    if diag is not None:
+        return LiftedAnalysis(n, smax, float(np.max(np.abs(diag))), "diagonal")
+    try:
+        vals = spla.eigs(op, k=1, which="LM", v0=v0, return_eigenvectors=False, tol=1e-10,
+                         ncv=min(n, 40), maxiter=50 * n)
+        rho, how = float(np.max(np.abs(vals))), "arnoldi"
+    except spla.ArpackNoConvergence:
+        # Non-normal M: Arnoldi may stall; rho <= sigma_max is the bound we can certify.
+        rho, how = smax, "upper bound (sigma_max); arnoldi did not converge"
+    return LiftedAnalysis(n, smax, rho, how)
+
+
+def lifted_converged_error(law: LearningLaw, plant: Any, d: NDArray[np.float64], *,
+                           rtol: float = 1e-12) -> NDArray[np.float64]:
+    """Exact finite-trial e_inf: solve (I - M) v = Q sign K d, return P v + d.
+
+    ``d`` is the error record without ILC (n + advance samples).
+    """
+    d = np.ravel(np.asarray(d, float))
+    m = law.k.advance
+    n = d.size - m
+    op = lifted_operator(law, plant, n)
+    rhs = law.q.apply(law.sign * law.learning_term(d, n))
+    a = spla.LinearOperator((n, n), matvec=lambda v: np.ravel(v) - op.matvec(v), dtype=np.float64)
+    v, info = spla.gmres(a, rhs, rtol=rtol, atol=0.0, restart=60, maxiter=50)
+    if info != 0:
+        raise ConditionViolated(f"gmres: expected convergence of (I - M) v = c, got info={info} (M may not contract)")
+    return lti_filter(plant).apply(np.concatenate([v, np.zeros(m)])) + d
