@@ -69,7 +69,7 @@ def _frequency_grid(dt_s: float | None, n: int) -> np.ndarray:
     return np.unique(np.concatenate([np.geomspace(nyq * 1e-6, nyq, n // 2), np.linspace(0.0, nyq, n // 2)]))
 
 
-def grid_norm(system: Any, *, n: int = 4000) -> tuple[float, float]:
+def grid_norm(system: Any, *, n: int = 1000) -> tuple[float, float]:
     """Peak |H| over a dense grid: (value, frequency in rad/s)."""
     op = system if isinstance(system, Advanced) else Advanced.of(system) if as_lti(system).is_discrete else None
     sys = op.causal if op is not None else as_lti(system)
@@ -79,7 +79,7 @@ def grid_norm(system: Any, *, n: int = 4000) -> tuple[float, float]:
     return float(mag[i]), float(w[i])
 
 
-def linf_norm(system: Any, *, tol: float = 1e-10, grid_points: int = 4000) -> NormResult:
+def linf_norm(system: Any, *, tol: float = 1e-10, grid_points: int = 1000) -> NormResult:
     """Certified L-infinity norm of a SISO system or :class:`Advanced` operator.
 
     Parameters

@@ -131,15 +131,20 @@ class Lti:
         n = self.order
         if n == 0:
             return np.full(pts.shape, self.d[0, 0], dtype=np.complex128)
-        # Hessenberg form makes each solve O(n^2) and well conditioned.
+        # Hessenberg form keeps the shifted systems well conditioned; the
+        # solves for all points run as one batched LAPACK call.
         h, q = sla.hessenberg(self.a, calc_q=True)
         bq = q.T @ self.b[:, 0]
         cq = self.c[0] @ q
+        flat = pts.ravel()
+        out = np.empty(flat.shape, dtype=np.complex128)
         eye = np.eye(n)
-        out = np.empty(pts.shape, dtype=np.complex128)
-        for i, p in enumerate(pts.flat):
-            out.flat[i] = cq @ np.linalg.solve(p * eye - h, bq) + self.d[0, 0]
-        return out
+        for start in range(0, flat.size, 2048):
+            chunk = flat[start:start + 2048]
+            mats = chunk[:, None, None] * eye - h
+            sol = np.linalg.solve(mats, np.broadcast_to(bq, (chunk.size, n))[..., None])[..., 0]
+            out[start:start + chunk.size] = sol @ cq + self.d[0, 0]
+        return out.reshape(pts.shape)
 
     # ------------------------------------------------------------ conversions
     def to_control_ss(self) -> control.StateSpace:

@@ -1,0 +1,28 @@
+"""Argument helpers shared by subcommands (config file + --set overrides)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ilc_analysis.config import Config, load_config
+
+
+def add_config_args(p: argparse.ArgumentParser) -> None:
+    """``--config FILE`` and repeatable ``--set SECTION.KEY=VALUE``."""
+    p.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's setup)")
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", dest="overrides",
+                   help="override one key (repeatable); a scalar for a per-joint key applies to all joints")
+
+
+def config_from_args(args: argparse.Namespace) -> Config:
+    """Load the configuration named by ``--config``/``--set``.
+
+    Uses the full runtime schema when the runtime configuration module is
+    present, so that one file serves ``analyze``, ``run`` and ``reproduce``.
+    """
+    try:
+        from ctilc_runtime.runtime_config import load_run_config
+    except ImportError:
+        return load_config(args.config, args.overrides)
+    return load_run_config(args.config, args.overrides)
