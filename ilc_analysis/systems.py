@@ -133,9 +133,12 @@ class Lti:
             return np.full(pts.shape, self.d[0, 0], dtype=np.complex128)
         # Hessenberg form keeps the shifted systems well conditioned; the
         # solves for all points run as one batched LAPACK call.
-        h, q = sla.hessenberg(self.a, calc_q=True)
-        bq = q.T @ self.b[:, 0]
-        cq = self.c[0] @ q
+        # Diagonal balancing first: realizations built by interconnection
+        # (plant times its inverse) can have states scaled 1e8 apart.
+        ab, (scale, _) = sla.matrix_balance(self.a, permute=False, separate=True)
+        h, q = sla.hessenberg(ab, calc_q=True)
+        bq = q.T @ (self.b[:, 0] / scale)
+        cq = (self.c[0] * scale) @ q
         flat = pts.ravel()
         out = np.empty(flat.shape, dtype=np.complex128)
         eye = np.eye(n)

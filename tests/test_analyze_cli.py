@@ -1,0 +1,71 @@
+"""`ctilc analyze` contract, exit codes and the paper's default verdicts."""
+
+import io
+import json
+import subprocess
+import sys
+
+import pytest
+
+from ctilc_runtime.cli import main
+
+
+@pytest.fixture(scope="module")
+def paper_result():
+    out = io.StringIO()
+    code = main(["analyze", "--json"], out=out)
+    return code, json.loads(out.getvalue())
+
+
+def test_contract_six_joints(paper_result):
+    code, d = paper_result
+    assert code == 0 and d["holds"] is True
+    assert len(d["joints"]) == 6
+    for j in d["joints"]:
+        for kind in ("control", "command"):
+            for plant in ("nominal", "sampled"):
+                v = j["ilc"][kind][plant]
+                assert set(v) >= {"hinf", "holds", "margin", "peak_hz"}
+                assert v["margin"] == pytest.approx(1.0 - v["hinf"])
+                assert v["holds"] == (v["hinf"] < 1.0)
+
+
+def test_sampled_plant_is_not_the_nominal_one(paper_result):
+    """The impulse-invariant model is exactly inverted (hinf ~ 0) but the
+    sampled loop is not: Gr_bar's DC gain is 1 + T kd/2 (trapezoid error of
+    impulse invariance), so command-based ILC contracts only by ~T kd / 2."""
+    _, d = paper_result
+    for j in d["joints"]:
+        assert j["ilc"]["control"]["nominal"]["hinf"] < 1e-9
+        assert j["ilc"]["command"]["sampled"]["hinf"] > 0.9 * (1e-3 * j["kd"] / 2) / (1 + 1e-3 * j["kd"] / 2)
+
+
+def test_failing_condition_exits_1():
+    out = io.StringIO()
+    assert main(["analyze", "--json", "--set", "ilc.learning=printed"], out=out) == 1
+    d = json.loads(out.getvalue())
+    assert not d["joints"][0]["ilc"]["control"]["sampled"]["holds"]
+
+
+def test_large_delay_and_heavy_arm_break_the_sampled_condition():
+    out = io.StringIO()
+    code = main(["analyze", "--json", "--set", "plant.delay_samples=2", "--set", "plant.inertia_ratio=2.5"], out=out)
+    d = json.loads(out.getvalue())
+    assert code == 1 and any(not j["holds"] for j in d["joints"])
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--set", "pd.kp=-1"], "pd.kp[0]: expected a value > 0"),
+    (["--set", "ilc.robust_cutoff_hz=600"], "robust_cutoff_hz: expected below the Nyquist"),
+    (["--set", "bogus"], "--set: expected SECTION.KEY=VALUE"),
+])
+def test_bad_input_exit_2(args, needle):
+    proc = subprocess.run([sys.executable, "-m", "ctilc_runtime.cli", "analyze", *args], capture_output=True, text=True)
+    assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_out_dir_writes_files(tmp_path):
+    assert main(["analyze", "--out", str(tmp_path)], out=io.StringIO()) == 0
+    assert (tmp_path / "analysis.json").exists() and (tmp_path / "analysis.md").exists()
+    for name in ("ilc_condition.png", "robust_filters.png", "pole_zero.png"):
+        assert (tmp_path / "figures" / name).read_bytes()[:4] == b"\x89PNG"

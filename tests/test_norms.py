@@ -1,0 +1,74 @@
+"""Certified L-infinity norms against closed forms, dense grids and a direct slycot call."""
+
+import control
+import numpy as np
+import pytest
+import slycot
+from scipy.optimize import minimize_scalar
+
+from ilc_analysis.norms import linf_norm
+from ilc_analysis.operators import Advanced, delay
+from ilc_analysis.systems import as_lti, from_zpk
+
+
+def _refined_peak(sys, dt):
+    """Independent estimate: dense grid, then bounded scalar refinement around the best point."""
+    w = np.linspace(0.0, np.pi / dt, 20001)
+    mag = np.abs(sys(np.exp(1j * w * dt)))
+    i = int(np.argmax(mag))
+    lo, hi = w[max(i - 1, 0)], w[min(i + 1, w.size - 1)]
+    res = minimize_scalar(lambda x: -abs(sys(np.exp(1j * x * dt))), bounds=(lo, hi), method="bounded",
+                          options={"xatol": 1e-12})
+    return max(mag[i], -res.fun)
+
+
+@pytest.mark.parametrize("a,b", [(0.9, 0.3), (-0.7, 2.0), (0.999, 1e-3)])
+def test_first_order_closed_form(a, b):
+    """H = b/(z - a): peak |b|/(1 - |a|) at w = 0 (a > 0) or Nyquist (a < 0)."""
+    dt = 1e-3
+    res = linf_norm(from_zpk([], [a], b, dt_s=dt))
+    assert res.value == pytest.approx(abs(b) / (1 - abs(a)), rel=1e-9)
+    expect_hz = 0.0 if a > 0 else 0.5 / dt
+    assert res.peak_hz == pytest.approx(expect_hz, abs=1e-6 * 0.5 / dt)
+
+
+def test_random_stable_systems_against_grid_and_direct_slycot():
+    rng = np.random.default_rng(7)
+    for trial in range(12):
+        n = int(rng.integers(2, 7))
+        # Random stable discrete system: poles inside radius 0.98 (seeded).
+        poles = []
+        while len(poles) < n:
+            r, th = rng.uniform(0.2, 0.98), rng.uniform(0, np.pi)
+            poles += [r * np.exp(1j * th), r * np.exp(-1j * th)] if len(poles) + 2 <= n and th > 0.05 else [r]
+        zeros = rng.uniform(-1.5, 1.5, size=int(rng.integers(0, n)))
+        sys = from_zpk(zeros, poles, float(rng.uniform(0.1, 2.0)), dt_s=0.01)
+        res = linf_norm(sys)
+        ref_tf = sys.to_control_ss()
+        grid_peak = _refined_peak(ref_tf, 0.01)
+        # The grid + bounded refinement can only under-estimate; 1e-7 relative
+        # covers the refinement tolerance.
+        assert grid_peak <= res.value * (1 + 1e-9) + 1e-12
+        assert res.value == pytest.approx(grid_peak, rel=1e-7)
+        a, b, c, d = (np.asarray(m) for m in (ref_tf.A, ref_tf.B, ref_tf.C, ref_tf.D))
+        direct = slycot.ab13dd("D", "I", "N", "D", a.shape[0], 1, 1, a, np.eye(a.shape[0]), b, c, d, 1e-12)[0]
+        assert res.value == pytest.approx(direct, rel=1e-8)
+        assert res.grid_consistent
+
+
+def test_advance_does_not_change_the_norm():
+    sys = from_zpk([0.5], [0.9, 0.2], 1.0, dt_s=1e-3)
+    assert linf_norm(Advanced(sys, 3)).value == pytest.approx(linf_norm(sys).value, rel=1e-12)
+
+
+def test_continuous_system_norm():
+    """Second-order resonance: peak 1/(2 zeta sqrt(1 - zeta^2)) for zeta < 1/sqrt(2)."""
+    zeta, wn = 0.1, 10.0
+    sys = as_lti(control.tf([wn ** 2], [1, 2 * zeta * wn, wn ** 2]))
+    res = linf_norm(sys)
+    assert res.value == pytest.approx(1 / (2 * zeta * np.sqrt(1 - zeta ** 2)), rel=1e-8)
+    assert res.peak_rad_s == pytest.approx(wn * np.sqrt(1 - 2 * zeta ** 2), rel=1e-5)
+
+
+def test_delay_is_all_pass():
+    assert linf_norm(delay(4, 1e-3)).value == pytest.approx(1.0, rel=1e-12)
