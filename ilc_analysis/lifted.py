@@ -14,7 +14,10 @@ time.  Then
   certified H-infinity peak (the top singular vectors of a Toeplitz
   matrix are close to such windowed sinusoids) plus a seeded random
   vector; Krylov methods without that start stall at large N because the
-  top singular values of a Toeplitz matrix cluster (gap ~ 1/N^2),
+  top singular values of a Toeplitz matrix cluster (gap ~ 1/N^2).  The
+  result is a Rayleigh-Ritz value, hence a lower bound of sigma_max
+  (within 1e-8 relative in the tests; ~1e-3 where |E| has a broad flat
+  top); the certified upper bound for a causal law is ||E||_inf,
 * rho(M) by ARPACK Arnoldi (``eigs``) — for a causal law M is lower
   triangular with constant diagonal and rho is that diagonal exactly,
   which is returned instead (Arnoldi on a defective Toeplitz matrix is
@@ -44,8 +47,10 @@ from .operators import Advanced
 from .validation import positive_int
 
 ARNOLDI_MAX_N = 4000
+LOBPCG_MAXITER = 20
+FFT_MAX_N = 20000
 
-__all__ = ["LiftedAnalysis", "lifted_operator", "lifted_analysis", "lifted_converged_error", "dense_matrix"]
+__all__ = ["LiftedAnalysis", "lifted_operator", "toeplitz_operator", "lifted_analysis", "lifted_converged_error", "dense_matrix"]
 
 
 def lifted_operator(law: LearningLaw, plant: Any, n: int) -> spla.LinearOperator:
@@ -57,17 +62,41 @@ def lifted_operator(law: LearningLaw, plant: Any, n: int) -> spla.LinearOperator
     """
     pf = lti_filter(plant)
     m = law.k.advance
-    pad = np.zeros(m)
 
-    def matvec(v: NDArray[np.float64]) -> NDArray[np.float64]:
-        v = np.ravel(v)
-        return law.update(v, pf.apply(np.concatenate([v, pad])))
+    def matmat(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        v = np.asarray(x, float).reshape(n, -1).T                       # (k, n): filters run on axis -1
+        e = pf.apply(np.concatenate([v, np.zeros((v.shape[0], m))], axis=1))
+        return law.update(v, e).T
 
-    def rmatvec(w: NDArray[np.float64]) -> NDArray[np.float64]:
-        dv, de = law.update_transpose(np.ravel(w))
-        return dv + pf.apply_transpose(de)[:n]
+    def rmatmat(y: NDArray[np.float64]) -> NDArray[np.float64]:
+        w = np.asarray(y, float).reshape(n, -1).T
+        dv, de = law.update_transpose(w)
+        return (dv + pf.apply_transpose(de)[:, :n]).T
 
-    return spla.LinearOperator((n, n), matvec=matvec, rmatvec=rmatvec, dtype=np.float64)
+    return spla.LinearOperator((n, n), matvec=lambda x: matmat(x)[:, 0], rmatvec=lambda y: rmatmat(y)[:, 0],
+                               matmat=matmat, rmatmat=rmatmat, dtype=np.float64)
+
+
+def toeplitz_operator(first_column: NDArray[np.float64]) -> spla.LinearOperator:
+    """Lower-triangular Toeplitz T_N(h) with FFT mat-vecs (zero-padded to 2N).
+
+    Blocks of vectors are transformed in one call; the transpose is the
+    correlation, i.e. the convolution of the time-reversed input.
+    """
+    h = np.asarray(first_column, float)
+    n = h.size
+    nfft = 1 << int(np.ceil(np.log2(2 * n)))
+    hf = np.fft.rfft(h, nfft)[:, None]
+
+    def matmat(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        x = np.asarray(x, float).reshape(n, -1)
+        return np.fft.irfft(np.fft.rfft(x, nfft, axis=0) * hf, nfft, axis=0)[:n]
+
+    def rmatmat(y: NDArray[np.float64]) -> NDArray[np.float64]:
+        return matmat(np.asarray(y, float).reshape(n, -1)[::-1])[::-1]
+
+    return spla.LinearOperator((n, n), matvec=lambda x: matmat(x)[:, 0], rmatvec=lambda y: rmatmat(y)[:, 0],
+                               matmat=matmat, rmatmat=rmatmat, dtype=np.float64)
 
 
 def dense_matrix(op: spla.LinearOperator) -> NDArray[np.float64]:
@@ -147,20 +176,22 @@ def _start_block(n: int, dt_s: float, peak_hz: float, rng: np.random.Generator) 
 def _sigma_max(op: spla.LinearOperator, law: LearningLaw, plant: Any, rng: np.random.Generator) -> float:
     """Largest singular value by LOBPCG on M^T M (see the module docstring)."""
     from .ilc import error_operator
-    from .norms import linf_norm
+    from .norms import grid_norm
 
     n = op.shape[0]
     if n <= 64:
         return float(np.linalg.svd(dense_matrix(op), compute_uv=False)[0])
-    peak_hz = linf_norm(error_operator(law, plant)).peak_hz
-    gram = spla.LinearOperator((n, n), matvec=lambda x: op.rmatvec(op.matvec(np.ravel(x))), dtype=np.float64)
-    x0 = _start_block(n, op.dtype.type(0) + Advanced.of(plant).dt_s, peak_hz, rng)
-    scale = float(np.max(np.linalg.norm(np.column_stack([op.matvec(c) for c in x0.T]), axis=0)
-                         / np.linalg.norm(x0, axis=0))) ** 2
+    # A coarse grid locates the peak well enough for a start vector.
+    peak_hz = grid_norm(error_operator(law, plant), n=256)[1] / (2 * np.pi)
+    gram = spla.LinearOperator((n, n), matvec=lambda x: op.rmatmat(op.matmat(np.reshape(x, (n, 1))))[:, 0],
+                               matmat=lambda x: op.rmatmat(op.matmat(x)), dtype=np.float64)
+    x0 = _start_block(n, Advanced.of(plant).dt_s, peak_hz, rng)
+    ax0 = op.matmat(x0)
+    scale = float(np.max(np.linalg.norm(ax0, axis=0) / np.linalg.norm(x0, axis=0))) ** 2
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)     # LOBPCG reports its best iterate on maxiter
-        lam = spla.lobpcg(gram, x0, largest=True, tol=1e-9 * max(scale, 1e-300) ** 0.5, maxiter=40)[0]
-    return float(np.sqrt(max(float(np.max(lam)), 0.0)))
+        lam = spla.lobpcg(gram, x0, largest=True, tol=1e-10 * max(scale, 1e-300), maxiter=LOBPCG_MAXITER)[0]
+    return float(np.sqrt(max(float(np.max(lam)), scale)))
 
 
 def lifted_analysis(law: LearningLaw, plant: Any, n: int, *, seed: int = 0) -> LiftedAnalysis:
@@ -180,8 +211,13 @@ def lifted_analysis(law: LearningLaw, plant: Any, n: int, *, seed: int = 0) -> L
     op = lifted_operator(law, plant, n)
     rng = np.random.default_rng(seed)
     v0 = rng.standard_normal(n)
-    smax = _sigma_max(op, law, plant, rng)
     diag = _triangular_diagonal(law, op)
+    if diag is not None and n <= FFT_MAX_N and np.allclose(diag, diag[0], rtol=1e-12, atol=1e-300):
+        # Lower-triangular Toeplitz: M = T_N(first column); FFT mat-vecs (the
+        # O(N) section filters win above FFT_MAX_N).
+        smax = _sigma_max(toeplitz_operator(op.matvec(_unit(n, 0))), law, plant, rng)
+        return LiftedAnalysis(n, smax, float(np.max(np.abs(diag))), "diagonal")
+    smax = _sigma_max(op, law, plant, rng)
     if diag is not None:
         return LiftedAnalysis(n, smax, float(np.max(np.abs(diag))), "diagonal")
     if n > ARNOLDI_MAX_N:
