@@ -19,7 +19,7 @@ from ilc_analysis.exceptions import CtilcError, InvalidParameter, InvalidType
 __all__ = ["main", "COMMANDS"]
 
 #: Subcommand modules, in the order ``ctilc --help`` lists them.
-COMMANDS: tuple[str, ...] = ("lemma", "check", "region", "dob", "audit", "analyze", "reproduce", "sweep")
+COMMANDS: tuple[str, ...] = ("lemma", "check", "region", "dob", "audit", "analyze", "reproduce", "sweep", "run")
 
 
 class _Parser(argparse.ArgumentParser):

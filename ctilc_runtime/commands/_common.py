@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ilc_analysis.config import Config, load_config
+from ilc_analysis.config import Config
 
 
 def add_config_args(p: argparse.ArgumentParser) -> None:
@@ -16,13 +16,8 @@ def add_config_args(p: argparse.ArgumentParser) -> None:
 
 
 def config_from_args(args: argparse.Namespace) -> Config:
-    """Load the configuration named by ``--config``/``--set``.
+    """Load the configuration named by ``--config``/``--set`` with the full
+    runtime schema, so that one file serves ``analyze``, ``run`` and ``reproduce``."""
+    from ctilc_runtime.runtime_config import load_runtime_config
 
-    Uses the full runtime schema when the runtime configuration module is
-    present, so that one file serves ``analyze``, ``run`` and ``reproduce``.
-    """
-    try:
-        from ctilc_runtime.runtime_config import load_run_config
-    except ImportError:
-        return load_config(args.config, args.overrides)
-    return load_run_config(args.config, args.overrides)
+    return load_runtime_config(args.config, args.overrides)
