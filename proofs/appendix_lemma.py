@@ -13,6 +13,8 @@ decided by sympy's assumptions, hence f(x) < f(0) for every x > 0.
 
 from __future__ import annotations
 
+import functools
+
 import argparse
 import json
 import sys
@@ -138,6 +140,7 @@ def _printed() -> dict[str, sp.Expr]:
     }
 
 
+@functools.lru_cache(maxsize=None)
 def prove() -> LemmaProof:
     """Derive G_bar, Gr_bar and establish the lemma step by step.
 

@@ -25,6 +25,8 @@ forms are typed only to be compared with the derivation afterwards.
 
 from __future__ import annotations
 
+import functools
+
 import argparse
 import json
 import sys
@@ -432,6 +434,7 @@ def _items(eq3: dict[str, Any], eq5: sp.Expr, eq6: sp.Expr, eq7: sp.Expr, paper_
     ]
 
 
+@functools.lru_cache(maxsize=None)
 def prove(*, max_order: int = 4) -> DobProof:
     """Derive (3), (5), (6), (7) and establish the filters' properties.
 

@@ -19,6 +19,8 @@ compared with what the algebra gives.
 
 from __future__ import annotations
 
+import functools
+
 import argparse
 import json
 import sys
@@ -160,6 +162,7 @@ def _filter_items(G_bar: sp.Expr, Gr_bar: sp.Expr, zz: sp.Symbol) -> list[IlcIte
     return items
 
 
+@functools.lru_cache(maxsize=None)
 def prove() -> IlcProof:
     """Derive the ILC operators and compare with the printed section.
 

@@ -1,20 +1,74 @@
-"""`ctilc reproduce`: report files, determinism, JSON keys."""
+"""`ctilc reproduce --quick`: report files, required keys, self-contained HTML, determinism."""
 
 import io
 import json
+import re
+
+import pytest
 
 from ctilc_runtime.cli import main
 
 
-def test_reproduce_writes_deterministic_report(tmp_path):
-    a, b = tmp_path / "a", tmp_path / "b"
-    assert main(["reproduce", "--out", str(a)], out=io.StringIO()) == 0
-    assert main(["reproduce", "--out", str(b)], out=io.StringIO()) == 0
-    ja, jb = (a / "report.json").read_text(), (b / "report.json").read_text()
-    assert ja == jb
-    d = json.loads(ja)
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory):
+    a, b = tmp_path_factory.mktemp("a"), tmp_path_factory.mktemp("b")
+    codes = [main(["reproduce", "--quick", "--out", str(d)], out=io.StringIO()) for d in (a, b)]
+    return codes, a, b
+
+
+@pytest.mark.slow
+def test_report_keys_and_verdicts(two_runs):
+    codes, a, _ = two_runs
+    assert codes == [0, 0]
+    d = json.loads((a / "report.json").read_text())
+    assert {"lemma", "audit", "analysis", "runs", "config"} <= set(d)
+    assert d["summary"]["complete"] and d["summary"]["all_pass"] and d["missing"] == []
     assert d["lemma"]["proven"] is True
-    assert len(d["gain_checks"]) == 6 and all(c["passes"] for c in d["gain_checks"])
+    assert len(d["analysis"]["joints"]) == 6
+    assert set(d["runs"]["configurations"]) == {"CT", "CT+DOB", "CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC"}
+
+
+@pytest.mark.slow
+def test_html_is_self_contained(two_runs):
+    _, a, _ = two_runs
+    html = (a / "report.html").read_text()
+    # No external references: every src is a data URI, no href to another document or host.
+    assert re.findall(r"src='(?!data:image/png;base64,)", html) == []
+    assert "http://" not in html and "https://" not in html and "<script" not in html
+    for needle in ("Summary", "Appendix lemma", "Equation audit", "Stability analysis", "Table 1",
+                   "Predicted vs measured", "Configuration used"):
+        assert needle in html
+    figs = sorted(p.name for p in (a / "figures").iterdir())
+    assert {"fig7_rms_vs_iteration.png", "fig8_error_vs_time.png", "table1.png", "ilc_condition.png"} <= set(figs)
+    assert html.count("data:image/png;base64,") == len(figs)
+
+
+@pytest.mark.slow
+def test_regeneration_is_identical_apart_from_timing(two_runs):
+    _, a, b = two_runs
+    ja, jb = (json.loads((d / "report.json").read_text()) for d in (a, b))
+    ja.pop("timing")
+    jb.pop("timing")
+    assert ja == jb
     assert (a / "report.md").read_text() == (b / "report.md").read_text()
-    # No temporary files are left behind by the atomic writes.
-    assert sorted(p.name for p in a.iterdir()) == ["report.json", "report.md"]
+    for png in (a / "figures").iterdir():
+        assert png.read_bytes() == (b / "figures" / png.name).read_bytes()
+    assert not list(a.glob("**/*.tmp"))          # atomic writes leave no temporary files
+
+
+def test_interrupted_run_keeps_completed_sections(tmp_path, monkeypatch):
+    """A failure in the runs keeps the finished sections on disk and lists what is missing."""
+    from ctilc_runtime import report as rep
+    from ilc_analysis.exceptions import SimulationDiverged
+
+    def boom(*_a, **_k):
+        raise SimulationDiverged("forced for the test", joint=3, iteration=1, time_s=0.5)
+
+    monkeypatch.setattr(rep, "_runs", boom)
+    out = io.StringIO()
+    assert main(["reproduce", "--quick", "--out", str(tmp_path)], out=out) == 1
+    d = json.loads((tmp_path / "report.json").read_text())
+    assert d["missing"] == ["runs"] and "joint 3" in d["error"]
+    assert {p.name for p in (tmp_path / "sections").iterdir()} == {"lemma.json", "dob.json", "audit.json",
+                                                                   "analysis.json"}
+    assert "missing sections: runs" in out.getvalue()

@@ -1,30 +1,76 @@
-"""``ctilc reproduce [--out DIR] [--json]``: the reference report of the paper's setup."""
+"""``ctilc reproduce [--config FILE] [--set K=V ...] [--out DIR] [--quick] [--json]``: the full report.
+
+Runs the lemma proof, the DOB proofs, the equation audit, the stability
+analysis and the four-configuration validated runs, and writes
+``DIR/report.html`` (self-contained), ``DIR/report.json``, ``DIR/report.md``
+and ``DIR/figures/*.png``.  ``--quick`` runs a reduced experiment (3
+iterations of a 2 s trajectory).  Progress goes to stderr on a terminal;
+nothing with ``--json`` or when stderr is not a TTY.  Exit 0 when the report
+is complete and every verdict holds, 1 otherwise (an interrupted or failed
+run keeps the completed sections on disk and lists what is missing).
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 from typing import IO
 
+from ._common import add_config_args
+
 
 def register(subs: argparse._SubParsersAction) -> None:
-    p = subs.add_parser("reproduce", help="write the full report for the paper's setup", description=__doc__)
+    p = subs.add_parser("reproduce", help="write the full report for the paper's setup", description=__doc__,
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_config_args(p)
     p.add_argument("--out", type=Path, default=Path("reports/ra605_paper"), help="output directory")
-    p.add_argument("--json", action="store_true", help="print the report JSON on stdout")
+    p.add_argument("--quick", action="store_true", help="reduced experiment for CI and first looks (< 1 min)")
+    p.add_argument("--json", action="store_true", help="print report.json on stdout")
     p.set_defaults(func=run)
+
+
+def _run_progress(config, out: Path, quiet: bool):
+    if quiet:
+        return contextlib.nullcontext()
+    from ..experiment import plan_jobs
+    from ..progress import RunProgress
+    from ..runtime_config import run_settings
+
+    jobs = [(j.configuration + ("" if j.noise else " (noise-free)"), j.subdir, j.n_trials)
+            for j in plan_jobs(run_settings(config))]
+    return RunProgress(sys.stderr, out / "runs", jobs)
 
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ..atomic import dumps_json
-    from ..report import build_report, write_report
+    from ..report import QUICK_OVERRIDES, build_report, write_report
+    from ..runtime_config import load_runtime_config
 
+    overrides = (list(QUICK_OVERRIDES) if args.quick else []) + list(args.overrides)
+    config = load_runtime_config(args.config, overrides)
     quiet = args.json or not sys.stderr.isatty()
-    report = build_report(progress=None if quiet else (lambda m: sys.stderr.write(f"[reproduce] {m}\n")))
+    state = {"progress": None}
+
+    def section(name: str) -> None:
+        if not quiet:
+            sys.stderr.write(f"[reproduce] {name}\n")
+        if name == "runs":
+            state["progress"] = _run_progress(config, args.out, quiet)
+            state["progress"].__enter__()
+
+    try:
+        report = build_report(config, out_dir=args.out, progress=section)
+    finally:
+        if state["progress"] is not None:
+            state["progress"].__exit__(None, None, None)
     paths = write_report(report, args.out)
     if args.json:
         out.write(dumps_json(report.data))
     else:
         out.write("".join(f"wrote {p}\n" for p in paths))
-        out.write(f"verdict: {'all checks pass' if report.passed else 'SOME CHECKS FAIL'}\n")
+        if report.missing:
+            out.write(f"missing sections: {', '.join(report.missing)} ({report.error})\n")
+        out.write(f"verdict: {'all checks pass' if report.passed else 'SOME CHECKS FAIL OR ARE MISSING'}\n")
     return 0 if report.passed else 1
