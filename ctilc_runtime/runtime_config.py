@@ -22,7 +22,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Sequence
 
-from ilc_analysis.config import ANALYSIS_SCHEMA, Config, Field, default_toml, load_config
+from ilc_analysis.config import (ANALYSIS_SCHEMA, Config, Field, check_at_least_one, check_nonneg, check_positive,
+                                 default_toml, load_config)
 from ilc_analysis.dob import design_q
 from ilc_analysis.exceptions import ConfigError, InvalidParameter
 from ilc_analysis.loops import PdGains
@@ -39,18 +40,6 @@ __all__ = ["RUNTIME_SECTIONS", "RUNTIME_SCHEMA", "runtime_toml", "load_runtime_c
            "run_settings"]
 
 
-def _positive(v: Any) -> str | None:
-    return None if v > 0 else "a value > 0"
-
-
-def _nonneg(v: Any) -> str | None:
-    return None if v >= 0 else "a value >= 0"
-
-
-def _at_least_one(v: Any) -> str | None:
-    return None if v >= 1 else "an integer >= 1"
-
-
 def _above_one(v: Any) -> str | None:
     return None if v > 1 else "a value > 1"
 
@@ -58,53 +47,53 @@ def _above_one(v: Any) -> str | None:
 RUNTIME_SECTIONS: dict[str, dict[str, Field]] = {
     "robot": {
         "gear_ratios": Field("str", choices=("paper", "vendor"), doc="gear-ratio set (vendor: J4 = 108)"),
-        "timestep_s": Field("float", check=_positive, doc="MuJoCo physics step (s); must divide T_s"),
-        "noslip_iterations": Field("int", check=_nonneg, doc="MuJoCo noslip iterations"),
-        "friction_scale": Field("float", check=_nonneg,
+        "timestep_s": Field("float", check=check_positive, doc="MuJoCo physics step (s); must divide T_s"),
+        "noslip_iterations": Field("int", check=check_nonneg, doc="MuJoCo noslip iterations"),
+        "friction_scale": Field("float", check=check_nonneg,
                                 doc="factor on the file's joint friction (true plant; F0 follows via the scales)"),
     },
     "mismatch": {
-        "payload_mass_kg": Field("float", check=_nonneg, doc="payload in the true plant (kg)"),
+        "payload_mass_kg": Field("float", check=check_nonneg, doc="payload in the true plant (kg)"),
         "payload_com_x_m": Field("float", doc="payload COM x in the flange frame (m)"),
         "payload_com_y_m": Field("float", doc="payload COM y in the flange frame (m)"),
         "payload_com_z_m": Field("float", doc="payload COM z in the flange frame (m)"),
-        "payload_inertia_kgm2": Field("float", check=_nonneg, doc="payload principal moments (kg m^2)"),
-        "link_mass_scale": Field("float", True, _positive, doc="nominal / true link mass"),
-        "link_inertia_scale": Field("float", True, _positive, doc="nominal / true link inertia"),
-        "armature_scale": Field("float", True, _positive, doc="nominal / true armature"),
-        "coulomb_scale": Field("float", True, _positive, doc="nominal / true Coulomb friction"),
-        "viscous_scale": Field("float", True, _positive, doc="nominal / true viscous friction"),
+        "payload_inertia_kgm2": Field("float", check=check_nonneg, doc="payload principal moments (kg m^2)"),
+        "link_mass_scale": Field("float", True, check_positive, doc="nominal / true link mass"),
+        "link_inertia_scale": Field("float", True, check_positive, doc="nominal / true link inertia"),
+        "armature_scale": Field("float", True, check_positive, doc="nominal / true armature"),
+        "coulomb_scale": Field("float", True, check_positive, doc="nominal / true Coulomb friction"),
+        "viscous_scale": Field("float", True, check_positive, doc="nominal / true viscous friction"),
     },
     "disturbance": {
-        "repetitive_amplitude_nm": Field("float", True, _nonneg, doc="repetitive amplitude (N m)"),
-        "repetitive_f1_hz": Field("float", check=_positive, doc="first repetitive frequency (Hz)"),
-        "repetitive_f2_hz": Field("float", check=_positive, doc="second repetitive frequency (Hz)"),
+        "repetitive_amplitude_nm": Field("float", True, check_nonneg, doc="repetitive amplitude (N m)"),
+        "repetitive_f1_hz": Field("float", check=check_positive, doc="first repetitive frequency (Hz)"),
+        "repetitive_f2_hz": Field("float", check=check_positive, doc="second repetitive frequency (Hz)"),
         "second_harmonic_ratio": Field("float", doc="amplitude of the second sinusoid / first"),
-        "nonrepetitive_rms_nm": Field("float", True, _nonneg, doc="non-repetitive RMS (N m)"),
-        "nonrepetitive_band_hz": Field("float", check=_positive, doc="non-repetitive band edge (Hz)"),
+        "nonrepetitive_rms_nm": Field("float", True, check_nonneg, doc="non-repetitive RMS (N m)"),
+        "nonrepetitive_band_hz": Field("float", check=check_positive, doc="non-repetitive band edge (Hz)"),
     },
     "trajectory": {
-        "ramp_s": Field("float", check=_positive, doc="window edge length (s)"),
+        "ramp_s": Field("float", check=check_positive, doc="window edge length (s)"),
         "q0_deg": Field("float", True, doc="nominal pose (deg)"),
-        "amplitude_scale": Field("float", check=_nonneg, doc="factor on the default amplitudes"),
+        "amplitude_scale": Field("float", check=check_nonneg, doc="factor on the default amplitudes"),
     },
     "experiment": {
-        "iterations": Field("int", check=_at_least_one, doc="trials per ILC configuration"),
-        "duration_s": Field("float", check=_positive, doc="trial length (s)"),
-        "settle_s": Field("float", check=_nonneg, doc="hold at q0 before each trial (s)"),
-        "seed": Field("int", check=_nonneg, doc="seed of the non-repetitive disturbance"),
-        "workers": Field("int", check=_at_least_one, doc="worker processes"),
+        "iterations": Field("int", check=check_at_least_one, doc="trials per ILC configuration"),
+        "duration_s": Field("float", check=check_positive, doc="trial length (s)"),
+        "settle_s": Field("float", check=check_nonneg, doc="hold at q0 before each trial (s)"),
+        "seed": Field("int", check=check_nonneg, doc="seed of the non-repetitive disturbance"),
+        "workers": Field("int", check=check_at_least_one, doc="worker processes"),
         "divergence_ratio": Field("float", check=_above_one, doc="RMS growth that flags ILC divergence"),
-        "table_iteration": Field("int", check=_nonneg, doc="trial reported in Table 1"),
+        "table_iteration": Field("int", check=check_nonneg, doc="trial reported in Table 1"),
     },
     "sensors": {
-        "encoder_bits": Field("int", check=_at_least_one, doc="encoder bits per motor revolution"),
-        "velocity_filter_hz": Field("float", check=_nonneg, doc="velocity low-pass for C0 qd (Hz), 0 = off"),
+        "encoder_bits": Field("int", check=check_at_least_one, doc="encoder bits per motor revolution"),
+        "velocity_filter_hz": Field("float", check=check_nonneg, doc="velocity low-pass for C0 qd (Hz), 0 = off"),
     },
     "validation": {
-        "contraction_abs_tol": Field("float", check=_nonneg, doc="absolute tolerance on the contraction"),
-        "contraction_rel_tol": Field("float", check=_nonneg, doc="relative tolerance on the contraction"),
-        "converged_tol": Field("float", check=_nonneg,
+        "contraction_abs_tol": Field("float", check=check_nonneg, doc="absolute tolerance on the contraction"),
+        "contraction_rel_tol": Field("float", check=check_nonneg, doc="relative tolerance on the contraction"),
+        "converged_tol": Field("float", check=check_nonneg,
                                doc="tolerance on the converged RMS, as a fraction of the RMS change ILC makes"),
     },
 }

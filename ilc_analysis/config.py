@@ -28,7 +28,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Field", "ANALYSIS_SCHEMA", "Config", "load_config", "parse_override", "N_JOINTS", "default_toml"]
+__all__ = ["Field", "ANALYSIS_SCHEMA", "check_positive", "check_nonneg", "check_at_least_one", "Config", "load_config", "parse_override", "N_JOINTS", "default_toml"]
 
 N_JOINTS = 6
 
@@ -58,34 +58,34 @@ class Field:
     doc: str = ""
 
 
-def _positive(v: Any) -> str | None:
+def check_positive(v: Any) -> str | None:
     return None if v > 0 else "a value > 0"
 
 
-def _nonneg(v: Any) -> str | None:
+def check_nonneg(v: Any) -> str | None:
     return None if v >= 0 else "a value >= 0"
 
 
-def _at_least_one(v: Any) -> str | None:
+def check_at_least_one(v: Any) -> str | None:
     return None if v >= 1 else "an integer >= 1"
 
 
 ANALYSIS_SCHEMA: dict[str, dict[str, Field]] = {
-    "sampling": {"T_s": Field("float", check=_positive, doc="sampling period (s)")},
-    "pd": {"kp": Field("float", True, _positive, doc="proportional gains (1/s^2)"),
-           "kd": Field("float", True, _positive, doc="derivative gains (1/s)")},
+    "sampling": {"T_s": Field("float", check=check_positive, doc="sampling period (s)")},
+    "pd": {"kp": Field("float", True, check_positive, doc="proportional gains (1/s^2)"),
+           "kd": Field("float", True, check_positive, doc="derivative gains (1/s)")},
     "dob": {"enabled": Field("bool", doc="DOB in the loop"),
-            "order": Field("int", check=_at_least_one, doc="Butterworth order of Q_DOB"),
-            "cutoff_hz": Field("float", True, _positive, doc="Q_DOB cutoff per joint (Hz)"),
+            "order": Field("int", check=check_at_least_one, doc="Butterworth order of Q_DOB"),
+            "cutoff_hz": Field("float", True, check_positive, doc="Q_DOB cutoff per joint (Hz)"),
             "method": Field("str", choices=("tustin", "zoh"), doc="discretization of the DOB filters")},
     "ilc": {"type": Field("str", choices=("control", "command"), doc="ILC type analysed by default"),
-            "robust_order": Field("int", check=_at_least_one, doc="Butterworth order of the robust filter Q"),
-            "robust_cutoff_hz": Field("float", True, _positive, doc="robust filter cutoff per joint (Hz)"),
+            "robust_order": Field("int", check=check_at_least_one, doc="Butterworth order of the robust filter Q"),
+            "robust_cutoff_hz": Field("float", True, check_positive, doc="robust filter cutoff per joint (Hz)"),
             "zero_phase": Field("bool", doc="forward-backward (zero-phase) robust filter"),
             "learning": Field("str", choices=("derived", "printed"),
                               doc="learning law: derived (sign-corrected, L = (zP)^-1) or as printed")},
-    "plant": {"delay_samples": Field("int", check=_nonneg, doc="computation delay (samples)"),
-              "inertia_ratio": Field("float", True, _positive, doc="alpha = M_true / M_nominal per joint")},
+    "plant": {"delay_samples": Field("int", check=check_nonneg, doc="computation delay (samples)"),
+              "inertia_ratio": Field("float", True, check_positive, doc="alpha = M_true / M_nominal per joint")},
 }
 
 

@@ -14,16 +14,13 @@ decided by sympy's assumptions, hence f(x) < f(0) for every x > 0.
 from __future__ import annotations
 
 import functools
-
-import argparse
-import json
-import sys
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import sympy as sp
 
 from ilc_analysis.symbolic import finite_zeros, impulse_invariant_symbolic, partial_fractions, relative_degree
+from proofs._cli import proof_main
 
 __all__ = ["LemmaItem", "SystemClaim", "LemmaProof", "prove", "main"]
 
@@ -206,7 +203,7 @@ def prove() -> LemmaProof:
         ("Likewise for Gr:", f"\\bar G_r(z) = {sp.latex(d['Gr_bar'])}"),
         ("Finite zeros of Gr_bar (sympy roots of the numerator): z = 0 and", f"z_0 = {sp.latex(z0)}"),
         ("In x = sqrt(kp) T, with z0(0) = 1, z0 > 0 and", f"\\frac{{dz_0}}{{dx}} = {sp.latex(sp.simplify(sp.diff(z0x, x)))} < 0"),
-        ("Hence, for all kp > 0 and T > 0:", f"0 < z_0(x) < 1"),
+        ("Hence, for all kp > 0 and T > 0:", "0 < z_0(x) < 1"),
     ]
     proven = G.proven and Gr.proven and poles_inside
     return LemmaProof(proven, G, Gr, items, derivation)
@@ -214,12 +211,7 @@ def prove() -> LemmaProof:
 
 def main(argv: list[str] | None = None) -> int:
     """Print the proof (Markdown, or JSON with ``--json``); exit 0 when proven."""
-    ap = argparse.ArgumentParser(prog="python -m proofs.appendix_lemma", description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true", help="print the JSON object instead of Markdown")
-    args = ap.parse_args(argv)
-    proof = prove()
-    sys.stdout.write(json.dumps(proof.to_dict(), indent=2) + "\n" if args.json else proof.to_markdown())
-    return 0 if proof.proven else 1
+    return proof_main(argv, prog="python -m proofs.appendix_lemma", doc=__doc__, prove=prove)
 
 
 if __name__ == "__main__":

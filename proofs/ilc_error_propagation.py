@@ -20,10 +20,6 @@ compared with what the algebra gives.
 from __future__ import annotations
 
 import functools
-
-import argparse
-import json
-import sys
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -31,6 +27,7 @@ import sympy as sp
 
 from ilc_analysis.symbolic import relative_degree
 from proofs import appendix_lemma
+from proofs._cli import proof_main
 
 __all__ = ["IlcItem", "IlcProof", "prove", "main", "trial_operator"]
 
@@ -201,13 +198,8 @@ def prove() -> IlcProof:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Print the derivation (Markdown, or JSON with ``--json``); exit 0 when derived."""
-    ap = argparse.ArgumentParser(prog="python -m proofs.ilc_error_propagation", description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true", help="print the JSON object instead of Markdown")
-    args = ap.parse_args(argv)
-    proof = prove()
-    sys.stdout.write(json.dumps(proof.to_dict(), indent=2) + "\n" if args.json else proof.to_markdown())
-    return 0 if proof.proven else 1
+    """Print the proof (Markdown, or JSON with ``--json``); exit 0 when proven."""
+    return proof_main(argv, prog="python -m proofs.ilc_error_propagation", doc=__doc__, prove=prove)
 
 
 if __name__ == "__main__":
