@@ -1,12 +1,15 @@
 """Run every benchmark script in this folder and print one table.
 
 Each script accepts ``--json`` and prints one JSON object whose
-``targets`` entry lists ``{name: {"op", "value", "met"}}``.
+``targets`` entry lists ``{name: {"op", "value", "met"}}``.  Scripts run
+one after the other with single-threaded BLAS; run ``make bench`` on an
+otherwise idle machine.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -18,7 +21,10 @@ def main() -> int:
     for script in sorted(here.glob("*.py")):
         if script.name == "run_all.py":
             continue
-        proc = subprocess.run([sys.executable, str(script), "--json"], capture_output=True, text=True)
+        # Single-threaded BLAS: on this 2-core machine idle OpenBLAS threads
+        # spin and steal the core the next measurement needs (seen 2-5x).
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+        proc = subprocess.run([sys.executable, str(script), "--json"], capture_output=True, text=True, env=env)
         if proc.returncode != 0:
             rows.append((script.stem, "FAILED", proc.stderr.strip().splitlines()[-1:] or [""], ""))
             continue
