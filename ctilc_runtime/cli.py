@@ -57,6 +57,10 @@ def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> in
     except (InvalidParameter, InvalidType) as exc:
         sys.stderr.write(f"ctilc {args.command}: error: {exc}\n")
         return 2
+    except OSError as exc:                       # --out on a file, unreadable --config/--spec, ...
+        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
+        sys.stderr.write(f"ctilc {args.command}: error: expected a usable path, got{where}: {exc.strerror or exc}\n")
+        return 2
     except CtilcError as exc:
         sys.stderr.write(f"ctilc {args.command}: {type(exc).__name__}: {exc}\n")
         return 1

@@ -78,7 +78,9 @@ RUNTIME_SECTIONS: dict[str, dict[str, Field]] = {
         "amplitude_scale": Field("float", check=check_nonneg, doc="factor on the default amplitudes"),
     },
     "experiment": {
-        "iterations": Field("int", check=check_at_least_one, doc="trials per ILC configuration"),
+        "iterations": Field("int", check=lambda v: None if v >= 2 else
+                            "an integer >= 2 (trial 0 runs without ILC; validation needs a learning trial)",
+                            doc="trials per ILC configuration"),
         "duration_s": Field("float", check=check_positive, doc="trial length (s)"),
         "settle_s": Field("float", check=check_nonneg, doc="hold at q0 before each trial (s)"),
         "seed": Field("int", check=check_nonneg, doc="seed of the non-repetitive disturbance"),

@@ -29,7 +29,7 @@ from .gain_check import GainCheck, check_gain_pair
 from .ilc import Convergence, LearningLaw, convergence, make_law
 from .ilc_filters import causality_requirement, robust_filter
 from .loops import PdGains, loop_G, loop_Gr
-from .properties import Verdict
+from .properties import Verdict, system_properties
 from .sampled import discretize_dob, sampled_loop_ss
 from .systems import Lti
 
@@ -89,7 +89,8 @@ class JointAnalysis:
                           "Gr": {k: lem["Gr"][k] for k in ("relative_degree", "minimum_phase", "zeros", "stable")}},
                 "dob": {"proper": self.dob_proper, "sampled_stable": self.sampled_stable.holds,
                         "sampled_reason": self.sampled_stable.reason,
-                        "sampled_spectral_radius": self.sampled_spectral_radius},
+                        "sampled_spectral_radius": (self.sampled_spectral_radius
+                                                    if np.isfinite(self.sampled_spectral_radius) else None)},
                 "ilc": {k: v.to_dict() for k, v in self.ilc.items()}, "holds": self.holds}
 
 
@@ -137,9 +138,20 @@ def _e_inf_gain(law: LearningLaw, plant: Lti) -> dict[str, float]:
     return {f"{f:g}_hz": float(v) for f, v in zip(E_INF_FREQUENCIES_HZ, np.abs((1.0 - q) / (1.0 - e_op)))}
 
 
-def _ilc_verdicts(config: Config, joint: int, kind: str, loops: dict[str, Any], gains: PdGains) -> IlcVerdicts:
+def _failed(kind: str, reason: str) -> IlcVerdicts:
+    bad = Convergence(float("inf"), False, float("-inf"), float("nan"), None, reason)
+    return IlcVerdicts(kind, bad, bad, {}, {}, {})
+
+
+def _ilc_verdicts(config: Config, joint: int, kind: str, loops: dict[str, Any] | None,
+                  gains: PdGains) -> IlcVerdicts:
     dt = config.get("sampling.T_s")
     nominal = impulse_invariant((loop_G if kind == "control" else loop_Gr)(gains), dt)
+    mp = system_properties(nominal).minimum_phase
+    if not mp.holds:
+        return _failed(kind, f"nominal plant not invertible by plant inversion: {mp.reason}")
+    if loops is None:
+        return _failed(kind, "the sampled loop cannot be realized: the DOB filters of (5) are improper")
     law = make_law(kind, nominal, _q_of(config, joint), variant=config.get("ilc.learning"))
     inp = "u_ilc" if kind == "control" else "r"
     sampled = loops["sampled"].lti(inp)
@@ -168,12 +180,16 @@ def _perturbed_loops(config: Config, joint: int) -> dict[str, Any]:
 
 
 def analyze_joint(config: Config, joint: int) -> JointAnalysis:
-    """All verdicts of 0-based ``joint``."""
-    loops = _perturbed_loops(config, joint)
-    gains = loops["sampled"].gains
+    """All verdicts of 0-based ``joint``; a failing verdict never raises."""
+    gains = PdGains(kp=config.joint("pd.kp", joint), kd=config.joint("pd.kd", joint))
     lemma = check_gain_pair(gains.kp, gains.kd, config.get("sampling.T_s"))
     proper = (dob_filters(design_q(config.get("dob.order"), config.joint("dob.cutoff_hz", joint))).proper
               if config.get("dob.enabled") else True)
+    if not proper:
+        ilc = {k: _ilc_verdicts(config, joint, k, None, gains) for k in KINDS}
+        why = Verdict(False, f"DOB filters of (5) improper for order {config.get('dob.order')} (needs >= 2)")
+        return JointAnalysis(joint + 1, gains, lemma, False, why, float("nan"), ilc)
+    loops = _perturbed_loops(config, joint)
     ilc = {k: _ilc_verdicts(config, joint, k, loops, gains) for k in KINDS}
     return JointAnalysis(joint + 1, gains, lemma, proper, loops["sampled"].stability(),
                          loops["sampled"].spectral_radius(), ilc)

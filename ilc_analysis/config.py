@@ -28,7 +28,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Field", "ANALYSIS_SCHEMA", "check_positive", "check_nonneg", "check_at_least_one", "Config", "load_config", "parse_override", "N_JOINTS", "default_toml"]
+__all__ = ["Field", "ANALYSIS_SCHEMA", "check_positive", "check_nonneg", "check_at_least_one", "Config", "load_config",
+           "parse_override", "N_JOINTS", "default_toml"]
 
 N_JOINTS = 6
 
@@ -84,7 +85,8 @@ ANALYSIS_SCHEMA: dict[str, dict[str, Field]] = {
             "zero_phase": Field("bool", doc="forward-backward (zero-phase) robust filter"),
             "learning": Field("str", choices=("derived", "printed"),
                               doc="learning law: derived (sign-corrected, L = (zP)^-1) or as printed")},
-    "plant": {"delay_samples": Field("int", check=check_nonneg, doc="computation delay (samples)"),
+    "plant": {"delay_samples": Field("int", check=lambda v: None if 0 <= v <= 50 else "an integer in [0, 50]",
+                                     doc="computation delay (samples)"),
               "inertia_ratio": Field("float", True, check_positive, doc="alpha = M_true / M_nominal per joint")},
 }
 
@@ -205,6 +207,10 @@ def load_config(path: str | Path | None = None, overrides: Sequence[str] = (), *
             layer = tomllib.loads(p.read_text(encoding="utf-8"))
         except FileNotFoundError:
             raise ConfigError(f"--config: expected an existing TOML file, got {str(p)!r}") from None
+        except IsADirectoryError:
+            raise ConfigError(f"--config: expected a TOML file, got the directory {str(p)!r}") from None
+        except UnicodeDecodeError:
+            raise ConfigError(f"--config: expected a UTF-8 text file, got undecodable bytes in {str(p)!r}") from None
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"--config: expected valid TOML in {str(p)!r}, got: {exc}") from None
         _merge(schema, values, layer, str(p))
@@ -215,4 +221,19 @@ def load_config(path: str | Path | None = None, overrides: Sequence[str] = (), *
     missing = [f"{s}.{k}" for s, fields in schema.items() for k in fields if k not in values.get(s, {})]
     if missing:
         raise ConfigError(f"{missing[0]}: missing from the configuration (no default)")
+    _check_nyquist(values)
     return Config({s: dict(kv) for s, kv in values.items()}, source)
+
+
+def _check_nyquist(values: Mapping[str, Mapping[str, Any]]) -> None:
+    """Every per-joint cutoff below the Nyquist frequency of sampling.T_s."""
+    t = values.get("sampling", {}).get("T_s")
+    if t is None:
+        return
+    nyq = 0.5 / t
+    for key in ("dob.cutoff_hz", "ilc.robust_cutoff_hz"):
+        section, name = key.split(".")
+        for i, f in enumerate(values.get(section, {}).get(name, ())):
+            if not f < nyq:
+                raise ConfigError(f"{key}[{i}]: expected below the Nyquist frequency {nyq:g} Hz of sampling.T_s, "
+                                  f"got {f:g}")

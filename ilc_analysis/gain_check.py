@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .discretize import impulse_invariant
+from .exceptions import InvalidParameter
 from .loops import PdGains, loop_G, loop_Gr
 from .properties import DEFAULT_TOL, SystemProperties, system_properties
 from .validation import positive_float
@@ -83,6 +84,10 @@ def check_gain_pair(kp: Any, kd: Any, dt_s: Any, *, tol: float = DEFAULT_TOL) ->
     """
     gains = PdGains(kp=kp, kd=kd)
     t = positive_float("T", dt_s)
-    g = system_properties(impulse_invariant(loop_G(gains), t).with_label("G_bar"), tol=tol)
-    gr = system_properties(impulse_invariant(loop_Gr(gains), t).with_label("Gr_bar"), tol=tol)
+    try:
+        g = system_properties(impulse_invariant(loop_G(gains), t).with_label("G_bar"), tol=tol)
+        gr = system_properties(impulse_invariant(loop_Gr(gains), t).with_label("Gr_bar"), tol=tol)
+    except InvalidParameter:
+        raise InvalidParameter(f"kp, kd, T: expected values whose sampled loop is representable in floating point "
+                               f"(exp(A T) overflows), got kp={gains.kp:g}, kd={gains.kd:g}, T={t:g}") from None
     return GainCheck(gains, t, g, gr)

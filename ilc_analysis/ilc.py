@@ -24,6 +24,7 @@ from .exceptions import InvalidParameter
 from .ilc_filters import RobustFilter, learning_operator, robust_filter
 from .norms import NormResult, linf_norm
 from .operators import Advanced, delay
+from .properties import system_properties
 from .systems import Lti, as_lti
 
 __all__ = ["LtiFilter", "lti_filter", "LearningLaw", "make_law", "error_operator", "Convergence",
@@ -168,25 +169,42 @@ class Convergence:
         1 - hinf.
     peak_hz : float
         Frequency of the peak in Hz.
-    norm : NormResult
-        Full norm result with the grid cross-check.
+    norm : NormResult or None
+        Full norm result with the grid cross-check (None when not computed).
+    reason : str
+        Why the condition cannot hold, when it cannot be evaluated.
     """
 
     hinf: float
     holds: bool
     margin: float
     peak_hz: float
-    norm: NormResult
+    norm: NormResult | None
+    reason: str = ""
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict (the analyze contract keys first)."""
-        return {"hinf": self.hinf, "holds": self.holds, "margin": self.margin, "peak_hz": self.peak_hz,
-                "grid_hinf": self.norm.grid_value, "grid_consistent": self.norm.grid_consistent}
+        """JSON-ready dict (the analyze contract keys first); non-finite values become null."""
+        fin = lambda x: float(x) if np.isfinite(x) else None  # noqa: E731
+        out = {"hinf": fin(self.hinf), "holds": self.holds, "margin": fin(self.margin), "peak_hz": fin(self.peak_hz)}
+        if self.norm is not None and np.isfinite(self.hinf):
+            out.update(grid_hinf=self.norm.grid_value, grid_consistent=self.norm.grid_consistent)
+        if self.reason:
+            out["reason"] = self.reason
+        return out
 
 
 def convergence(law: LearningLaw, plant: Any) -> Convergence:
-    """Certified convergence verdict of ``law`` on ``plant`` (Bristow et al. 2006, eq. 6)."""
-    n = linf_norm(error_operator(law, plant))
+    """Certified convergence verdict of ``law`` on ``plant`` (Bristow et al. 2006, eq. 6).
+
+    An unstable (or marginally stable) plant has no finite H-infinity norm:
+    the verdict is then ``hinf = inf``, ``holds = False``, and ``reason``
+    names the offending pole.
+    """
+    stable = system_properties(as_lti(plant)).stable
+    e_op = error_operator(law, plant)
+    n = linf_norm(e_op)
+    if not stable.holds:
+        return Convergence(float("inf"), False, float("-inf"), float("nan"), n, f"plant not stable: {stable.reason}")
     return Convergence(n.value, bool(n.value < 1.0), 1.0 - n.value, n.peak_hz, n)
 
 

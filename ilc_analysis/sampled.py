@@ -70,6 +70,8 @@ FloatArray = NDArray[np.float64]
 DOB_METHODS = ("tustin", "zoh")
 #: Exogenous inputs of the sampled loop, in column order.
 LOOP_INPUTS = ("u_ilc", "r", "d")
+#: Largest computation delay accepted (50 ms at T = 1 ms): beyond it the loop is unstable for any useful gain.
+MAX_DELAY_SAMPLES = 50
 
 
 def check_cutoff_below_nyquist(cutoff_hz: Any, dt_s: Any) -> float:
@@ -207,6 +209,8 @@ def pd_discrete(gains: PdGains, *, dt_s: float) -> Lti:
 def delay_line(samples: int, *, dt_s: float) -> Lti:
     """z^-samples as a shift register (a static unit gain for 0 samples)."""
     d = nonneg_int("delay_samples", samples)
+    if d > MAX_DELAY_SAMPLES:
+        raise InvalidParameter(f"delay_samples: expected an integer in [0, {MAX_DELAY_SAMPLES}], got {d}")
     t = positive_float("dt_s", dt_s)
     if d == 0:
         return Lti(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]], t, "delay0", "delay")

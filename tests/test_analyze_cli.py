@@ -56,7 +56,8 @@ def test_large_delay_and_heavy_arm_break_the_sampled_condition():
 
 @pytest.mark.parametrize("args,needle", [
     (["--set", "pd.kp=-1"], "pd.kp[0]: expected a value > 0"),
-    (["--set", "ilc.robust_cutoff_hz=600"], "robust_cutoff_hz: expected below the Nyquist"),
+    (["--set", "ilc.robust_cutoff_hz=600"], "ilc.robust_cutoff_hz[0]: expected below the Nyquist"),
+    (["--config", "/tmp"], "--config: expected a TOML file, got the directory"),
     (["--set", "bogus"], "--set: expected SECTION.KEY=VALUE"),
 ])
 def test_bad_input_exit_2(args, needle):
@@ -69,3 +70,35 @@ def test_out_dir_writes_files(tmp_path):
     assert (tmp_path / "analysis.json").exists() and (tmp_path / "analysis.md").exists()
     for name in ("ilc_condition.png", "robust_filters.png", "pole_zero.png"):
         assert (tmp_path / "figures" / name).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_unstable_sampled_loop_fails_the_ilc_condition():
+    """kp = 1e6, kd = 2000 at T = 1 ms: the sampled PD + DOB loop is unstable (a pole at |z| ~ 1.26,
+    checked independently below from the loop's A matrix), so no finite H-infinity norm exists."""
+    import numpy as np
+    from ilc_analysis.config import load_config
+    from ilc_analysis.analysis import joint_plants
+
+    cfg = load_config(overrides=["pd.kp=1e6", "pd.kd=2000"])
+    loop, _ = joint_plants(cfg, 0)
+    assert np.max(np.abs(np.linalg.eigvals(loop.a))) > 1.0
+    out = io.StringIO()
+    assert main(["analyze", "--json", "--set", "pd.kp=1e6", "--set", "pd.kd=2000"], out=out) == 1
+    sampled = json.loads(out.getvalue())["joints"][0]["ilc"]["control"]["sampled"]
+    assert sampled["holds"] is False and sampled["hinf"] is None and "not stable" in sampled["reason"]
+
+
+def test_non_invertible_nominal_plant_is_a_failed_verdict_not_bad_input():
+    out = io.StringIO()
+    assert main(["analyze", "--json", "--set", "pd.kp=1e6", "--set", "pd.kd=10"], out=out) == 1
+    j = json.loads(out.getvalue())["joints"][0]
+    assert j["lemma"]["passes"] is False and j["ilc"]["command"]["nominal"]["holds"] is False
+
+
+def test_out_on_a_file_is_bad_input(tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    proc = subprocess.run([sys.executable, "-m", "ctilc_runtime.cli", "analyze", "--out", str(f)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "expected a usable path" in proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1

@@ -89,6 +89,7 @@ def test_printed_law_diverges_exit_1_naming_joint_and_iteration(capsys, tmp_path
 @pytest.mark.parametrize("argv,fragment", [
     (["--iterations", "-2"], "iterations: expected an integer >= 1, got -2"),
     (["--iterations", "0"], "iterations: expected an integer >= 1"),
+    (["--iterations", "1"], "iterations: expected an integer >= 2"),
     (["--iterations", "many"], "iterations: expected an integer"),
     (["--duration-s", "0"], "duration_s: expected a finite number > 0"),
     (["--duration-s", "0.0005"], "ramp_s: expected <= duration_s / 2"),

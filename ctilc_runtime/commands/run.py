@@ -40,7 +40,13 @@ def _overrides(args: argparse.Namespace) -> list[str]:
 
     extra = []
     if args.iterations is not None:
-        extra.append(f"experiment.iterations={positive_int('iterations', args.iterations)}")
+        n = positive_int("iterations", args.iterations)
+        if n < 2:
+            from ilc_analysis.exceptions import InvalidParameter
+
+            raise InvalidParameter(f"iterations: expected an integer >= 2 (trial 0 runs without ILC; validation "
+                                   f"needs a learning trial), got {n}")
+        extra.append(f"experiment.iterations={n}")
     if args.duration_s is not None:
         extra.append(f"experiment.duration_s={positive_float('duration_s', args.duration_s)!r}")
     return list(args.overrides) + extra
