@@ -79,3 +79,10 @@ def test_region_json_and_png(tmp_path):
 def test_proof_module_main_runs_standalone():
     proc = subprocess.run([sys.executable, "-m", "proofs.appendix_lemma", "--json"], capture_output=True, text=True)
     assert proc.returncode == 0 and json.loads(proc.stdout)["proven"] is True
+
+
+@pytest.mark.parametrize("args,needle", [(["--n-zeta", "-3"], "--n-zeta: expected an integer in [2, 2000], got -3"),
+                                         (["--n-wnT", "100000000"], "--n-wnT: expected an integer in [2, 2000]")])
+def test_region_grid_sizes_are_bounded(args, needle):
+    proc = run_process("region", *args)
+    assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr

@@ -22,6 +22,11 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ..atomic import dumps_json, write_json
     from ..plots import region_figure, save_png
 
+    from ilc_analysis.exceptions import InvalidParameter
+
+    for flag, n in (("--n-zeta", args.n_zeta), ("--n-wnT", args.n_wn_t)):
+        if not 2 <= n <= 2000:
+            raise InvalidParameter(f"{flag}: expected an integer in [2, 2000], got {n}")
     maps = [minimum_phase_region(s, m, n_zeta=args.n_zeta, n_wn_t=args.n_wn_t) for s in SYSTEMS for m in METHODS]
     result = {"maps": [m.to_dict() for m in maps]}
     if args.out is not None:
