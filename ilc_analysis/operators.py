@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from .exceptions import InvalidParameter
 from .systems import Lti, as_lti, from_zpk, series
 
-__all__ = ["Advanced", "delay", "inverse_zpk", "impulse_response"]
+__all__ = ["Advanced", "delay", "inverse_zpk"]
 
 
 def delay(n: int, dt_s: float) -> Lti:
@@ -34,21 +34,6 @@ def delay(n: int, dt_s: float) -> Lti:
     c = np.zeros((1, n))
     c[0, -1] = 1.0
     return Lti(a, b, c, [[0.0]], dt_s, f"z^-{n}", "delay")
-
-
-def impulse_response(sys: Lti, n: int) -> NDArray[np.float64]:
-    """First ``n`` samples h[0..n-1] of a discrete system (state recursion)."""
-    if not sys.is_discrete:
-        raise InvalidParameter("sys: expected a discrete-time system, got a continuous one")
-    h = np.empty(n)
-    h[0] = sys.d[0, 0]
-    x = sys.b[:, 0].copy()
-    c = sys.c[0]
-    a = sys.a
-    for k in range(1, n):
-        h[k] = c @ x
-        x = a @ x
-    return h
 
 
 @dataclass(frozen=True)
@@ -109,11 +94,6 @@ class Advanced:
     def minus(self, other: "Advanced | Lti") -> "Advanced":
         """``self - other``."""
         return self.plus(Advanced.of(other).scaled(-1.0))
-
-    def kernel(self, n_causal: int) -> tuple[NDArray[np.float64], int]:
-        """Impulse response as (h, advance): the operator maps x to
-        y[k] = sum_i h[i] x[k - i + advance]."""
-        return impulse_response(self.causal, n_causal), self.advance
 
 
 def _parallel(a: Lti, b: Lti) -> Lti:
