@@ -8,6 +8,8 @@ analysis itself is tested in test_dob_numeric.py.
 from __future__ import annotations
 
 import io
+import subprocess
+import sys
 import json
 
 import numpy as np
@@ -113,3 +115,13 @@ def test_max_cutoff_writes_figures(tmp_path) -> None:
     for f in figures:
         with open(f, "rb") as fh:
             assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("argv,fragment", [
+    (["dob", "--order", "2", "--cutoff-hz", "15", "--delay-samples", "2"], "--delay-samples: expected only together"),
+    (["dob", "--order", "2", "--cutoff-hz", "15", "--out", "x"], "--out: expected only together with --max-cutoff"),
+    (["dob", "--max-cutoff", "--phase-margin-deg", "200"], "phase_margin_deg: expected a value in (0, 90)"),
+])
+def test_options_that_would_be_ignored_or_impossible_are_refused(argv, fragment):
+    proc = subprocess.run([sys.executable, "-m", "ctilc_runtime.cli", *argv], capture_output=True, text=True)
+    assert proc.returncode == 2 and fragment in proc.stderr and "Traceback" not in proc.stderr

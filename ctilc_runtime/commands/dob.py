@@ -55,7 +55,27 @@ def _gains(args: argparse.Namespace) -> Any:
     return PdGains(kp=args.kp, kd=args.kd)
 
 
+_MAX_CUTOFF_ONLY = (("alpha_min", "--alpha-min", "1"), ("alpha_max", "--alpha-max", "1"),
+                    ("delay_samples", "--delay-samples", "0"), ("phase_margin_deg", "--phase-margin-deg", "30"),
+                    ("out", "--out", None))
+
+
+def _check_options(args: argparse.Namespace) -> None:
+    """Refuse options that would be silently ignored, and an impossible phase margin."""
+    from ilc_analysis.exceptions import InvalidParameter
+    from ilc_analysis.validation import as_float
+
+    if not args.max_cutoff:
+        for attr, flag, default in _MAX_CUTOFF_ONLY:
+            if getattr(args, attr) != default:
+                raise InvalidParameter(f"{flag}: expected only together with --max-cutoff, got {getattr(args, attr)}")
+    pm = as_float("phase_margin_deg", args.phase_margin_deg)
+    if not 0.0 < pm < 90.0:
+        raise InvalidParameter(f"phase_margin_deg: expected a value in (0, 90) degrees, got {pm:g}")
+
+
 def run(args: argparse.Namespace, out: IO[str]) -> int:
+    _check_options(args)
     return _run_max_cutoff(args, out) if args.max_cutoff else _run_filters(args, out)
 
 
