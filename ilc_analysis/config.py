@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from .exceptions import ConfigError
+from .sampled import MAX_DELAY_SAMPLES
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -85,7 +86,8 @@ ANALYSIS_SCHEMA: dict[str, dict[str, Field]] = {
             "zero_phase": Field("bool", doc="forward-backward (zero-phase) robust filter"),
             "learning": Field("str", choices=("derived", "printed"),
                               doc="learning law: derived (sign-corrected, L = (zP)^-1) or as printed")},
-    "plant": {"delay_samples": Field("int", check=lambda v: None if 0 <= v <= 50 else "an integer in [0, 50]",
+    "plant": {"delay_samples": Field("int", check=lambda v: None if 0 <= v <= MAX_DELAY_SAMPLES else
+                                     f"an integer in [0, {MAX_DELAY_SAMPLES}]",
                                      doc="computation delay (samples)"),
               "inertia_ratio": Field("float", True, check_positive, doc="alpha = M_true / M_nominal per joint")},
 }

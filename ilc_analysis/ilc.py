@@ -24,7 +24,7 @@ from .exceptions import InvalidParameter
 from .ilc_filters import RobustFilter, learning_operator, robust_filter
 from .norms import NormResult, linf_norm
 from .operators import Advanced, delay
-from .properties import system_properties
+from .properties import stability_verdict
 from .systems import Lti, as_lti
 
 __all__ = ["LtiFilter", "lti_filter", "LearningLaw", "make_law", "error_operator", "Convergence",
@@ -193,16 +193,16 @@ class Convergence:
         return out
 
 
-def convergence(law: LearningLaw, plant: Any) -> Convergence:
+def convergence(law: LearningLaw, plant: Any, *, grid_points: int = 1000) -> Convergence:
     """Certified convergence verdict of ``law`` on ``plant`` (Bristow et al. 2006, eq. 6).
 
     An unstable (or marginally stable) plant has no finite H-infinity norm:
     the verdict is then ``hinf = inf``, ``holds = False``, and ``reason``
-    names the offending pole.
+    names the offending pole.  ``grid_points`` sizes the diagnostic grid
+    cross-check only; the certified value does not depend on it.
     """
-    stable = system_properties(as_lti(plant)).stable
-    e_op = error_operator(law, plant)
-    n = linf_norm(e_op)
+    stable = stability_verdict(plant)
+    n = linf_norm(error_operator(law, plant), grid_points=grid_points)
     if not stable.holds:
         return Convergence(float("inf"), False, float("-inf"), float("nan"), n, f"plant not stable: {stable.reason}")
     return Convergence(n.value, bool(n.value < 1.0), 1.0 - n.value, n.peak_hz, n)

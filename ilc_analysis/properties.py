@@ -28,7 +28,7 @@ import numpy as np
 
 from .systems import as_lti
 
-__all__ = ["Verdict", "SystemProperties", "system_properties", "DEFAULT_TOL", "fmt_root"]
+__all__ = ["Verdict", "SystemProperties", "system_properties", "stability_verdict", "DEFAULT_TOL", "fmt_root"]
 
 DEFAULT_TOL = 1e-10
 CLUSTER_RADIUS = 1e-5
@@ -156,6 +156,12 @@ class SystemProperties:
         }
 
 
+def stability_verdict(system: Any, *, tol: float = DEFAULT_TOL) -> Verdict:
+    """Asymptotic stability alone (poles only; no zeros are computed)."""
+    sys = as_lti(system)
+    return _region_verdict(sys.poles(), sys.is_discrete, tol, "pole")
+
+
 def system_properties(system: Any, *, tol: float = DEFAULT_TOL) -> SystemProperties:
     """Poles, zeros, relative degree, properness, stability, minimum phase.
 
@@ -186,7 +192,7 @@ def system_properties(system: Any, *, tol: float = DEFAULT_TOL) -> SystemPropert
     return SystemProperties(
         label=sys.label, method=sys.method, dt_s=sys.dt_s, poles=poles, zeros=zeros,
         relative_degree=rel, proper=rel >= 0, strictly_proper=rel > 0, biproper=rel == 0,
-        stable=_region_verdict(poles, sys.is_discrete, tol, "pole"),
+        stable=stability_verdict(sys, tol=tol),
         minimum_phase=_region_verdict(zeros, sys.is_discrete, tol, "zero"),
     )
 

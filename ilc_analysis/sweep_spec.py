@@ -56,6 +56,7 @@ import numpy as np
 
 from .config import load_config
 from .dob import MAX_ORDER
+from .sampled import MAX_DELAY_SAMPLES
 from .exceptions import ConfigError
 from .verdicts import ILC_TYPES, PointParams
 
@@ -69,8 +70,6 @@ __all__ = ["Knob", "KNOBS", "MAX_POINTS", "Defaults", "paper_defaults", "resolve
 
 #: Largest number of points a spec may describe.
 MAX_POINTS = 1_000_000
-#: Largest computation delay accepted (the loop's order grows with it).
-MAX_DELAY_SAMPLES = 50
 
 
 @dataclass(frozen=True)

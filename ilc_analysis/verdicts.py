@@ -54,10 +54,9 @@ import numpy as np
 from .discretize import impulse_invariant
 from .dob import MAX_ORDER, design_q, dob_filters
 from .exceptions import InvalidParameter
-from .ilc import Convergence, LearningLaw, error_operator, make_law
+from .ilc import Convergence, LearningLaw, convergence, make_law
 from .ilc_filters import robust_filter
 from .loops import PdGains, loop_G, loop_Gr
-from .norms import linf_norm
 from .properties import DEFAULT_TOL, Verdict
 from .sampled import DOB_METHODS, discretize_dob, sampled_loop_ss
 from .second_order import impulse_invariant_pair
@@ -404,8 +403,7 @@ def certified_convergence(law: LearningLaw, plant: Any, *, grid_points: int = GR
     (:data:`GRID_POINTS` frequencies instead of the default), which halves
     the cost of a point.
     """
-    n = linf_norm(error_operator(law, plant), grid_points=grid_points)
-    return Convergence(n.value, bool(n.value < 1.0), 1.0 - n.value, n.peak_hz, n)
+    return convergence(law, plant, grid_points=grid_points)
 
 
 def _convergence(plant_name: str, law: LearningLaw, plant: Any) -> IlcVerdict:
