@@ -1,6 +1,6 @@
 """Benchmark: cost of one control period of the full controller against a bare loop.
 
-Ours: :class:`ctilc_runtime.trial.ClosedLoop` (sensors, CT via ``pin.rnea``, PD,
+Ours: :class:`ctilc_runtime.sim.trial.ClosedLoop` (sensors, CT via ``pin.rnea``, PD,
 DOB, ILC feed-forward, torque hold, one control period of physics) on the
 default arm with the DOB and a control-based ILC input.  Bare: the same
 MuJoCo substeps with the same torque and disturbance sequence (replayed, so
@@ -25,9 +25,9 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from ctilc_runtime.jobs import Arm, learning_laws
-from ctilc_runtime.robot.disturbance import disturbance_trial
-from ctilc_runtime.runtime_config import load_runtime_config, run_settings
+from ctilc_runtime.experiment.jobs import Arm, learning_laws
+from ctilc_runtime.sim.robot.disturbance import disturbance_trial
+from ctilc_runtime.experiment.config import load_runtime_config, run_settings
 
 
 def _bare(loop, cmd: np.ndarray, tau_d: np.ndarray) -> None:

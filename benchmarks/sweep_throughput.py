@@ -25,7 +25,7 @@ import resource
 import time
 
 from ilc_analysis.sweep_spec import parse_spec
-from ctilc_runtime.sweep import run_sweep
+from ctilc_runtime.experiment.sweep import run_sweep
 
 RANDOM_SPEC = {"sweep": {
     "kind": "random", "seed": 7, "samples": 3000, "shrink": False, "log": ["kp", "T_s"],

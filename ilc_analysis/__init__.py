@@ -14,7 +14,10 @@ from .ilc_filters import RobustFilter, learning_operator, robust_filter
 from .lifted import LiftedAnalysis, lifted_analysis, lifted_converged_error
 from .norms import NormResult, linf_norm
 from .operators import Advanced
-from .sampled import DiscreteDob, discretize_dob, sampled_loop
+from .dob import DobFilters, QFilter, design_q, dob_filters
+from .dob_robust import cutoff_report, max_stable_cutoff
+from .sampled import (DiscreteDob, SampledLoop, delay_line, discretize_dob, paper_sampled_loops, pd_discrete, plant_zoh,
+                      sampled_loop, sampled_loop_ss)
 from .loops import PdGains, loop_G, loop_Gr, paper_gains
 from .properties import SystemProperties, Verdict, system_properties
 from .systems import Lti, as_lti, feedback_unity, from_zpk, series
@@ -27,7 +30,10 @@ __all__ = [
     "GainCheck", "check_gain_pair",
     "RobustFilter", "robust_filter", "learning_operator", "LearningLaw", "make_law", "error_operator",
     "Convergence", "convergence", "simulate_trials", "LiftedAnalysis", "lifted_analysis", "lifted_converged_error",
-    "NormResult", "linf_norm", "Advanced", "DiscreteDob", "discretize_dob", "sampled_loop",
+    "NormResult", "linf_norm", "Advanced",
+    "QFilter", "design_q", "DobFilters", "dob_filters", "max_stable_cutoff", "cutoff_report",
+    "DiscreteDob", "discretize_dob", "pd_discrete", "plant_zoh", "delay_line", "SampledLoop", "sampled_loop",
+    "sampled_loop_ss", "paper_sampled_loops",
     "Config", "load_config", "Analysis", "analyze",
     "CtilcError", "InvalidParameter", "InvalidType", "ConfigError", "ConditionViolated",
     "SimulationDiverged", "ILCDiverged",

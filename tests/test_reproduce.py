@@ -58,7 +58,7 @@ def test_regeneration_is_identical_apart_from_timing(two_runs):
 
 def test_interrupted_run_keeps_completed_sections(tmp_path, monkeypatch):
     """A failure in the runs keeps the finished sections on disk and lists what is missing."""
-    from ctilc_runtime import report as rep
+    from ctilc_runtime.report import build as rep
     from ilc_analysis.exceptions import SimulationDiverged
 
     def boom(*_a, **_k):

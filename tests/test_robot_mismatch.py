@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ctilc_runtime.robot import (DisturbanceConfig, Mismatch, apply_payload, clear_payload,
+from ctilc_runtime.sim.robot import (DisturbanceConfig, Mismatch, apply_payload, clear_payload,
                                  disturbance_trial, load_robot, nominal_friction,
                                  nominal_friction_torque, nominal_pin_model, set_payload)
 from ilc_analysis.exceptions import InvalidParameter, InvalidType

@@ -19,9 +19,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ctilc_runtime.robot import (DEFAULT_XML_PATH, JOINT_NAMES, check_engine_agreement,
+from ctilc_runtime.sim.robot import (DEFAULT_XML_PATH, JOINT_NAMES, check_engine_agreement,
                                  disturbance_trial, load_robot, substeps_for)
-from ctilc_runtime.trajectory import multisine_trajectory
+from ctilc_runtime.sim.trajectory import multisine_trajectory
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
 from ilc_analysis.paper import GEAR_RATIOS, GEAR_RATIOS_VENDOR
 

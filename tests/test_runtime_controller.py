@@ -4,7 +4,7 @@ References are independent of the code under test: the analysis's own
 blocks (``pd_discrete``, ``DiscreteDob.step``, ``VelocityEstimator``,
 ``sampled_loop``), a hand-written ZOH double integrator, and the exact
 sampled recursion of a perfect computed-torque loop
-(:func:`ctilc_runtime.validation.sampling_floor`, derived in its docstring).
+(:func:`ctilc_runtime.experiment.validation.sampling_floor`, derived in its docstring).
 """
 
 from __future__ import annotations
@@ -14,14 +14,14 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from ctilc_runtime.controller import W_SLICES, ControllerSettings, linear_law
-from ctilc_runtime.jobs import Arm
-from ctilc_runtime.robot import load_robot, nominal_friction, nominal_pin_model, Mismatch
-from ctilc_runtime.robot.disturbance import DisturbanceConfig
-from ctilc_runtime.runtime_config import load_runtime_config, run_settings
-from ctilc_runtime.sensors import VelocityEstimator
-from ctilc_runtime.trial import ClosedLoop
-from ctilc_runtime.validation import rms, sampling_floor
+from ctilc_runtime.sim.controller import W_SLICES, ControllerSettings, linear_law
+from ctilc_runtime.experiment.jobs import Arm
+from ctilc_runtime.sim.robot import load_robot, nominal_friction, nominal_pin_model, Mismatch
+from ctilc_runtime.sim.robot.disturbance import DisturbanceConfig
+from ctilc_runtime.experiment.config import load_runtime_config, run_settings
+from ctilc_runtime.sim.sensors import VelocityEstimator
+from ctilc_runtime.sim.trial import ClosedLoop
+from ctilc_runtime.experiment.validation import rms, sampling_floor
 from ilc_analysis import paper
 from ilc_analysis.dob import design_q
 from ilc_analysis.exceptions import InvalidParameter, InvalidType, SimulationDiverged

@@ -11,10 +11,10 @@ import json
 import numpy as np
 import pytest
 
-from ctilc_runtime.experiment import plan_jobs, run_experiment, table1_markdown
-from ctilc_runtime.jobs import Job, learning_laws, run_job, run_jobs
-from ctilc_runtime.records import npz_bytes
-from ctilc_runtime.runtime_config import RUNTIME_SCHEMA, load_runtime_config, run_settings
+from ctilc_runtime.experiment.run import plan_jobs, run_experiment, table1_markdown
+from ctilc_runtime.experiment.jobs import Job, learning_laws, run_job, run_jobs
+from ctilc_runtime.output.records import npz_bytes
+from ctilc_runtime.experiment.config import RUNTIME_SCHEMA, load_runtime_config, run_settings
 from ilc_analysis import paper
 from ilc_analysis.config import ANALYSIS_SCHEMA
 from ilc_analysis.exceptions import ConfigError, ILCDiverged, InvalidParameter

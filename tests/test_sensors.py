@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ctilc_runtime.sensors import DelayLine, VelocityEstimator, encoder_resolution_rad, quantize
+from ctilc_runtime.sim.sensors import DelayLine, VelocityEstimator, encoder_resolution_rad, quantize
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
 from ilc_analysis.paper import GEAR_RATIOS, GEAR_RATIOS_VENDOR
 

@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 
 from ctilc_runtime.cli import main
-from ctilc_runtime.sweep import complexity, flatten, region_cells, run_sweep, shrink_point, write_outputs
+from ctilc_runtime.experiment.sweep import complexity, flatten, region_cells, run_sweep, shrink_point
+from ctilc_runtime.report.sweep import write_outputs
 from ilc_analysis.exceptions import ConfigError
 from ilc_analysis.sweep_spec import parse_spec, paper_defaults, resolve
 from ilc_analysis.verdicts import evaluate_point

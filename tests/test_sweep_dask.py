@@ -15,7 +15,7 @@ import pytest
 distributed = pytest.importorskip("distributed")
 
 from ctilc_runtime.cli import main  # noqa: E402
-from ctilc_runtime.sweep import run_sweep  # noqa: E402
+from ctilc_runtime.experiment.sweep import run_sweep  # noqa: E402
 from ilc_analysis.sweep_spec import parse_spec  # noqa: E402
 
 SPEC = {"sweep": {"kind": "random", "seed": 5, "samples": 80, "max_counterexamples": 2,

@@ -12,8 +12,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from ctilc_runtime.robot import load_robot
-from ctilc_runtime.trajectory import (TrajectoryConfig, amplitude_bound_rad, check_within_limits,
+from ctilc_runtime.sim.robot import load_robot
+from ctilc_runtime.sim.trajectory import (TrajectoryConfig, amplitude_bound_rad, check_within_limits,
                                       evaluate, multisine_trajectory, smoothstep_window)
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
 

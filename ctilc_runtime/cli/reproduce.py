@@ -1,0 +1,76 @@
+"""``ctilc reproduce [--config FILE] [--set K=V ...] [--out DIR] [--quick] [--json]``: the full report.
+
+Runs the lemma proof, the DOB proofs, the equation audit, the stability
+analysis and the four-configuration validated runs, and writes
+``DIR/report.html`` (self-contained), ``DIR/report.json``, ``DIR/report.md``
+and ``DIR/figures/*.png``.  ``--quick`` runs a reduced experiment (3
+iterations of a 2 s trajectory).  Progress goes to stderr on a terminal;
+nothing with ``--json`` or when stderr is not a TTY.  Exit 0 when the report
+is complete and every verdict holds, 1 otherwise (an interrupted or failed
+run keeps the completed sections on disk and lists what is missing).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import sys
+from pathlib import Path
+from typing import IO
+
+from ctilc_runtime.cli._common import add_config_args
+
+
+def register(subs: argparse._SubParsersAction) -> None:
+    p = subs.add_parser("reproduce", help="write the full report for the paper's setup", description=__doc__,
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_config_args(p)
+    p.add_argument("--out", type=Path, default=Path("reports/ra605_paper"), help="output directory")
+    p.add_argument("--quick", action="store_true", help="reduced experiment for CI and first looks (< 1 min)")
+    p.add_argument("--json", action="store_true", help="print report.json on stdout")
+    p.set_defaults(func=run)
+
+
+def _run_progress(config, out: Path, quiet: bool):
+    if quiet:
+        return contextlib.nullcontext()
+    from ctilc_runtime.experiment.run import plan_jobs
+    from ctilc_runtime.output.progress import RunProgress
+    from ctilc_runtime.experiment.config import run_settings
+
+    jobs = [(j.configuration + ("" if j.noise else " (noise-free)"), j.subdir, j.n_trials)
+            for j in plan_jobs(run_settings(config))]
+    return RunProgress(sys.stderr, out / "runs", jobs)
+
+
+def run(args: argparse.Namespace, out: IO[str]) -> int:
+    from ctilc_runtime.output.atomic import dumps_json
+    from ctilc_runtime.report.build import QUICK_OVERRIDES, build_report, write_report
+    from ctilc_runtime.experiment.config import load_runtime_config
+
+    overrides = (list(QUICK_OVERRIDES) if args.quick else []) + list(args.overrides)
+    config = load_runtime_config(args.config, overrides)
+    quiet = args.json or not sys.stderr.isatty()
+    state = {"progress": None}
+
+    def section(name: str) -> None:
+        if not quiet:
+            sys.stderr.write(f"[reproduce] {name}\n")
+        if name == "runs":
+            state["progress"] = _run_progress(config, args.out, quiet)
+            state["progress"].__enter__()
+
+    try:
+        report = build_report(config, out_dir=args.out, progress=section)
+    finally:
+        if state["progress"] is not None:
+            state["progress"].__exit__(None, None, None)
+    paths = write_report(report, args.out)
+    if args.json:
+        out.write(dumps_json(report.data))
+    else:
+        out.write("".join(f"wrote {p}\n" for p in paths))
+        if report.missing:
+            out.write(f"missing sections: {', '.join(report.missing)} ({report.error})\n")
+        out.write(f"verdict: {'all checks pass' if report.passed else 'SOME CHECKS FAIL OR ARE MISSING'}\n")
+    return 0 if report.passed else 1

@@ -1,0 +1,100 @@
+"""``ctilc run [--config FILE] [--set K=V ...] [--iterations N] [--duration-s S] [--out DIR] [--json]``
+
+Runs the paper's four configurations (CT, CT+DOB, CT+DOB+Ctrl-ILC,
+CT+DOB+Cmd-ILC) on the simulated RA605-class arm for N iterations and
+validates both ILCs against the analysis of the sampled loop.  Prints one
+JSON object with --json (``"configurations"``: per configuration
+``"rms_deg"``/``"max_deg"`` per iteration per joint, and ``"validation"`` for
+the ILC ones), else Table 1 beside the paper's and the verdicts.  With
+--out, every trial is written as it completes (NPZ + progress JSON), then
+results.json, table1.md and the figures.
+
+Exit 0 when every validation passed, 1 when one failed or the simulation
+diverged, 2 for bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import IO, Any
+
+
+def register(subs: argparse._SubParsersAction) -> None:
+    p = subs.add_parser("run", help="run CT / CT+DOB / both ILCs on the simulated arm and validate",
+                        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--config", type=Path, default=None, help="TOML file (analysis and runtime sections)")
+    p.add_argument("--set", action="append", default=[], dest="overrides", metavar="SECTION.KEY=VALUE",
+                   help="override one configuration key (repeatable)")
+    p.add_argument("--iterations", default=None, help="trials per ILC configuration (>= 1; experiment.iterations)")
+    p.add_argument("--duration-s", default=None, dest="duration_s", help="trial length in s (experiment.duration_s)")
+    p.add_argument("--out", type=Path, default=None, help="output directory (trials, results.json, figures)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def _overrides(args: argparse.Namespace) -> list[str]:
+    from ilc_analysis.validation import positive_float, positive_int
+
+    extra = []
+    if args.iterations is not None:
+        n = positive_int("iterations", args.iterations)
+        if n < 2:
+            from ilc_analysis.exceptions import InvalidParameter
+
+            raise InvalidParameter(f"iterations: expected an integer >= 2 (trial 0 runs without ILC; validation "
+                                   f"needs a learning trial), got {n}")
+        extra.append(f"experiment.iterations={n}")
+    if args.duration_s is not None:
+        extra.append(f"experiment.duration_s={positive_float('duration_s', args.duration_s)!r}")
+    return list(args.overrides) + extra
+
+
+def run(args: argparse.Namespace, out: IO[str]) -> int:
+    from ctilc_runtime.output.atomic import dumps_json
+    from ctilc_runtime.experiment.run import run_experiment
+    from ctilc_runtime.experiment.config import load_runtime_config, run_settings
+    from ctilc_runtime.report.plots_runs import write_run_figures
+
+    settings = run_settings(load_runtime_config(args.config, _overrides(args)))
+    quiet = args.json or not sys.stderr.isatty()
+    t0 = time.perf_counter()
+    result = run_experiment(settings, out=args.out, figures=write_run_figures,
+                            progress=None if quiet else (lambda m: sys.stderr.write(f"[run] {m}\n")))
+    wall_s = time.perf_counter() - t0
+    if args.json:
+        data = result.to_dict()
+        data["wall_s"] = wall_s
+        out.write(dumps_json(data))
+    else:
+        out.write(_text(result.to_dict(), wall_s))
+    return 0 if result.passed else 1
+
+
+def _row(values: Any, fmt: str = "{:8.4f}") -> str:
+    return " ".join(fmt.format(v) for v in values)
+
+
+def _text(data: dict[str, Any], wall_s: float) -> str:
+    t = data["table1"]
+    lines = [f"Table 1 at iteration {t['iteration']} (deg; ours, then the paper's):",
+             f"{'':34s}" + " ".join(f"{'J' + str(i):>8s}" for i in range(1, 7))]
+    for name, ours in t["ours"].items():
+        for metric in ("max_deg", "rms_deg"):
+            tag = metric.split("_")[0].upper()
+            lines.append(f"{name + ' ' + tag:26s} ours  " + _row(ours[metric]))
+            lines.append(f"{'':26s} paper " + _row(t["paper"][name][metric]))
+    for name in ("CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC"):
+        v = data["configurations"][name]["validation"]
+        lines.append(f"{name} validation (tolerances {v['tolerances']}):")
+        lines.append(f"  contraction predicted {_row(v['contraction_predicted'])}")
+        lines.append(f"  contraction measured  {_row(v['contraction_measured'])}")
+        lines.append(f"  converged RMS pred    {_row(v['converged_rms_predicted_deg'])}")
+        lines.append(f"  converged RMS meas    {_row(v['converged_rms_measured_deg'])}")
+        lines.append(f"  converged / floor     {_row(v['converged_over_floor'], '{:8.2f}')}")
+        lines.append("  passed                " + " ".join(f"{str(p):>8s}" for p in v["passed"]))
+    lines.append(f"verdict: {'all validations pass' if data['passed'] else 'SOME VALIDATION FAILS'} "
+                 f"({wall_s:.1f} s)")
+    return "\n".join(lines) + "\n"

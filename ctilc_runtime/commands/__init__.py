@@ -1,1 +1,0 @@
-"""One module per ``ctilc`` subcommand (see :mod:`ctilc_runtime.cli`)."""

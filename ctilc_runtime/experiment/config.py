@@ -1,0 +1,249 @@
+"""Configuration of ``ctilc run``: the analysis sections plus the runtime's own.
+
+One TOML configuration serves both packages: the controller (``[sampling]``,
+``[pd]``, ``[dob]``, ``[ilc]``, ``[plant] delay_samples``) is read from the
+analysis sections of :data:`ilc_analysis.config.ANALYSIS_SCHEMA`, so the
+arm runs the controller the analysis certifies; the arm, the mismatch, the
+disturbance, the trajectory and the experiment come from the sections of
+:data:`RUNTIME_SECTIONS` (defaults in ``ctilc_runtime/data/runtime.toml``).
+
+:func:`run_settings` turns a validated :class:`~ilc_analysis.config.Config`
+into the frozen :class:`RunSettings` the experiment uses.  ``dob.enabled``
+and ``ilc.type`` are analysis defaults; ``ctilc run`` always runs the four
+configurations and sets both per configuration.  ``plant.inertia_ratio``
+is the analysis's assumption; the runtime measures the ratio of its arm
+instead (:mod:`ctilc_runtime.experiment.validation`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any, Sequence
+
+from ilc_analysis.config import (ANALYSIS_SCHEMA, Config, Field, check_at_least_one, check_nonneg, check_positive,
+                                 default_toml, load_config)
+from ilc_analysis.dob import design_q
+from ilc_analysis.exceptions import ConfigError, InvalidParameter
+from ilc_analysis.loops import PdGains
+from ilc_analysis.paper import GEAR_RATIOS, GEAR_RATIOS_VENDOR
+from ilc_analysis.sampled import discretize_dob
+
+from ctilc_runtime.sim.controller import ControllerSettings
+from ctilc_runtime.sim.robot.disturbance import DisturbanceConfig
+from ctilc_runtime.sim.robot.mismatch import Mismatch
+from ctilc_runtime.sim.robot.model import substeps_for
+from ctilc_runtime.sim.trajectory import TrajectoryConfig
+
+__all__ = ["RUNTIME_SECTIONS", "RUNTIME_SCHEMA", "runtime_toml", "load_runtime_config", "RunSettings",
+           "run_settings"]
+
+
+def _above_one(v: Any) -> str | None:
+    return None if v > 1 else "a value > 1"
+
+
+RUNTIME_SECTIONS: dict[str, dict[str, Field]] = {
+    "robot": {
+        "gear_ratios": Field("str", choices=("paper", "vendor"), doc="gear-ratio set (vendor: J4 = 108)"),
+        "timestep_s": Field("float", check=check_positive, doc="MuJoCo physics step (s); must divide T_s"),
+        "noslip_iterations": Field("int", check=check_nonneg, doc="MuJoCo noslip iterations"),
+        "friction_scale": Field("float", check=check_nonneg,
+                                doc="factor on the file's joint friction (true plant; F0 follows via the scales)"),
+    },
+    "mismatch": {
+        "payload_mass_kg": Field("float", check=check_nonneg, doc="payload in the true plant (kg)"),
+        "payload_com_x_m": Field("float", doc="payload COM x in the flange frame (m)"),
+        "payload_com_y_m": Field("float", doc="payload COM y in the flange frame (m)"),
+        "payload_com_z_m": Field("float", doc="payload COM z in the flange frame (m)"),
+        "payload_inertia_kgm2": Field("float", check=check_nonneg, doc="payload principal moments (kg m^2)"),
+        "link_mass_scale": Field("float", True, check_positive, doc="nominal / true link mass"),
+        "link_inertia_scale": Field("float", True, check_positive, doc="nominal / true link inertia"),
+        "armature_scale": Field("float", True, check_positive, doc="nominal / true armature"),
+        "coulomb_scale": Field("float", True, check_positive, doc="nominal / true Coulomb friction"),
+        "viscous_scale": Field("float", True, check_positive, doc="nominal / true viscous friction"),
+    },
+    "disturbance": {
+        "repetitive_amplitude_nm": Field("float", True, check_nonneg, doc="repetitive amplitude (N m)"),
+        "repetitive_f1_hz": Field("float", check=check_positive, doc="first repetitive frequency (Hz)"),
+        "repetitive_f2_hz": Field("float", check=check_positive, doc="second repetitive frequency (Hz)"),
+        "second_harmonic_ratio": Field("float", doc="amplitude of the second sinusoid / first"),
+        "nonrepetitive_rms_nm": Field("float", True, check_nonneg, doc="non-repetitive RMS (N m)"),
+        "nonrepetitive_band_hz": Field("float", check=check_positive, doc="non-repetitive band edge (Hz)"),
+    },
+    "trajectory": {
+        "ramp_s": Field("float", check=check_positive, doc="window edge length (s)"),
+        "q0_deg": Field("float", True, doc="nominal pose (deg)"),
+        "amplitude_scale": Field("float", check=check_nonneg, doc="factor on the default amplitudes"),
+    },
+    "experiment": {
+        "iterations": Field("int", check=lambda v: None if v >= 2 else
+                            "an integer >= 2 (trial 0 runs without ILC; validation needs a learning trial)",
+                            doc="trials per ILC configuration"),
+        "duration_s": Field("float", check=check_positive, doc="trial length (s)"),
+        "settle_s": Field("float", check=check_nonneg, doc="hold at q0 before each trial (s)"),
+        "seed": Field("int", check=check_nonneg, doc="seed of the non-repetitive disturbance"),
+        "workers": Field("int", check=check_at_least_one, doc="worker processes"),
+        "divergence_ratio": Field("float", check=_above_one, doc="RMS growth that flags ILC divergence"),
+        "table_iteration": Field("int", check=check_nonneg, doc="trial reported in Table 1"),
+    },
+    "sensors": {
+        "encoder_bits": Field("int", check=check_at_least_one, doc="encoder bits per motor revolution"),
+        "velocity_filter_hz": Field("float", check=check_nonneg, doc="velocity low-pass for C0 qd (Hz), 0 = off"),
+    },
+    "validation": {
+        "contraction_abs_tol": Field("float", check=check_nonneg, doc="absolute tolerance on the contraction"),
+        "contraction_rel_tol": Field("float", check=check_nonneg, doc="relative tolerance on the contraction"),
+        "converged_tol": Field("float", check=check_nonneg,
+                               doc="tolerance on the converged RMS, as a fraction of the RMS change ILC makes"),
+    },
+}
+
+#: The merged schema (analysis sections first).
+RUNTIME_SCHEMA: dict[str, dict[str, Field]] = {**ANALYSIS_SCHEMA, **RUNTIME_SECTIONS}
+
+
+def runtime_toml() -> str:
+    """Text of the runtime defaults (``ctilc_runtime/data/runtime.toml``)."""
+    return resources.files("ctilc_runtime").joinpath("data/runtime.toml").read_text(encoding="utf-8")
+
+
+def load_runtime_config(path: str | Path | None = None, overrides: Sequence[str] = ()) -> Config:
+    """The paper's analysis defaults, the runtime defaults, a user file and ``--set`` overrides."""
+    return load_config(path, overrides, schema=RUNTIME_SCHEMA, defaults=[default_toml(), runtime_toml()])
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """Everything ``ctilc run`` needs, validated and frozen.
+
+    Attributes
+    ----------
+    controller : ControllerSettings
+        PD gains, DOB (from the ``[dob]`` section), delay, velocity filter.
+    ilc_robust_order : int
+    ilc_robust_cutoff_hz : tuple of 6 float
+    ilc_zero_phase : bool
+    ilc_learning : str
+        ``"derived"`` (the toolkit's law) or ``"printed"`` (diverges; for the demonstration only).
+    gear_ratios : tuple of 6 float
+    timestep_s : float
+    noslip_iterations : int
+    friction_scale : float
+        Factor on the true joint friction of the file (0: frictionless arm).
+    mismatch : Mismatch
+    disturbance : DisturbanceConfig
+        With ``seed`` = the experiment seed.
+    trajectory : TrajectoryConfig
+    iterations : int
+    settle_s : float
+    workers : int
+    divergence_ratio : float
+    table_iteration : int
+    encoder_bits : int
+    contraction_abs_tol, contraction_rel_tol, converged_tol : float
+    config : Config
+        The configuration it came from.
+    """
+
+    controller: ControllerSettings
+    ilc_robust_order: int
+    ilc_robust_cutoff_hz: tuple[float, ...]
+    ilc_zero_phase: bool
+    ilc_learning: str
+    gear_ratios: tuple[float, ...]
+    timestep_s: float
+    noslip_iterations: int
+    friction_scale: float
+    mismatch: Mismatch
+    disturbance: DisturbanceConfig
+    trajectory: TrajectoryConfig
+    iterations: int
+    settle_s: float
+    workers: int
+    divergence_ratio: float
+    table_iteration: int
+    encoder_bits: int
+    contraction_abs_tol: float
+    contraction_rel_tol: float
+    converged_tol: float
+    config: Config
+
+    @property
+    def dt_s(self) -> float:
+        """Control period T (s)."""
+        return self.controller.dt_s
+
+    def to_dict(self) -> dict[str, Any]:
+        """The configuration as a JSON-ready dict (what reproduces the run)."""
+        return self.config.to_dict()
+
+
+def _controller(cfg: Config) -> ControllerSettings:
+    dt = cfg.get("sampling.T_s")
+    gains = tuple(PdGains(kp, kd) for kp, kd in zip(cfg.get("pd.kp"), cfg.get("pd.kd")))
+    dob = tuple(discretize_dob(design_q(cfg.get("dob.order"), fc), dt_s=dt, method=cfg.get("dob.method"))
+                for fc in cfg.get("dob.cutoff_hz"))
+    fv = cfg.get("sensors.velocity_filter_hz")
+    return ControllerSettings(dt, gains, dob, delay_samples=cfg.get("plant.delay_samples"),
+                              velocity_filter_hz=fv if fv > 0 else None)
+
+
+def _mismatch(cfg: Config) -> Mismatch:
+    m = cfg["mismatch"]
+    return Mismatch(payload_mass_kg=m["payload_mass_kg"],
+                    payload_com_m=(m["payload_com_x_m"], m["payload_com_y_m"], m["payload_com_z_m"]),
+                    payload_inertia_kgm2=(m["payload_inertia_kgm2"],) * 3,
+                    link_mass_scale=m["link_mass_scale"], link_inertia_scale=m["link_inertia_scale"],
+                    armature_scale=m["armature_scale"], coulomb_scale=m["coulomb_scale"],
+                    viscous_scale=m["viscous_scale"])
+
+
+def _trajectory(cfg: Config) -> TrajectoryConfig:
+    base = TrajectoryConfig()
+    scale = cfg.get("trajectory.amplitude_scale")
+    amps = tuple(tuple(scale * a for a in row) for row in base.amplitudes_deg)
+    return TrajectoryConfig(duration_s=cfg.get("experiment.duration_s"), dt_s=cfg.get("sampling.T_s"),
+                            ramp_s=cfg.get("trajectory.ramp_s"), q0_deg=cfg.get("trajectory.q0_deg"),
+                            amplitudes_deg=amps)
+
+
+def run_settings(cfg: Config) -> RunSettings:
+    """Validate the cross-key conditions and freeze the settings of a run.
+
+    Raises
+    ------
+    ConfigError
+        Naming the key, e.g. a duration that is not a multiple of T_s.
+    """
+    try:
+        controller = _controller(cfg)
+        trajectory = _trajectory(cfg)
+        mismatch = _mismatch(cfg)
+        d = cfg["disturbance"]
+        disturbance = DisturbanceConfig(
+            repetitive_amplitude_nm=d["repetitive_amplitude_nm"],
+            repetitive_frequencies_hz=(d["repetitive_f1_hz"], d["repetitive_f2_hz"]),
+            second_harmonic_ratio=d["second_harmonic_ratio"], nonrepetitive_rms_nm=d["nonrepetitive_rms_nm"],
+            nonrepetitive_band_hz=d["nonrepetitive_band_hz"], seed=cfg.get("experiment.seed"))
+    except ConfigError:
+        raise
+    except ValueError as exc:                       # InvalidParameter from a constructor: name the section
+        raise ConfigError(f"configuration: {exc}") from None
+    try:
+        substeps_for(cfg.get("sampling.T_s"), cfg.get("robot.timestep_s"))
+    except InvalidParameter as exc:
+        raise ConfigError(f"robot.timestep_s: {exc}") from None
+    gears = GEAR_RATIOS if cfg.get("robot.gear_ratios") == "paper" else GEAR_RATIOS_VENDOR
+    e, v = cfg["experiment"], cfg["validation"]
+    return RunSettings(
+        controller=controller, ilc_robust_order=cfg.get("ilc.robust_order"),
+        ilc_robust_cutoff_hz=tuple(cfg.get("ilc.robust_cutoff_hz")), ilc_zero_phase=cfg.get("ilc.zero_phase"),
+        ilc_learning=cfg.get("ilc.learning"), gear_ratios=tuple(gears), timestep_s=cfg.get("robot.timestep_s"),
+        noslip_iterations=cfg.get("robot.noslip_iterations"), friction_scale=cfg.get("robot.friction_scale"),
+        mismatch=mismatch, disturbance=disturbance,
+        trajectory=trajectory, iterations=e["iterations"], settle_s=e["settle_s"], workers=e["workers"],
+        divergence_ratio=e["divergence_ratio"], table_iteration=e["table_iteration"],
+        encoder_bits=cfg.get("sensors.encoder_bits"), contraction_abs_tol=v["contraction_abs_tol"],
+        contraction_rel_tol=v["contraction_rel_tol"], converged_tol=v["converged_tol"], config=cfg)

@@ -1,0 +1,450 @@
+"""Validated runs: what the analysis predicts for the arm against what the arm did.
+
+The plant the ILC drives
+------------------------
+Per joint it is the sampled PD + DOB loop of
+:func:`ilc_analysis.sampled.sampled_loop` from v (u_ILC or r) to q~.  On the
+arm, computed torque with the nominal model turns the commanded
+accelerations a into q'' = M(q)^-1 M0(q) a, so the six loops are coupled by
+W = M^-1 M0 (:func:`coupling_matrix`); joint i alone sees the inertia ratio
+``alpha_i = 1 / W_ii`` (:func:`inertia_ratio`).  With the default 2 kg
+payload unknown to the model, W has off-diagonal entries up to 0.8 (joint 1
+drives joint 4), and the per-joint loops alone under-predict the
+contraction of joints 2, 4 and 5 by up to 0.16.  The prediction therefore
+uses :class:`CoupledLoop`: the same six sampled loops
+(:func:`ilc_analysis.sampled.loop_factor`), each plant driven by
+``sum_j W_ij v_a,j`` with W at q_d(0) (taking W along the trajectory instead
+changes the predictions by < 0.004).  The per-joint (``*_siso``) figures and
+the certified ||Q (1 - z L P)||_inf of the analysis are reported beside it.
+
+Contraction (noise-free trials 0, 1, 2: the repetitive disturbance only)
+    measured  c = ||e^2 - e^1|| / ||e^1 - e^0||          (RMS over the trial)
+    predicted c = ||P M v^1|| / ||P v^1||
+with M v = Q (v - K P v) the trial-to-trial operator of the laws and
+v^1 = law.update(0, e^0) the input the arm really received in trial 1.
+Without noise the linear model says e^1 - e^0 = P v^1 and
+e^2 - e^1 = P (v^2 - v^1) = P M v^1, so both ratios measure the same
+operator on the same signal.  With the non-repetitive disturbance,
+e^2 - e^1 also holds the trial-to-trial change of the noise and of what the
+law learned from it; on this arm that change is larger than P M v^1 (the
+noisy ratio is 0.25-0.5 against 0.04-0.23), so a noisy ratio would measure
+the noise.  It is reported too (``noisy_contraction``, with its own
+prediction), and the two agree to ~0.02.
+
+Converged error (the noisy trials)
+    predicted: the linear recursion e_p^j = P v_p^j + d^j,
+    v_p^{j+1} = law.update(v_p^j, e_p^j), driven by d^j = the error of CT+DOB
+    (no ILC) in trial j -- the same seeded disturbance realization as ILC
+    trial j, measured in a run that never saw the ILC.  Compared with the
+    measured ILC error of the last trial (RMS per joint).  Reported beside it:
+    the repetitive e_inf of the coupled loop (noise-free record) and the
+    floor = RMS of the non-repetitive part of the CT+DOB error (noisy minus
+    noise-free record: the response to the non-repetitive disturbance alone,
+    which no ILC removes), and converged RMS / floor.
+
+Tolerances (why)
+----------------
+What the linear model leaves out is measured, not guessed: with the arm's
+joint friction switched off (``robot.friction_scale = 0``) the coupled model
+reproduces the first learning step e^1 - e^0 = P v^1 to 0.3-1.4 %
+(integrator and encoder quantization), the contraction to 0.011 and the
+converged RMS to 0.3 % of what the ILC changed
+(tests/test_runtime_experiment.py).  With friction, the one-step model
+error (``model_error_one_step``) rises to 3-13 % (16 % with one sample of
+delay): Coulomb friction is a stick-slip constraint in MuJoCo, and where a
+joint reverses, the friction torque depends on the motion that the ILC is
+changing.  The tolerances are sized for that effect:
+
+* contraction: ``|c_meas - c_pred| <= contraction_abs_tol + contraction_rel_tol * c_pred``
+  (0.05 + 25 %).  M = Q (1 - K P) is the small difference of two near-unity
+  operators, so a model error of the trial response moves c in absolute
+  terms (observed up to 0.04 on joints 2 and 5), plus in proportion to c
+  where friction adds to a large step (the 25 %).  A wrong sign, advance or
+  plant changes c by O(1): the printed law gives c >= 1.
+* converged RMS: ``|rms_meas - rms_pred| <= converged_tol * learned`` (20 %),
+  ``learned`` = predicted RMS change the ILC makes (last trial minus trial
+  0).  Most of the converged error is what no ILC touches (the part of the
+  disturbance above Q's cutoff and the noise floor); both the model and the
+  arm carry it identically, so it would make any relative tolerance on the
+  total meaningless.  What the model can get wrong is the learned
+  correction, and it gets it wrong by about the one-step model error:
+  observed up to 16 % of ``learned`` (0.81 of the band with one sample of
+  delay, 0.47 at the defaults).  20 % is the largest one-step model error
+  the validation accepts as "the linear analysis describes the arm".
+  The floor does not enter: the prediction is driven by the same noise
+  realization (seeded by the trial index) as the arm.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import scipy.linalg as sla
+from numpy.typing import NDArray
+
+from ilc_analysis.exceptions import InvalidParameter
+from ilc_analysis.ilc import LearningLaw, convergence, lti_filter
+from ilc_analysis.lifted import lifted_operator
+from ilc_analysis.sampled import LOOP_INPUTS, loop_factor, sampled_loop
+from ilc_analysis.systems import Lti
+
+from ctilc_runtime.sim.controller import ControllerSettings
+
+__all__ = ["coupling_matrix", "inertia_ratio", "siso_plants", "CoupledLoop", "coupled_loop", "JointValidation",
+           "Validation", "validate", "contraction_measured", "contraction_siso", "contraction_coupled",
+           "predicted_trials", "converged_error", "sampling_floor", "rms"]
+
+FloatArray = NDArray[np.float64]
+
+
+def rms(x: FloatArray, axis: int = 0) -> FloatArray:
+    """Root mean square along ``axis``."""
+    x = np.asarray(x, dtype=np.float64)
+    return np.sqrt(np.mean(x * x, axis=axis))
+
+
+def coupling_matrix(mj_model: mujoco.MjModel, pin_nominal: pin.Model, q_rad: FloatArray) -> FloatArray:
+    """``M(q)^-1 M0(q)``: true (MuJoCo) inverse inertia times the nominal (Pinocchio) inertia.
+
+    Computed torque applies M0(q) a, so the arm accelerates by
+    ``M^-1 M0 a`` (plus the disturbance): the identity for an exact model.
+    """
+    d = mujoco.MjData(mj_model)
+    d.qpos[:] = q_rad
+    mujoco.mj_forward(mj_model, d)
+    m_true = np.zeros((mj_model.nv, mj_model.nv))
+    mujoco.mj_fullM(mj_model, d, m_true)
+    m0 = pin.crba(pin_nominal, pin_nominal.createData(), np.asarray(q_rad, dtype=np.float64))
+    m0 = np.triu(m0) + np.triu(m0, 1).T
+    return np.linalg.solve(m_true, m0)
+
+
+def inertia_ratio(coupling: FloatArray) -> FloatArray:
+    """``alpha_i = 1 / (M^-1 M0)_ii``: the per-joint inertia ratio of :func:`ilc_analysis.sampled.sampled_loop`."""
+    return 1.0 / np.diag(np.asarray(coupling))
+
+
+def _input_name(kind: str) -> str:
+    if kind not in ("control", "command"):
+        raise InvalidParameter(f"kind: expected 'control' or 'command', got {kind!r}")
+    return "u_ilc" if kind == "control" else "r"
+
+
+def _dobs(controller: ControllerSettings) -> tuple[Any, ...]:
+    return controller.dob if controller.dob is not None else (None,) * len(controller.gains)
+
+
+def siso_plants(controller: ControllerSettings, kind: str, alpha: Sequence[float]) -> tuple[Lti, ...]:
+    """The analysis's sampled loops v -> q~ of the six joints at inertia ratios ``alpha``."""
+    inp = _input_name(kind)
+    return tuple(sampled_loop(g, dob, dt_s=controller.dt_s, alpha=float(a), delay_samples=controller.delay_samples,
+                              input=inp) for g, dob, a in zip(controller.gains, _dobs(controller), alpha))
+
+
+@dataclass(frozen=True, eq=False)
+class CoupledLoop:
+    """The six sampled loops coupled by the arm: ``x+ = a x + b v``, ``q~ = c x`` (v, q~ in R^6).
+
+    Built from :func:`ilc_analysis.sampled.loop_factor`: joint i's plant
+    receives ``sum_j W_ij v_a,j`` instead of ``v_a,i / alpha_i``, with
+    W = M^-1 M0 and v_a,j the command joint j's PD + DOB (+ delay) applies.
+    With a diagonal W it is exactly the six :func:`sampled_loop` s.
+    """
+
+    a: FloatArray
+    b: FloatArray
+    c: FloatArray
+    kind: str
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def markov(self, n: int) -> FloatArray:
+        """Impulse response h[k] = c a^(k-1) b (h[0] = 0), shape (n, 6, 6)."""
+        h = np.zeros((n, self.c.shape[0], self.b.shape[1]))
+        x = self.b.copy()
+        for k in range(1, n):
+            h[k] = self.c @ x
+            x = self.a @ x
+        return h
+
+    def apply(self, v: FloatArray, n_out: int) -> FloatArray:
+        """q~ (n_out, 6) for the input v (n_in, 6), zero initial state (FFT convolution)."""
+        v = np.asarray(v, dtype=np.float64)
+        nfft = 1 << int(np.ceil(np.log2(n_out + v.shape[0])))
+        key = (n_out, nfft)
+        if key not in self._cache:                  # one impulse response per record length
+            self._cache.clear()
+            self._cache[key] = np.fft.rfft(self.markov(n_out), nfft, axis=0)
+        hf = self._cache[key]
+        vf = np.fft.rfft(v, nfft, axis=0)
+        return np.fft.irfft(np.einsum("fij,fj->fi", hf, vf), nfft, axis=0)[:n_out]
+
+
+def coupled_loop(controller: ControllerSettings, kind: str, coupling: FloatArray) -> CoupledLoop:
+    """The :class:`CoupledLoop` of ``kind`` for the arm's ``coupling`` = M^-1 M0."""
+    col = LOOP_INPUTS.index(_input_name(kind))
+    facs = [loop_factor(g, dob, dt_s=controller.dt_s, delay_samples=controller.delay_samples)
+            for g, dob in zip(controller.gains, _dobs(controller))]
+    bp = sla.block_diag(*[f.b_plant for f in facs])
+    w = np.asarray(coupling, dtype=np.float64)
+    a = sla.block_diag(*[f.a0 for f in facs]) + bp @ w @ sla.block_diag(*[f.k_state for f in facs])
+    b = sla.block_diag(*[f.b0[:, [col]] for f in facs]) + bp @ w @ sla.block_diag(*[f.k_input[:, [col]] for f in facs])
+    return CoupledLoop(a, b, sla.block_diag(*[f.c for f in facs]), kind)
+
+
+def sampling_floor(controller: ControllerSettings, q_rad: FloatArray, qd_rad_s: FloatArray,
+                   qdd_rad_s2: FloatArray) -> FloatArray:
+    """Predicted error q~[k] (rad) of the loop on an EXACT model without disturbance.
+
+    With M0 = M and no disturbance, computed torque gives exactly the held
+    acceleration ``q''(t) = q''_d[k-D] + v[k-D]`` over period k (D the delay),
+    so the error states obey, exactly,
+
+        q~[k+1]  = q~[k] + T q~'[k] - T^2/2 v[k-D] + (q_d[k+1] - q_d[k] - T q'_d[k] - T^2/2 q''_d[k-D])
+        q~'[k+1] = q~'[k]           - T v[k-D]     + (q'_d[k+1] - q'_d[k] - T q''_d[k-D]),
+
+    i.e. the sampled loop of :func:`ilc_analysis.sampled.loop_factor` (alpha = 1)
+    driven, in its two plant states, by what the held feed-forward misses of
+    the desired motion over each period.  That is the floor computed torque
+    reaches with a perfect model: set by sampling and delay, not by the model.
+
+    Parameters
+    ----------
+    controller : ControllerSettings
+    q_rad, qd_rad_s, qdd_rad_s2 : ndarray, shape (n, 6)
+        Desired trajectory at the samples (starting at rest).
+    """
+    q, qd, qdd = (np.asarray(x, dtype=np.float64) for x in (q_rad, qd_rad_s, qdd_rad_s2))
+    t, n, delay = controller.dt_s, q.shape[0], controller.delay_samples
+    qdd_held = np.vstack([np.zeros((delay, q.shape[1])), qdd])[:n]
+    w_pos, w_vel = np.zeros_like(q), np.zeros_like(q)
+    w_pos[:-1] = q[1:] - q[:-1] - t * qd[:-1] - 0.5 * t * t * qdd_held[:-1]
+    w_vel[:-1] = qd[1:] - qd[:-1] - t * qdd_held[:-1]
+    out = np.empty_like(q)
+    for i, (g, dob) in enumerate(zip(controller.gains, _dobs(controller))):
+        fac = loop_factor(g, dob, dt_s=t, delay_samples=delay)
+        a, c = fac.a(1.0), fac.c[0]
+        x = np.zeros(a.shape[0])
+        for k in range(n):
+            out[k, i] = c @ x
+            x = a @ x
+            x[0] += w_pos[k, i]
+            x[1] += w_vel[k, i]
+    return out
+
+
+def _advance(laws: Sequence[LearningLaw]) -> int:
+    adv = {law.k.advance for law in laws}
+    if len(adv) != 1:
+        raise InvalidParameter(f"laws: expected the same advance on every joint, got {sorted(adv)}")
+    return adv.pop()
+
+
+def _update(laws: Sequence[LearningLaw], v: FloatArray, e: FloatArray) -> FloatArray:
+    return np.column_stack([law.update(v[:, i], e[:, i]) for i, law in enumerate(laws)])
+
+
+def contraction_measured(errors_rad: Sequence[FloatArray]) -> FloatArray:
+    """||e^2 - e^1|| / ||e^1 - e^0|| per joint (RMS over the trial)."""
+    e0, e1, e2 = (np.asarray(errors_rad[i]) for i in range(3))
+    return rms(e2 - e1) / rms(e1 - e0)
+
+
+def contraction_siso(law: LearningLaw, plant: Lti, v1: FloatArray) -> float:
+    """||P M v^1|| / ||P v^1|| for one joint with the analysis's lifted operator M."""
+    adv = law.k.advance
+    pf = lti_filter(plant)
+    apply = lambda v: pf.apply(np.concatenate([v, np.zeros(adv)]))  # noqa: E731
+    return float(rms(apply(lifted_operator(law, plant, v1.size).matvec(v1))) / rms(apply(v1)))
+
+
+def contraction_coupled(laws: Sequence[LearningLaw], plant: CoupledLoop, v1: FloatArray) -> FloatArray:
+    """||P M v^1|| / ||P v^1|| per joint with the coupled plant: M v = update(v, P v) (no disturbance)."""
+    n_e = v1.shape[0] + _advance(laws)
+    p_v1 = plant.apply(v1, n_e)
+    return rms(plant.apply(_update(laws, v1, p_v1), n_e)) / rms(p_v1)
+
+
+def predicted_trials(laws: Sequence[LearningLaw], plant: CoupledLoop,
+                     d_records: Sequence[FloatArray]) -> list[FloatArray]:
+    """Linear prediction of ILC trials 0..N-1: e^j = P v^j + d^j, v^{j+1} = update(v^j, e^j)."""
+    n_e = np.asarray(d_records[0]).shape[0]
+    v = np.zeros((n_e - _advance(laws), np.asarray(d_records[0]).shape[1]))
+    out = []
+    for d in d_records:
+        e = plant.apply(v, n_e) + np.asarray(d)
+        out.append(e)
+        v = _update(laws, v, e)
+    return out
+
+
+def converged_error(laws: Sequence[LearningLaw], plant: CoupledLoop, d: FloatArray, *,
+                    rtol: float = 1e-9, max_trials: int = 200) -> FloatArray:
+    """e_inf of the coupled loop for a repetitive disturbance record ``d`` (fixed-point iteration)."""
+    d = np.asarray(d)
+    n_e = d.shape[0]
+    v = np.zeros((n_e - _advance(laws), d.shape[1]))
+    for _ in range(max_trials):
+        e = plant.apply(v, n_e) + d
+        v_next = _update(laws, v, e)
+        if np.max(np.abs(v_next - v)) <= rtol * max(np.max(np.abs(v_next)), 1e-300):
+            break
+        v = v_next
+    else:
+        raise InvalidParameter(f"laws: the recursion did not converge within {max_trials} trials")
+    return plant.apply(v_next, n_e) + d
+
+
+@dataclass(frozen=True)
+class JointValidation:
+    """Predicted vs measured for one joint and ILC type (contractions dimensionless, RMS in degrees).
+
+    ``*_siso`` entries use the analysis's per-joint sampled loop alone; the
+    others the coupled loop (module docstring).
+    """
+
+    joint: int
+    alpha: float
+    hinf_siso: float
+    contraction_predicted: float
+    contraction_predicted_siso: float
+    contraction_measured: float
+    contraction_ok: bool
+    converged_rms_predicted_deg: float
+    converged_rms_measured_deg: float
+    converged_ok: bool
+    learned_rms_deg: float
+    e_inf_repetitive_rms_deg: float
+    floor_rms_deg: float
+    model_error_one_step: float
+
+    @property
+    def passed(self) -> bool:
+        """Both checks hold."""
+        return self.contraction_ok and self.converged_ok
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        d = dict(self.__dict__)
+        d["passed"] = self.passed
+        return d
+
+
+@dataclass(frozen=True)
+class Validation:
+    """The validation of one ILC type on the six joints.
+
+    Attributes
+    ----------
+    kind : str
+    joints : tuple of JointValidation
+    tolerances : dict
+        The tolerances used (see module docstring).
+    trial : int
+        The trial whose RMS is compared (the last one).
+    predicted_rms_deg : list of list of float
+        Linear prediction of every noisy ILC trial's RMS, per joint (deg).
+    noisy_contraction : dict
+        ``{"measured", "predicted"}`` per joint on the noisy trials 0-2 (or None).
+    """
+
+    kind: str
+    joints: tuple[JointValidation, ...]
+    tolerances: dict[str, float]
+    trial: int
+    predicted_rms_deg: list[list[float]]
+    noisy_contraction: dict[str, list[float]] | None = None
+
+    @property
+    def passed(self) -> list[bool]:
+        """Per joint."""
+        return [j.passed for j in self.joints]
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``ctilc run`` contract keys first, then the details."""
+        per = lambda key: [getattr(j, key) for j in self.joints]  # noqa: E731
+        floor = np.asarray(per("floor_rms_deg"))
+        conv = np.asarray(per("converged_rms_measured_deg"))
+        out = {"contraction_predicted": per("contraction_predicted"),
+               "contraction_measured": per("contraction_measured"), "passed": self.passed}
+        for key in ("contraction_predicted_siso", "hinf_siso", "contraction_ok", "converged_rms_predicted_deg",
+                    "converged_rms_measured_deg", "converged_ok", "learned_rms_deg", "e_inf_repetitive_rms_deg",
+                    "floor_rms_deg", "model_error_one_step", "alpha"):
+            out[key] = per(key)
+        e_inf = np.asarray(per("e_inf_repetitive_rms_deg"))
+        out["converged_over_floor"] = (conv / np.maximum(floor, 1e-300)).tolist()
+        out["quadrature_e_inf_floor_deg"] = np.hypot(e_inf, floor).tolist()
+        out["compared_trial"] = self.trial
+        out["predicted_rms_deg"] = self.predicted_rms_deg
+        out["noisy_contraction"] = self.noisy_contraction
+        out["tolerances"] = self.tolerances
+        return out
+
+
+def _noisy_contraction(ilc_errors: Sequence[FloatArray], predicted: Sequence[FloatArray]) -> dict | None:
+    if len(ilc_errors) < 3 or len(predicted) < 3:
+        return None
+    return {"measured": contraction_measured(ilc_errors).tolist(),
+            "predicted": contraction_measured(predicted).tolist()}
+
+
+def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSettings, coupling: FloatArray, *,
+             noise_free_errors: Sequence[FloatArray], noise_free_v1: FloatArray,
+             ilc_errors: Sequence[FloatArray], reference_errors: Sequence[FloatArray],
+             tolerances: dict[str, float]) -> Validation:
+    """Compare the arm with the analysis for one ILC type (module docstring).
+
+    Parameters
+    ----------
+    kind : {"control", "command"}
+    laws : 6 LearningLaw
+    controller : ControllerSettings
+        The controller the arm ran (gains, DOB, delay).
+    coupling : ndarray (6, 6)
+        M^-1 M0 of the arm at q_d(0) (:func:`coupling_matrix`).
+    noise_free_errors : 3 arrays (n, 6)
+        Errors of noise-free ILC trials 0, 1, 2 (rad).
+    noise_free_v1 : ndarray (n - advance, 6)
+        The input of noise-free trial 1.
+    ilc_errors : arrays (n, 6)
+        Errors of the noisy ILC trials 0..N-1 (rad).
+    reference_errors : arrays (n, 6)
+        Errors of CT+DOB (no ILC) with the same seeds 0..N-1 (rad).
+    tolerances : dict
+        ``contraction_abs_tol``, ``contraction_rel_tol``, ``converged_tol``.
+    """
+    if len(noise_free_errors) < 3:
+        raise InvalidParameter(f"noise_free_errors: expected 3 trials, got {len(noise_free_errors)}")
+    n_cmp = min(len(ilc_errors), len(reference_errors))
+    if n_cmp < 1:
+        raise InvalidParameter("ilc_errors: expected at least one trial with its CT+DOB reference, got none")
+    alpha = inertia_ratio(coupling)
+    plant = coupled_loop(controller, kind, coupling)
+    siso = siso_plants(controller, kind, alpha)
+    v1 = np.asarray(noise_free_v1)
+    e_rep = np.asarray(noise_free_errors[0])
+    ref = [np.asarray(r) for r in reference_errors[:n_cmp]]
+    c_meas = contraction_measured(noise_free_errors)
+    c_pred = contraction_coupled(laws, plant, v1)
+    pred = predicted_trials(laws, plant, ref)
+    rms_pred, rms_meas = np.degrees(rms(pred[-1])), np.degrees(rms(np.asarray(ilc_errors[n_cmp - 1])))
+    learned = np.degrees(rms(pred[-1] - pred[0]))           # what the ILC changed, predicted
+    e_inf = np.degrees(rms(converged_error(laws, plant, e_rep)))
+    floor = np.degrees(rms(np.concatenate([r - e_rep for r in ref])))
+    step1 = np.asarray(noise_free_errors[1]) - e_rep
+    model_err = rms(step1 - plant.apply(v1, e_rep.shape[0])) / rms(step1)
+    c_ok = np.abs(c_meas - c_pred) <= tolerances["contraction_abs_tol"] + tolerances["contraction_rel_tol"] * c_pred
+    conv_ok = np.abs(rms_meas - rms_pred) <= tolerances["converged_tol"] * learned
+    joints = tuple(JointValidation(
+        joint=i + 1, alpha=float(alpha[i]), hinf_siso=convergence(laws[i], siso[i]).hinf,
+        contraction_predicted=float(c_pred[i]), contraction_predicted_siso=contraction_siso(laws[i], siso[i], v1[:, i]),
+        contraction_measured=float(c_meas[i]), contraction_ok=bool(c_ok[i]),
+        converged_rms_predicted_deg=float(rms_pred[i]), converged_rms_measured_deg=float(rms_meas[i]),
+        converged_ok=bool(conv_ok[i]), learned_rms_deg=float(learned[i]), e_inf_repetitive_rms_deg=float(e_inf[i]),
+        floor_rms_deg=float(floor[i]), model_error_one_step=float(model_err[i]))
+        for i in range(len(laws)))
+    return Validation(kind, joints, dict(tolerances), n_cmp - 1, [np.degrees(rms(p)).tolist() for p in pred],
+                      _noisy_contraction(ilc_errors, pred))

@@ -1,0 +1,13 @@
+"""Output helpers shared by every layer: atomic file writes, deterministic NPZ records, terminal progress.
+
+Owns :mod:`~ctilc_runtime.output.atomic` (write to a temporary file, then
+rename; canonical JSON), :mod:`~ctilc_runtime.output.records` (NPZ without
+timestamps) and :mod:`~ctilc_runtime.output.progress` (one redrawn progress
+line on a TTY).  Imports nothing of ``ctilc_runtime``; every other
+sub-package may import it.
+"""
+
+from ctilc_runtime.output.atomic import dumps_json, write_bytes, write_json, write_text
+from ctilc_runtime.output.records import npz_bytes, write_npz
+
+__all__ = ["write_text", "write_bytes", "write_json", "dumps_json", "npz_bytes", "write_npz"]

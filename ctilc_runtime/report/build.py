@@ -1,0 +1,257 @@
+"""The reference report of a setup: proofs, audit, analysis and validated runs.
+
+:func:`build_report` computes the sections in order (lemma, DOB, audit,
+analysis, runs).  Each finished section is written at once to
+``DIR/sections/<name>.json`` and its figures to ``DIR/figures/`` (atomic
+writes), so an interrupted run leaves the completed parts on disk; the
+report then lists what is missing.  ``report.json`` is deterministic: no
+timestamps, fixed float formatting, stable ordering; wall times live only
+under the top-level ``timing`` key.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from ilc_analysis.config import Config
+from ilc_analysis.exceptions import SimulationDiverged
+
+from ctilc_runtime.output.atomic import write_bytes, write_json, write_text
+
+__all__ = ["Section", "Report", "build_report", "write_report", "SECTION_ORDER", "QUICK_OVERRIDES"]
+
+SECTION_ORDER = ("lemma", "dob", "audit", "analysis", "runs")
+#: The reduced experiment of ``--quick``: a short trajectory and few iterations.
+QUICK_OVERRIDES = ("experiment.iterations=3", "experiment.duration_s=2.0")
+
+
+@dataclass(frozen=True)
+class Section:
+    """One computed section: JSON data, Markdown, figures and its verdict."""
+
+    name: str
+    data: dict[str, Any]
+    markdown: str
+    figures: dict[str, bytes] = field(default_factory=dict)
+    passed: bool = True
+    wall_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class Report:
+    """All sections computed so far and what is missing."""
+
+    sections: dict[str, Section]
+    config: dict[str, Any]
+    missing: tuple[str, ...] = ()
+    error: str = ""
+
+    @property
+    def passed(self) -> bool:
+        """Complete, and every section's verdicts hold."""
+        return not self.missing and all(s.passed for s in self.sections.values())
+
+    @property
+    def data(self) -> dict[str, Any]:
+        """report.json content."""
+        out: dict[str, Any] = {"summary": self.summary()}
+        for name in SECTION_ORDER:
+            if name in self.sections:
+                out[name] = self.sections[name].data
+        out["config"] = self.config
+        out["missing"] = list(self.missing)
+        if self.error:
+            out["error"] = self.error
+        out["timing"] = {n: round(s.wall_s, 3) for n, s in self.sections.items()}
+        return out
+
+    def summary(self) -> dict[str, Any]:
+        """Verdict per section (the report's first table)."""
+        return {"complete": not self.missing, "all_pass": self.passed,
+                "sections": {n: self.sections[n].passed for n in SECTION_ORDER if n in self.sections}}
+
+
+def _lemma(config: Config) -> Section:
+    from ilc_analysis.gain_check import check_gain_pair
+    from proofs.appendix_lemma import prove
+
+    proof = prove()
+    checks = [check_gain_pair(kp, kd, config.get("sampling.T_s")) for kp, kd in
+              zip(config.get("pd.kp"), config.get("pd.kd"))]
+    data = proof.to_dict()
+    data["gain_checks"] = [dict(joint=j, **c.to_dict()) for j, c in enumerate(checks, 1)]
+    md = [proof.to_markdown().replace("# Appendix lemma", "## Appendix lemma", 1), "",
+          "### Numeric check of the configured gain pairs", "",
+          "| joint | kp | kd | zeta | G_bar rel. deg. | G_bar min. phase | Gr_bar rel. deg. | Gr_bar zeros | "
+          "Gr_bar min. phase |", "|---|---|---|---|---|---|---|---|---|"]
+    for j, c in enumerate(checks, 1):
+        md.append(f"| {j} | {c.gains.kp:g} | {c.gains.kd:g} | {c.gains.zeta:.4g} | {c.G.relative_degree} | "
+                  f"{c.G.minimum_phase.holds} | {c.Gr.relative_degree} | "
+                  f"{', '.join(f'{z.real:.6f}' for z in c.Gr.zeros)} | {c.Gr.minimum_phase.holds} |")
+    return Section("lemma", data, "\n".join(md) + "\n", passed=proof.proven and all(c.passes for c in checks))
+
+
+def _dob(config: Config) -> Section:
+    from ilc_analysis.dob import design_q
+    from ilc_analysis.dob_robust import cutoff_report, margin_sweep
+    from ilc_analysis.loops import PdGains
+    from proofs.dob_properness import prove
+
+    from ctilc_runtime.report.figures import png_bytes
+    from ctilc_runtime.report.plots_dob import margin_figure, sensitivity_figure
+
+    proof = prove()
+    gains = [PdGains(kp=p, kd=d) for p, d in zip(config.get("pd.kp"), config.get("pd.kd"))]
+    cutoffs, order, dt = config.get("dob.cutoff_hz"), config.get("dob.order"), config.get("sampling.T_s")
+    reports = {f"delay_{d}": cutoff_report(gains=gains, cutoffs_hz=cutoffs, order=order, dt_s=dt, alpha_min=0.5,
+                                           alpha_max=2.0, delay_samples=d) for d in (0, 1)}
+    sweeps = [margin_sweep(g, np.linspace(2.0, 80.0, 40), order=order, dt_s=dt, alpha_min=0.5, alpha_max=2.0)
+              for g in gains]
+    figures = {"dob_sensitivity.png": png_bytes(sensitivity_figure([design_q(order, c) for c in cutoffs])),
+               "dob_margins.png": png_bytes(margin_figure(sweeps, bounds=[j.bound for j in reports["delay_0"].joints],
+                                                          cutoffs_hz=list(cutoffs)))}
+    data = {"proof": proof.to_dict(), "max_cutoff": {k: r.to_dict() for k, r in reports.items()}}
+    md = ["## DOB", "", f"Proof of properness for orders 1..4 (sympy): **{proof.proven}**", "",
+          "Largest cutoff (Hz) keeping the sampled loop stable for every inertia ratio in [0.5, 2]:", "",
+          "| joint | cutoff (Hz) | max stable, d = 0 | with PM >= 30 deg, d = 0 | max stable, d = 1 | "
+          "with PM >= 30 deg, d = 1 |", "|---|---|---|---|---|---|"]
+    for a, b in zip(reports["delay_0"].joints, reports["delay_1"].joints):
+        md.append(f"| {a.joint} | {a.cutoff_hz:g} | {a.bound.max_stable_cutoff_hz:.4g} | {a.bound.max_pm_cutoff_hz:.4g} | "
+                  f"{b.bound.max_stable_cutoff_hz:.4g} | {b.bound.max_pm_cutoff_hz:.4g} |")
+    passed = proof.proven and reports["delay_0"].given_cutoffs_stable
+    return Section("dob", data, "\n".join(md) + "\n", figures, passed)
+
+
+def _audit(_config: Config) -> Section:
+    from dataclasses import asdict
+
+    from proofs.audit import audit, to_markdown
+
+    items = audit()
+    md = to_markdown(items).replace("# Equation audit", "## Equation audit", 1)
+    return Section("audit", {"items": [asdict(i) for i in items]}, md, passed=True)
+
+
+def _analysis(config: Config) -> Section:
+    from ilc_analysis.analysis import analyze
+
+    from ctilc_runtime.report.analysis import analysis_figures, analysis_markdown
+
+    result = analyze(config)
+    md = analysis_markdown(result).replace("# Stability analysis", "## Stability analysis", 1)
+    return Section("analysis", result.to_dict(), md, analysis_figures(config), result.holds)
+
+
+def _runs(config: Config, out_dir: Path | None, progress: Callable[[str], None] | None) -> Section:
+    from ctilc_runtime.experiment.run import run_experiment, table1_markdown
+    from ctilc_runtime.report.figures import png_bytes
+    from ctilc_runtime.report.plots_runs import error_vs_time_figure, rms_vs_iteration_figure, table1_figure
+    from ctilc_runtime.experiment.config import run_settings
+
+    settings = run_settings(config)
+    result = run_experiment(settings, out=None if out_dir is None else out_dir / "runs", figures=None,
+                            progress=progress)
+    data = result.to_dict()
+    data.pop("config", None)                 # the report's config section holds it
+    data["figures"] = []
+    if out_dir is not None:                  # paths relative to the report: identical across output dirs
+        for conf in data["configurations"].values():
+            conf["files"] = [str(Path(f).resolve().relative_to(out_dir.resolve())) for f in conf.get("files", [])]
+    confs = {k: v.to_dict() for k, v in result.configurations.items()}
+    figures = {"fig7_rms_vs_iteration.png": png_bytes(rms_vs_iteration_figure(confs)),
+               "fig8_error_vs_time.png": png_bytes(error_vs_time_figure(result.time_s, result.errors_rad,
+                                                                         iteration=result.table_trial)),
+               "table1.png": png_bytes(table1_figure(result.table))}
+    md = ["## Runs on the simulated arm", "", table1_markdown(result.table), "", "### Predicted vs measured convergence",
+          "", "| configuration | joint | contraction predicted | measured | passed |", "|---|---|---|---|---|"]
+    for name, conf in confs.items():
+        v = conf.get("validation")
+        if v:
+            for j in range(6):
+                md.append(f"| {name} | {j + 1} | {v['contraction_predicted'][j]:.3f} | "
+                          f"{v['contraction_measured'][j]:.3f} | {v['passed'][j]} |")
+    return Section("runs", data, "\n".join(md) + "\n", figures, result.passed)
+
+
+_BUILDERS: dict[str, Callable[..., Section]] = {"lemma": _lemma, "dob": _dob, "audit": _audit, "analysis": _analysis}
+
+
+def _save_section(section: Section, out_dir: Path) -> None:
+    write_json(out_dir / "sections" / f"{section.name}.json", section.data)
+    for name, png in section.figures.items():
+        write_bytes(out_dir / "figures" / name, png)
+
+
+def build_report(config: Config, *, out_dir: str | Path | None = None,
+                 progress: Callable[[str], None] | None = None,
+                 run_progress: Callable[[str], None] | None = None) -> Report:
+    """Compute every section, writing each as it completes when ``out_dir`` is given.
+
+    Parameters
+    ----------
+    config : Config
+        The full (analysis + runtime) configuration.
+    out_dir : path, keyword-only, optional
+        Where sections, figures and trial records go as they complete.
+    progress : callable, keyword-only, optional
+        Called with a section name as it starts.
+    run_progress : callable, keyword-only, optional
+        Receives the runtime's progress messages.
+
+    Returns
+    -------
+    Report
+        With ``missing`` naming the sections that did not complete (after an
+        interrupt or a simulation failure, whose message is in ``error``).
+    """
+    out = None if out_dir is None else Path(out_dir)
+    say = progress or (lambda _m: None)
+    done: dict[str, Section] = {}
+    error = ""
+    for name in SECTION_ORDER:
+        say(name)
+        t0 = time.perf_counter()
+        try:
+            sec = _runs(config, out, run_progress) if name == "runs" else _BUILDERS[name](config)
+        except KeyboardInterrupt:
+            error = f"interrupted during {name}"
+            break
+        except SimulationDiverged as exc:        # includes ILCDiverged: keep what was computed
+            error = f"{name}: {type(exc).__name__}: {exc}"
+            break
+        sec = Section(sec.name, sec.data, sec.markdown, sec.figures, sec.passed, time.perf_counter() - t0)
+        done[name] = sec
+        if out is not None:
+            _save_section(sec, out)
+    missing = tuple(n for n in SECTION_ORDER if n not in done)
+    return Report(done, config.to_dict(), missing, error)
+
+
+def report_markdown(report: Report) -> str:
+    """The whole report as Markdown."""
+    s = report.summary()
+    lines = ["# ctilc reference report", "", f"Complete: **{s['complete']}**; all verdicts hold: **{s['all_pass']}**", ""]
+    lines += [f"- {n}: {'pass' if ok else 'FAIL'}" for n, ok in s["sections"].items()]
+    if report.missing:
+        lines += ["", f"**Missing sections: {', '.join(report.missing)}** ({report.error})"]
+    for name in SECTION_ORDER:
+        if name in report.sections:
+            lines += ["", report.sections[name].markdown]
+    return "\n".join(lines) + "\n"
+
+
+def write_report(report: Report, out_dir: str | Path) -> list[Path]:
+    """Write report.json, report.md and the self-contained report.html atomically."""
+    from ctilc_runtime.report.html import render_html
+
+    out = Path(out_dir)
+    for sec in report.sections.values():
+        for name, png in sec.figures.items():
+            write_bytes(out / "figures" / name, png)
+    return [write_json(out / "report.json", report.data), write_text(out / "report.md", report_markdown(report)),
+            write_text(out / "report.html", render_html(report))]

@@ -1,0 +1,44 @@
+"""Region figure of ``ctilc region``: where the sampled PD loops stay minimum phase.
+
+Computation lives in :mod:`ilc_analysis.region`; this module only draws.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from ilc_analysis.region import RegionMap  # noqa: E402
+
+__all__ = ["region_figure"]
+
+
+def region_figure(maps: Sequence[RegionMap]) -> Figure:
+    """Minimum-phase maps: max|zero| - 1 over (wn T, zeta), one panel per map."""
+    n = len(maps)
+    cols = 3
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
+    for ax, m in zip(axes.flat, maps):
+        margin = np.clip(m.margin, -1.0, 1.0)
+        mesh = ax.pcolormesh(m.wn_T, m.zeta, margin, cmap="RdBu_r", vmin=-1, vmax=1, shading="auto")
+        if m.boundary:
+            ax.plot([b.wn_T for b in m.boundary], [b.zeta for b in m.boundary], "k.", ms=3, label="boundary")
+            ax.legend(loc="lower left", fontsize=7)
+        ax.axhline(1.0, color="k", lw=0.6, ls="--")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_title(f"{m.system}, {m.method}: {m.verdict}", fontsize=8)
+        ax.set_xlabel(r"$\omega_n T$")
+        ax.set_ylabel(r"$\zeta$")
+        fig.colorbar(mesh, ax=ax, label="max|zero| - 1")
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    fig.suptitle("Minimum-phase region of the sampled PD loops (blue: minimum phase)", fontsize=10)
+    return fig
