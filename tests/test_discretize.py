@@ -5,17 +5,17 @@ import numpy as np
 import pytest
 import scipy.signal as sig
 from hypothesis import given
-from hypothesis import strategies as st
 
 from ilc_analysis.discretize import discretize, impulse_invariant, tustin, zoh
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.loops import loop_G, loop_Gr
+from strategies import log_uniform
 
-# Hypothesis space: kp in [1e-2, 1e7] (log-uniform via floats), T in [1e-5, 1e-1],
-# damping zeta in [0.1, 5]; kd = 2 zeta sqrt(kp).
-kps = st.floats(1e-2, 1e7)
-dts = st.floats(1e-5, 1e-1)
-zetas = st.floats(0.1, 5.0)
+# Hypothesis space: kp in [1e-2, 1e7], T in [1e-5, 1e-1], damping zeta in [0.1, 5], each
+# log-uniform (tests/strategies.py); kd = 2 zeta sqrt(kp).
+kps = log_uniform(1e-2, 1e7)
+dts = log_uniform(1e-5, 1e-1)
+zetas = log_uniform(0.1, 5.0)
 
 
 @given(kp=kps, dt=dts, zeta=zetas)

@@ -20,6 +20,7 @@ from ilc_analysis.ilc import (convergence, converged_error_spectrum, default_law
 from ilc_analysis.ilc_filters import causality_requirement, learning_operator, robust_filter
 from ilc_analysis.lifted import lifted_converged_error
 from ilc_analysis.loops import PdGains, loop_G, loop_Gr
+from strategies import log_uniform
 
 T = 1e-3
 GAINS = PdGains(kp=3600.0, kd=120.0)
@@ -141,7 +142,7 @@ def test_errors_named():
         causality_requirement(1, variant="other")
 
 
-@given(kp=st.floats(1.0, 1e5), dt=st.floats(1e-4, 1e-2), frac=st.floats(0.01, 0.2),
+@given(kp=log_uniform(1.0, 1e5), dt=log_uniform(1e-4, 1e-2), frac=st.floats(0.01, 0.2),
        order=st.integers(1, 4), kind=st.sampled_from(["control", "command"]))
 def test_derived_law_converges_and_printed_law_diverges_on_nominal(kp, dt, frac, order, kind):
     gains = PdGains.critically_damped(kp)

@@ -1,7 +1,9 @@
 """The Appendix lemma: symbolic proof, and numeric checks over all gains.
 
 Hypothesis space (stated by the issue): kp in [1e-2, 1e7], T in [1e-5, 1e-1],
-kd = 2 sqrt(kp).  x = sqrt(kp) T then spans [1e-6, ~316].
+kd = 2 sqrt(kp), each log-uniform (tests/strategies.py); x = sqrt(kp) T then
+spans [1e-6, ~316].  The damping of the non-critical test, zeta in [0.05, 10],
+is log-uniform too.
 """
 
 import functools
@@ -10,7 +12,6 @@ import numpy as np
 import pytest
 import sympy as sp
 from hypothesis import given
-from hypothesis import strategies as st
 
 from ilc_analysis.discretize import impulse_invariant
 from ilc_analysis.gain_check import check_gain_pair
@@ -18,9 +19,10 @@ from ilc_analysis.loops import loop_G, loop_Gr
 from ilc_analysis.second_order import check_gains_vectorized, impulse_invariant_pair
 from ilc_analysis.symbolic import impulse_invariant_symbolic, partial_fractions, z_transform_power_exp
 from proofs import appendix_lemma
+from strategies import log_uniform
 
-kps = st.floats(1e-2, 1e7)
-dts = st.floats(1e-5, 1e-1)
+kps = log_uniform(1e-2, 1e7)
+dts = log_uniform(1e-5, 1e-1)
 
 
 def eq10_worked(kp, dt):
@@ -102,7 +104,7 @@ def test_closed_form_vectorized_matches_state_space_route(kp, dt):
     assert np.isclose(float(pair.g_gain), dt * dt * np.exp(-np.sqrt(kp) * dt), rtol=1e-9)
 
 
-@given(kp=kps, dt=dts, zeta=st.floats(0.05, 10.0))
+@given(kp=kps, dt=dts, zeta=log_uniform(0.05, 10.0))
 def test_vectorized_gr_zero_matches_pencil_for_any_damping(kp, dt, zeta):
     kd = 2.0 * zeta * np.sqrt(kp)
     z0 = float(impulse_invariant_pair(kp, kd, dt).gr_zero)
