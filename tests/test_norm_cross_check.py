@@ -1,0 +1,71 @@
+"""The grid cross-check of a certified norm can fail, and says so.
+
+``NormResult.grid_consistent`` is the fail-safe of every certified
+||.||_inf: a grid value above the certified one means the certified value
+is wrong.  These tests show the check failing on a wrong certified value
+(python-control's ``linfnorm`` monkeypatched to under-report) and staying
+silent where the grid merely misses a narrow peak.
+
+Reference: closed forms worked here.  H = b/(z - a) peaks at w = 0 with
+|b|/(1 - |a|) (a > 0); the grid includes w = 0, so its value is that peak
+to roundoff.  A lightly damped resonance H = (1 - r)^2 / ((z - r e^{jt})(z -
+r e^{-jt})) has a peak of half-width ~ (1 - r) rad/sample that a coarse grid
+misses.
+
+Mutation this file kills: ``ilc_analysis/norms.py`` ``+ 1e-9`` -> ``+ 1e9`` in
+``grid_consistent`` (the cross-check becomes vacuous).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ilc_analysis.norms as norms
+from ilc_analysis.norms import linf_norm
+from ilc_analysis.systems import from_zpk
+
+DT_S = 1e-3
+
+
+def _first_order(a: float = 0.9, b: float = 0.3):
+    return from_zpk([], [a], b, dt_s=DT_S)
+
+
+def test_correct_certified_value_is_grid_consistent() -> None:
+    res = linf_norm(_first_order())
+    exact = 0.3 / (1 - 0.9)                                  # closed form, at w = 0
+    assert res.value == pytest.approx(exact, rel=1e-9)
+    assert res.grid_value == pytest.approx(exact, rel=1e-12)  # w = 0 is on the grid: roundoff only
+    assert res.grid_consistent
+
+
+@pytest.mark.parametrize("factor", [0.5, 0.99, 1.0 - 1e-6])
+def test_under_reported_certified_value_fails_the_cross_check(monkeypatch: pytest.MonkeyPatch,
+                                                              factor: float) -> None:
+    """A certified value below the true peak by a relative 1e-6 (100 x AB13DD's tol) is caught."""
+    true_linfnorm = norms.control.linfnorm
+
+    def wrong(sys, **kw):
+        value, peak = true_linfnorm(sys, **kw)
+        return value * factor, peak
+
+    monkeypatch.setattr(norms.control, "linfnorm", wrong)
+    res = linf_norm(_first_order())
+    assert res.value == pytest.approx(factor * 3.0, rel=1e-9)
+    assert res.grid_value == pytest.approx(3.0, rel=1e-12)
+    assert not res.grid_consistent
+    assert not res.to_dict()["grid_consistent"]
+
+
+def test_over_reported_value_is_consistent_the_grid_can_only_miss() -> None:
+    """The check is one-sided: a narrow peak the grid misses leaves it consistent, with a visible gap."""
+    r, theta = 1.0 - 1e-5, 0.3 * np.pi
+    poles = [r * np.exp(1j * theta), r * np.exp(-1j * theta)]
+    sys = from_zpk([], poles, (1 - r) ** 2, dt_s=DT_S)
+    res = linf_norm(sys, grid_points=64)
+    # Near the pole: |H| ~ (1 - r)^2 / ((1 - r) |2 sin theta|) = (1 - r) / (2 sin theta) at the peak.
+    peak_closed = (1 - r) / (2 * np.sin(theta))
+    assert res.value == pytest.approx(peak_closed, rel=1e-4)    # first-order in (1 - r): 1e-5 relative
+    assert res.grid_value < 0.1 * res.value                     # 64 points miss a 1e-5 rad/sample wide peak
+    assert res.grid_consistent
