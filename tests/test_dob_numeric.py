@@ -270,11 +270,44 @@ def test_alpha_interval_matches_python_control_gain_margins(delay: int) -> None:
     ref = np.sort(1.0 / np.asarray(gms))
     # python-control locates real-axis crossings by polynomial roots: ~1e-6 relative here.
     assert min(abs(lo / ref - 1)) < 1e-5 and min(abs(hi / ref - 1)) < 1e-5
-    pms = control.stability_margins(control.ss(fac.a0, fac.b_plant, -fac.k_state, 0, T), returnall=True)[1]
+    loop = control.ss(fac.a0, fac.b_plant, -fac.k_state, 0, T)
+    pms = control.stability_margins(loop, returnall=True)[1]
     m = loop_margins(fac, alpha_min=1.0, alpha_max=1.0)
-    if len(pms):
+    pm_ref, cross_hz = _phase_margin_dense(fac.a0, fac.b_plant, -fac.k_state)
+    # Independent reference: dense-grid crossover refined by Brent; both refine the same crossover of
+    # a smooth |L|, to ~1e-10 rad/sample: 1e-6 deg and 1e-6 Hz cover it.
+    assert m.phase_margin_deg == pytest.approx(pm_ref, abs=1e-6)
+    assert m.crossover_hz == pytest.approx(cross_hz, abs=1e-6)
+    if delay == 0:
+        # python-control's crossover search (polynomial form, ill-conditioned at T = 1 ms) finds no
+        # crossover of this loop, although |L| crosses 1 at 22.8 Hz: assert that known absence, so a
+        # python-control that starts finding it makes this test say so.
+        assert len(pms) == 0
+    else:
         # Both refine the same crossover; 0.01 deg covers python-control's interpolation.
-        assert min(abs(np.asarray(pms) - m.phase_margin_deg)) < 0.01
+        assert len(pms) > 0 and min(abs(np.asarray(pms) - m.phase_margin_deg)) < 0.01
+
+
+def _phase_margin_dense(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[float, float]:
+    """Smallest phase margin (deg) of L = c (zI - a)^-1 b over its unity-gain crossovers, and where (Hz).
+
+    L is evaluated by dense solves on 200001 frequencies, every sign change of |L| - 1 refined by
+    scipy's Brent method; PM = 180 - |arg L| at each crossover (negative feedback 1 + L).
+    """
+    from scipy.optimize import brentq
+
+    def lf(theta: np.ndarray) -> np.ndarray:
+        z = np.exp(1j * np.atleast_1d(theta))
+        x = np.linalg.solve(z[:, None, None] * np.eye(a.shape[0]) - a, np.broadcast_to(b, (z.size,) + b.shape))
+        return (c @ x)[:, 0, 0]
+
+    theta = np.geomspace(1e-6, np.pi * (1 - 1e-9), 200001)
+    g = np.abs(lf(theta)) - 1.0
+    crossings = [brentq(lambda t: abs(lf(t)[0]) - 1.0, theta[i], theta[i + 1], xtol=1e-14)
+                 for i in np.flatnonzero(np.sign(g[:-1]) != np.sign(g[1:]))]
+    assert crossings, "no unity-gain crossover on the grid"
+    pms = [(180.0 - abs(np.degrees(np.angle(lf(t)[0]))), t / (2 * np.pi * T)) for t in crossings]
+    return min(pms)
 
 
 def test_delay_margin_drops_by_one_period_per_sample_of_delay() -> None:

@@ -31,23 +31,25 @@ from __future__ import annotations
 
 import math
 
+from typing import Any
+
+import control
 import numpy as np
 import pytest
 import scipy.signal as sig
-from hypothesis import assume, given, settings
+from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 
 from ilc_analysis.dob import design_q
-from ilc_analysis.ilc import convergence
 from ilc_analysis.loops import PdGains
 from ilc_analysis.sampled import sampled_loop_ss
 from ilc_analysis.sweep_spec import paper_defaults, resolve
-from ilc_analysis.verdicts import (PointParams, certified_convergence, dob_verdict, evaluate_point, ilc_verdicts,
-                                   lemma_verdicts)
+from ilc_analysis.verdicts import PointParams, dob_verdict, evaluate_point, ilc_verdicts, lemma_verdicts
+from references import gr_zero_mpmath, unit_circle_crossing_wn_t
+from strategies import log_uniform
 
-
-def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
-    return st.floats(math.log10(lo), math.log10(hi)).map(lambda e: 10.0 ** e)
+#: zeta = 0.05: Gr_bar's zero reaches z = -1 at this wn T (mpmath, tests/references.py).
+WN_T_ON_CIRCLE = unit_circle_crossing_wn_t(0.05)
 
 
 def params(**kw: object) -> PointParams:
@@ -74,21 +76,33 @@ def test_lemma_holds_for_every_critically_damped_gain(kp: float, dt_s: float) ->
 
 
 @given(zeta=log_uniform(0.05, 10.0), wn_t=log_uniform(1e-3, 3.0))
+@example(zeta=0.05, wn_t=WN_T_ON_CIRCLE)                       # the zero on the unit circle
+@example(zeta=0.05, wn_t=WN_T_ON_CIRCLE * (1 + 1e-8))          # just outside (|z0| - 1 ~ 2e-8)
+@example(zeta=0.05, wn_t=WN_T_ON_CIRCLE * (1 - 1e-8))          # just inside: minimum phase
 def test_lemma_verdicts_agree_with_scipy_impulse_polynomials(zeta: float, wn_t: float) -> None:
     # With T = 1 s the loops only depend on (zeta, wn T), and every coefficient is O(1):
     # the polynomial route of scipy is well conditioned here.
     kp, kd = wn_t ** 2, 2.0 * zeta * wn_t
     v = lemma_verdicts(kp, kd, 1.0)[0]
-    for num_c, holds, rd in (([1.0], v.g_minimum_phase, v.g_relative_degree),
-                             ([kd, kp], v.gr_minimum_phase, v.gr_relative_degree)):
+    for name, num_c, holds, rd in (("G", [1.0], v.g_minimum_phase, v.g_relative_degree),
+                                   ("Gr", [kd, kp], v.gr_minimum_phase, v.gr_relative_degree)):
         num, den, _ = sig.cont2discrete((num_c, [1.0, kd, kp]), 1.0, method="impulse")
         num = np.trim_zeros(np.ravel(num), "f")
         zeros = np.roots(num)
         margin = float(np.max(np.abs(zeros))) - 1.0 if zeros.size else -1.0
-        # Away from the unit circle by more than the polynomial roots' error (~1e-12 at these scales).
-        assume(abs(margin) > 1e-6)
-        assert holds == (margin < 0.0)
         assert rd == len(den) - len(num)
+        if abs(margin) > 1e-6:
+            # Away from the unit circle by more than the polynomial roots' error (~1e-12 at these scales).
+            event(f"{name}: scipy decides")
+            assert holds == (margin < 0.0)
+        else:
+            # Near the circle scipy's roots cannot decide: the 50-digit zero does.  Minimum phase means
+            # |z0| < 1 - tol (tol = 1e-10); within 1e-13 of that threshold the float gains cannot decide.
+            event(f"{name}: mpmath decides (|z0| within 1e-6 of 1)")
+            distance = float(abs(gr_zero_mpmath(kp, kd, 1.0))) - 1.0
+            assert name == "Gr"                        # G_bar's only zero is z = 0
+            if abs(distance + 1e-10) > 1e-13:
+                assert holds == (distance < -1e-10)
 
 
 # -------------------------------------------------------------------- DOB
@@ -148,6 +162,7 @@ def test_derived_law_converges_on_the_nominal_plant(wn_t: float, order: int, fra
 @settings(max_examples=12)
 @given(zeta=st.floats(0.7, 1.5), wn_t=log_uniform(0.02, 0.2), alpha=st.floats(0.8, 1.25),
        delay=st.integers(0, 2), frac=st.floats(0.01, 0.2), zero_phase=st.booleans())
+@example(zeta=1.5, wn_t=0.2, alpha=0.8, delay=2, frac=0.1, zero_phase=False)   # unstable: |mode| = 1.12
 def test_certified_sampled_norm_is_the_peak_of_an_independent_evaluation(
         zeta: float, wn_t: float, alpha: float, delay: int, frac: float, zero_phase: bool) -> None:
     dt_s = 1e-3
@@ -155,7 +170,15 @@ def test_certified_sampled_norm_is_the_peak_of_an_independent_evaluation(
     p = params(kp=kp, kd=2 * zeta * math.sqrt(kp), inertia_ratio=alpha, delay_samples=delay,
                robust_cutoff_hz=frac * 0.5 / dt_s, zero_phase=zero_phase)
     _, smp = ilc_verdicts(p)
-    assume(not math.isnan(smp.hinf))             # the sampled loop is unstable: no norm to check
+    if math.isnan(smp.hinf):
+        # The sampled loop is unstable: no norm, and the verdict must fail for that reason.  Reference:
+        # numpy's eigenvalues of the loop's realization, independent of the verdict's root handling.
+        event("sampled loop unstable")
+        loop = sampled_loop_ss(PdGains(p.kp, p.kd), design_q(2, 15.0), dt_s=dt_s, alpha=alpha, delay_samples=delay)
+        assert float(np.max(np.abs(np.linalg.eigvals(loop.lti("u_ilc").a)))) > 1.0
+        assert not smp.holds and "unstable" in smp.reason
+        return
+    event("sampled loop stable")
     # Independent evaluation of |Q| |1 - P_s / P_nom| on a dense grid, through scipy only.
     w = np.concatenate([np.linspace(0.0, np.pi, 20001), [2 * np.pi * smp.peak_hz * dt_s]])   # rad/sample
     _, q = sig.sosfreqz(sig.butter(2, p.robust_cutoff_hz, output="sos", fs=1 / dt_s), worN=w)
@@ -178,20 +201,73 @@ def test_certified_sampled_norm_is_the_peak_of_an_independent_evaluation(
     assert float(e_mag[-1]) == pytest.approx(smp.hinf, rel=1e-6)
 
 
+def _zpk_ss(zeros: list[complex], poles: list[complex], gain: float, dt_s: float) -> control.StateSpace:
+    """A real discrete state space from zpk through scipy (degree <= 2 here: well conditioned)."""
+    a, b, c, d = sig.zpk2ss(np.asarray(zeros), np.asarray(poles), gain)
+    return control.ss(np.real(a), np.real(b), np.real(c), np.real(d), dt_s)
+
+
+def _independent_error_system(p: PointParams, plant: Any, kind: str) -> control.StateSpace:
+    """E = Q (1 - P_s / P_nom) built here from scipy's Butterworth, the partial-fraction P_nom and P_s.
+
+    P_nom = T phi z / ((z - a1)(z - a2)) (control) or T kd z (z - z0) / ((z - a1)(z - a2)) (command),
+    a_i = e^{p_i T}, phi = (a1 - a2)/(p1 - p2), z0 at 50 digits (tests/references.py).  For the
+    control plant P_s / P_nom = (z P_s) (z - a1)(z - a2) / (T phi z^2), with z P_s = (A, B, CA, CB)
+    proper because P_s is strictly proper (D = 0); for the command plant the factor is biproper.
+    """
+    dt_s = p.dt_s
+    p1, p2 = np.roots([1.0, p.kd, p.kp]).astype(complex)
+    a1, a2 = np.exp(p1 * dt_s), np.exp(p2 * dt_s)
+    ps = control.ss(plant.a, plant.b, plant.c, plant.d, dt_s)
+    assert np.allclose(plant.d, 0.0)
+    if kind == "control":
+        phi = (a1 - a2) / (p1 - p2) if abs(p1 - p2) * dt_s > 1e-6 else dt_s * a1
+        ratio = _zpk_ss([a1, a2], [0.0, 0.0], float(np.real(1.0 / (dt_s * phi))), dt_s) * control.ss(
+            plant.a, plant.b, plant.c @ plant.a, plant.c @ plant.b, dt_s)
+    else:
+        z0 = float(gr_zero_mpmath(p.kp, p.kd, dt_s))
+        ratio = _zpk_ss([a1, a2], [0.0, z0], 1.0 / (dt_s * p.kd), dt_s) * ps
+    zq, pq, kq = sig.butter(p.robust_order, p.robust_cutoff_hz, output="zpk", fs=1.0 / dt_s)
+    a, b, c, d = sig.zpk2ss(zq, pq, kq)
+    q = control.ss(a, b, c, d, dt_s)
+    return q * (1 - ratio)
+
+
 @settings(max_examples=10)
 @given(zeta=st.floats(0.7, 1.5), alpha=st.floats(0.6, 2.0), kind=st.sampled_from(["control", "command"]))
-def test_sweep_norm_equals_the_library_convergence_verdict(zeta: float, alpha: float, kind: str) -> None:
-    """The coarser cross-check grid changes nothing certified: same AB13DD value as ilc.convergence."""
-    from ilc_analysis import verdicts as V
+@example(zeta=1.0, alpha=1.0, kind="command")                 # critical damping: the double-pole limit
+def test_sweep_certified_convergence_against_an_independently_built_error_system(
+        zeta: float, alpha: float, kind: str) -> None:
+    """The sweep's certified ||Q (1 - zLP)||_inf on the sampled plant equals the norm of E built here.
 
+    Reference: E from scipy's Butterworth, the partial-fraction nominal plant and the sampled plant
+    (:func:`_independent_error_system`), its norm by python-control's ``linfnorm`` and its peak on a
+    dense grid of 20001 frequencies by dense solves.  Mutation this kills (the test it replaces
+    compared the sweep's convergence with ``ilc.convergence``, which it calls): ``ilc_analysis/ilc.py``
+    ``Convergence(n.value, bool(n.value < 1.0), ...)`` -> ``Convergence(n.grid_value, ...)`` (the
+    uncertified grid value reported as certified).
+    """
     p = resolve({"zeta": zeta, "inertia_ratio": alpha, "ilc_type": kind}, paper_defaults(1))
-    loop, st_, _ = V._sampled_of(p)
-    assume(loop is not None and st_.holds)
-    _, law = V._law(*V._law_key(p))
+    loop = sampled_loop_ss(PdGains(p.kp, p.kd), design_q(p.dob_order, p.dob_cutoff_hz), dt_s=p.dt_s,
+                           alpha=alpha, delay_samples=p.delay_samples)
     plant = loop.lti("u_ilc" if kind == "control" else "r")
-    fast, full = certified_convergence(law, plant), convergence(law, plant)
-    assert fast.hinf == full.hinf and fast.holds == full.holds      # the same computation, bit for bit
-    assert fast.norm.grid_consistent and full.norm.grid_consistent
+    # No delay, alpha in [0.6, 2]: the loop is stable here (numpy eigenvalues, not the verdict code).
+    assert float(np.max(np.abs(np.linalg.eigvals(plant.a)))) < 1.0
+    _, smp = ilc_verdicts(p)
+    e_sys = _independent_error_system(p, plant, kind)
+    ref, _ = control.linfnorm(e_sys, tol=1e-12)
+    w = np.linspace(0.0, np.pi, 20001)                        # rad/sample
+    z = np.exp(1j * w)
+    a, b, c, d = (np.asarray(m) for m in (e_sys.A, e_sys.B, e_sys.C, e_sys.D))
+    h = np.linalg.solve(z[:, None, None] * np.eye(a.shape[0]) - a, np.broadcast_to(b, (z.size,) + b.shape))
+    dense = float(np.max(np.abs((c @ h)[:, 0, 0] + d[0, 0])))
+    # Both AB13DD values are certified to 1e-10 relative; the independent realization of the
+    # inverted nominal plant (zeros at a_i ~ 1 - wn T) adds roundoff ~1e-9: 1e-7 relative.
+    assert smp.hinf == pytest.approx(float(ref), rel=1e-7)
+    # A grid can only miss the peak; 20001 points on a peak of width ~ the 20 Hz cutoff miss < 1e-4.
+    assert dense <= smp.hinf * (1 + 1e-7) + 1e-12
+    assert dense == pytest.approx(smp.hinf, rel=1e-4)
+    assert smp.holds == (float(ref) < 1.0) and smp.grid_consistent
 
 
 # ------------------------------------------------ frozen sweep failures
