@@ -13,7 +13,7 @@ wn T found by mpmath root finding (tests/references.py); nothing of the code
 under test.  With zeta = 0.05 and T = 1 s, z0 crosses -1 at
 wn T = 0.2013509777858...
 
-Mutations these tests kill (each one passes the rest of the suite):
+Mutations these tests kill (the first one passed every other test of the suite, issue 18):
 
 * ``ilc_analysis/second_order.py``: ``gr_min_phase=np.abs(z0) < 1.0 - tol`` ->
   ``< 1.0 + tol`` (the closed form accepts zeros on the circle);
