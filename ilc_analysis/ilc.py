@@ -157,22 +157,23 @@ def error_operator(law: LearningLaw, plant: Any) -> Advanced:
 
 @dataclass(frozen=True)
 class Convergence:
-    """Verdict of ||E||_inf < 1 for one plant.
+    """Verdict of ||E||_inf < 1 for one plant, decided on the verified upper bound.
 
     Attributes
     ----------
     hinf : float
-        Certified ||Q (1 - z L P)||_inf.
+        Verified upper bound of ||Q (1 - z L P)||_inf (``hinf_upper``).
     holds : bool
-        hinf < 1.
+        hinf_upper < 1 and every method agrees (else fails closed).
     margin : float
-        1 - hinf.
+        1 - hinf_upper.
     peak_hz : float
-        Frequency of the peak in Hz.
+        Frequency of the evaluated peak (``hinf_lower``) in Hz.
     norm : NormResult or None
         Full norm result with the grid cross-check (None when not computed).
     reason : str
-        Why the condition cannot hold, when it cannot be evaluated.
+        Why the condition fails or cannot be evaluated (empty when it holds
+        or fails only because hinf_upper >= 1).
     """
 
     hinf: float
@@ -182,12 +183,23 @@ class Convergence:
     norm: NormResult | None
     reason: str = ""
 
+    @property
+    def hinf_lower(self) -> float:
+        """Evaluated lower bound of the norm (NaN when not computed)."""
+        return self.norm.lower if self.norm is not None else float("nan")
+
+    @property
+    def hinf_upper(self) -> float:
+        """Verified upper bound of the norm (== ``hinf``)."""
+        return self.hinf
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (the analyze contract keys first); non-finite values become null."""
         fin = lambda x: float(x) if np.isfinite(x) else None  # noqa: E731
-        out = {"hinf": fin(self.hinf), "holds": self.holds, "margin": fin(self.margin), "peak_hz": fin(self.peak_hz)}
-        if self.norm is not None and np.isfinite(self.hinf):
-            out.update(grid_hinf=self.norm.grid_value, grid_consistent=self.norm.grid_consistent)
+        out = {"hinf": fin(self.hinf), "holds": self.holds, "margin": fin(self.margin), "peak_hz": fin(self.peak_hz),
+               "hinf_lower": fin(self.hinf_lower), "hinf_upper": fin(self.hinf_upper)}
+        if self.norm is not None:
+            out.update(grid_hinf=fin(self.norm.grid_value), grid_consistent=self.norm.grid_consistent)
         if self.reason:
             out["reason"] = self.reason
         return out
@@ -196,16 +208,26 @@ class Convergence:
 def convergence(law: LearningLaw, plant: Any, *, grid_points: int = 1000) -> Convergence:
     """Certified convergence verdict of ``law`` on ``plant`` (Bristow et al. 2006, eq. 6).
 
-    An unstable (or marginally stable) plant has no finite H-infinity norm:
-    the verdict is then ``hinf = inf``, ``holds = False``, and ``reason``
-    names the offending pole.  ``grid_points`` sizes the diagnostic grid
-    cross-check only; the certified value does not depend on it.
+    The verdict is decided on the verified upper bound of the norm
+    (:func:`ilc_analysis.norms.linf_norm`).  It fails closed (``holds =
+    False`` with a ``reason``) when the methods disagree: the upper bound
+    could not be verified, the grid cross-check exceeds it, or AB13DD lies
+    outside the verified interval.  An unstable (or marginally stable) plant
+    has no finite H-infinity norm: then ``hinf = inf`` and ``reason`` names
+    the offending pole.  ``grid_points`` sizes the grid cross-check only;
+    the upper bound does not depend on it.
     """
     stable = stability_verdict(plant)
     n = linf_norm(error_operator(law, plant), grid_points=grid_points)
     if not stable.holds:
         return Convergence(float("inf"), False, float("-inf"), float("nan"), n, f"plant not stable: {stable.reason}")
-    return Convergence(n.value, bool(n.value < 1.0), 1.0 - n.value, n.peak_hz, n)
+    why = n.disagreement
+    if why:
+        return Convergence(n.upper, False, 1.0 - n.upper, n.peak_hz, n, f"fails closed: {why}")
+    holds = bool(n.upper < 1.0)
+    why = "" if holds else (f"||Q(1 - zLP)||_inf >= {n.lower:.10g} (evaluated at {n.peak_hz:.6g} Hz) "
+                            f"with verified upper bound {n.upper:.10g}: not < 1")
+    return Convergence(n.upper, holds, 1.0 - n.upper, n.peak_hz, n, why)
 
 
 def simulate_trials(law: LearningLaw, plant: Any, d: NDArray[np.float64], n_trials: int) -> NDArray[np.float64]:

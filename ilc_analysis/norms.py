@@ -1,12 +1,37 @@
-"""Certified L-infinity norms with a dense-grid cross-check.
+"""Certified H-infinity / L-infinity norms as verified intervals.
 
-The certified value comes from python-control's ``linfnorm``, i.e. SLICOT
-AB13DD (Bruinsma-Steinbuch / Boyd-Balakrishnan Hamiltonian-pencil
-iteration), which returns the peak to a relative tolerance ``tol`` without
-a frequency grid.  A grid evaluation (log-spaced plus linear up to
-Nyquist) is reported beside it: the grid can only miss a peak, so
-``grid_value <= value * (1 + tol)`` must hold, and a large gap means the
-peak is narrower than the grid.
+SLICOT AB13DD (``control.linfnorm``) returns the peak gain to within its
+tolerance, *not* an upper bound: on the paper's joint-3 control-based
+operator it came out 1e-9..4e-8 (relative) below the true peak.  Here the
+norm is an interval ``[lower, upper]``:
+
+* ``lower`` is a largest singular value actually evaluated at a frequency
+  (AB13DD's peak frequency, the frequencies where the level-gamma pencil
+  has eigenvalues near the unit circle / imaginary axis, and a dense grid,
+  each refined by a bounded scalar maximization).
+* ``upper`` is a level gamma verified by the level test: gamma is not a
+  singular value of H at any frequency iff the pencil below has no
+  eigenvalue on the unit circle (imaginary axis for continuous time);
+  together with ``lower < gamma`` (continuity: sigma_max(H) < gamma at one
+  frequency, hence everywhere) this proves ``||H||_inf < gamma``.  gamma
+  starts at max(lower, AB13DD) (1 + 1e-12) and is raised (x4 per failure), then bisected,
+  until it is verified with ``(upper - lower) / upper <= 1e-6``.
+
+The level-gamma pencil, with C and D scaled by 1/gamma (so the level is 1)
+and v = [x; q; u]:  discrete  lambda E v = F v,
+
+    E = [[I, 0, 0], [C'C, A', C'D], [0, 0, 0]],
+    F = [[A, 0, B], [0, I, 0], [-D'C, -B', I - D'D]],
+
+(x+ = A x + B u and the adjoint q = z (A' q + C' y) closed by
+u = H~ y); continuous: E = diag(I, I, 0), F = [[A, 0, B], [-C'C, -A', -C'D],
+[-D'C, -B', I - D'D]].  The realization is diagonally balanced first
+(power-of-two similarity, exact in floating point).  MIMO systems are
+accepted (:func:`certified_hinf`).
+
+A dense grid, evaluated by the independent SISO route of
+:meth:`ilc_analysis.systems.Lti.freqresp`, is reported beside the
+interval: the grid can only miss a peak, so it must not exceed ``upper``.
 """
 
 from __future__ import annotations
@@ -16,29 +41,58 @@ from typing import Any
 
 import control
 import numpy as np
+import scipy.linalg as sla
+from numpy.typing import NDArray
+from scipy.optimize import minimize_scalar
 
+from .exceptions import InvalidParameter
 from .operators import Advanced
 from .systems import as_lti
 
-__all__ = ["NormResult", "linf_norm", "grid_norm"]
+__all__ = ["NormResult", "certified_hinf", "linf_norm", "grid_norm", "TARGET_GAP", "GRID_REL_SLACK",
+           "GRID_ABS_SLACK"]
+
+TARGET_GAP = 1e-6
+# Two evaluations of the same realization (batched Hessenberg solves, SVD)
+# differ by roundoff, ~1e-13 relative for the loops here; 1e-9 leaves margin.
+GRID_REL_SLACK = 1e-9
+# Near-zero norms (exact inversion on the nominal plant) are pure roundoff,
+# ~1e-12; an absolute 1e-9 cannot change a verdict about "< 1".
+GRID_ABS_SLACK = 1e-9
+# A pencil eigenvalue is "on the unit circle" when | |alpha| - |beta| | <=
+# CIRCLE_TOL max(|alpha|, |beta|).  QZ is backward stable: well separated
+# eigenvalues carry errors ~ 1e-15 times the pencil norm; 1e-8 is far above
+# that, and an eigenvalue that roundoff could have moved off the circle is
+# caught anyway by evaluating sigma_max at every eigenvalue within BAND.
+CIRCLE_TOL = 1e-8
+BAND = 1e-2
+_MAX_ITER = 80
 
 
 @dataclass(frozen=True)
 class NormResult:
-    """A certified L-infinity norm.
+    """A certified L-infinity norm as a verified interval.
 
     Attributes
     ----------
     value : float
-        Certified peak gain (AB13DD).
+        The verified upper bound (``upper``); ``inf`` when not verified.
     peak_rad_s, peak_hz : float
-        Frequency of the peak in rad/s and Hz.
+        Frequency where ``lower`` was evaluated.
     grid_value, grid_peak_hz : float
-        Peak over the dense grid and where it is.
+        Peak over the independent dense grid and where it is.
     tol : float
         Relative tolerance passed to AB13DD.
     method : str
-        "slycot-ab13dd".
+        How the interval was obtained.
+    lower, upper : float
+        ``lower <= ||H||_inf <= upper``; ``lower`` is evaluated, ``upper`` verified.
+    verified : bool
+        The upper bound passed the level test.
+    verified_by : str
+        Text naming the verification.
+    ab13dd_value : float
+        AB13DD's claim (NaN when it failed).
     """
 
     value: float
@@ -47,19 +101,312 @@ class NormResult:
     grid_value: float
     grid_peak_hz: float
     tol: float
-    method: str = "slycot-ab13dd"
+    method: str = "level-gamma pencil bisection"
+    lower: float = float("nan")
+    upper: float = float("nan")
+    verified: bool = False
+    verified_by: str = ""
+    ab13dd_value: float = float("nan")
+    roundoff: float = 0.0
+
+    @property
+    def slack(self) -> float:
+        """Absolute slack of the cross-checks: max(GRID_ABS_SLACK, evaluation roundoff bound)."""
+        return max(GRID_ABS_SLACK, self.roundoff)
+
+    @property
+    def relative_gap(self) -> float:
+        """(upper - lower) / upper (0 for a zero norm)."""
+        if not np.isfinite(self.upper):
+            return float("inf")
+        return 0.0 if self.upper == 0 else (self.upper - self.lower) / self.upper
 
     @property
     def grid_consistent(self) -> bool:
-        """The grid never exceeds the certified value (beyond tolerance)."""
-        # Absolute 1e-9: near-zero norms (exact inversion) are roundoff-dominated.
-        return self.grid_value <= self.value * (1.0 + 10 * self.tol) + 1e-9
+        """The independent grid never exceeds the verified upper bound (beyond roundoff)."""
+        return bool(self.grid_value <= self.upper * (1.0 + GRID_REL_SLACK) + self.slack)
+
+    @property
+    def ab13dd_consistent(self) -> bool:
+        """AB13DD's claim lies in [lower, upper] widened by the certified precision TARGET_GAP."""
+        if not np.isfinite(self.ab13dd_value):
+            return True      # AB13DD failed: nothing to disagree with
+        return bool(self.lower * (1 - TARGET_GAP) - self.slack <= self.ab13dd_value
+                    <= self.upper * (1 + TARGET_GAP) + self.slack)
+
+    @property
+    def disagreement(self) -> str:
+        """Empty when every method agrees; else the reason to fail closed."""
+        if not self.verified:
+            return f"upper bound not verified ({self.verified_by})"
+        if not self.grid_consistent:
+            return (f"methods disagree: grid peak {self.grid_value:.10g} above the verified upper bound "
+                    f"{self.upper:.10g}")
+        if not self.ab13dd_consistent:
+            return (f"methods disagree: AB13DD {self.ab13dd_value:.10g} outside the verified interval "
+                    f"[{self.lower:.10g}, {self.upper:.10g}]")
+        if self.upper - self.lower > TARGET_GAP * self.upper + self.slack:
+            return f"interval too wide: relative gap {self.relative_gap:.3g} > {TARGET_GAP:g}"
+        return ""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
         d = asdict(self)
-        d["grid_consistent"] = self.grid_consistent
-        return d
+        d.update(grid_consistent=self.grid_consistent, ab13dd_consistent=self.ab13dd_consistent,
+                 relative_gap=self.relative_gap)
+        return {k: (v if not isinstance(v, float) or np.isfinite(v) else None) for k, v in d.items()}
+
+
+class _Sigma:
+    """sigma_max of C (pI - A)^{-1} B + D at frequencies (balanced Hessenberg, batched solves)."""
+
+    def __init__(self, a: NDArray, b: NDArray, c: NDArray, d: NDArray, dt_s: float | None) -> None:
+        self.n, self.dt_s, self.d = a.shape[0], dt_s, d.astype(complex)
+        if self.n:
+            h, q = sla.hessenberg(a, calc_q=True)
+            self.h, self.b, self.c = h, q.T @ b, c @ q
+
+    def __call__(self, w_rad_s: Any) -> NDArray[np.float64]:
+        w = np.atleast_1d(np.asarray(w_rad_s, float))
+        pts = np.exp(1j * w * self.dt_s) if self.dt_s is not None else 1j * w
+        if self.n == 0:
+            resp = np.broadcast_to(self.d, (w.size,) + self.d.shape)
+        else:
+            mats = pts[:, None, None] * np.eye(self.n) - self.h
+            with np.errstate(all="ignore"):
+                resp = self.c @ np.linalg.solve(mats, np.broadcast_to(self.b, (w.size,) + self.b.shape)) + self.d
+        if resp.shape[1:] == (1, 1):
+            return np.abs(resp[:, 0, 0])
+        return np.linalg.svd(resp, compute_uv=False)[:, 0]
+
+
+    def roundoff(self, w_rad_s: Any) -> float:
+        """First-order bound of the evaluation error over ``w_rad_s``.
+
+        The batched solve returns X = (pI - A + dA)^{-1} B with ||dA|| <~ n eps
+        ||pI - A|| (backward stability of LU); the error of C X is then about
+        ||C (pI - A)^{-1}|| ||dA|| ||X||.  Near-zero norms of non-minimal
+        realizations (P^{-1} P with poles near z = 1) are dominated by it.
+        """
+        if self.n == 0:
+            return 0.0
+        w = np.atleast_1d(np.asarray(w_rad_s, float))
+        pts = np.exp(1j * w * self.dt_s) if self.dt_s is not None else 1j * w
+        mats = pts[:, None, None] * np.eye(self.n) - self.h
+        with np.errstate(all="ignore"):
+            x = np.linalg.solve(mats, np.broadcast_to(self.b, (w.size,) + self.b.shape))
+            y = np.linalg.solve(np.conj(np.swapaxes(mats, 1, 2)),
+                                np.broadcast_to(self.c.conj().T, (w.size,) + self.c.T.shape))
+        nrm = lambda m: np.linalg.norm(m, axis=(1, 2))  # noqa: E731 - Frobenius >= 2-norm
+        eps = np.finfo(float).eps
+        err = 8 * self.n * eps * nrm(mats) * nrm(y) * nrm(x) + eps * np.linalg.norm(self.d)
+        return float(np.max(err[np.isfinite(err)])) if np.any(np.isfinite(err)) else float("inf")
+
+
+def _w_max(dt_s: float | None) -> float:
+    return np.pi / dt_s if dt_s is not None else np.inf
+
+
+def _refine(sigma: _Sigma, w0: float, half_width: float) -> tuple[float, float]:
+    """Bounded scalar maximization of sigma_max around w0: (value, w)."""
+    w0 = float(min(max(w0, 0.0), _w_max(sigma.dt_s)))
+    best = (float(sigma(w0)[0]), w0)
+    lo, hi = max(0.0, w0 - half_width), min(_w_max(sigma.dt_s), w0 + half_width)
+    if hi > lo and np.isfinite(hi):
+        res = minimize_scalar(lambda x: -float(sigma(x)[0]), bounds=(lo, hi), method="bounded",
+                              options={"xatol": max(1e-15 * hi, 1e-300)})
+        if -res.fun > best[0]:
+            best = (float(-res.fun), float(res.x))
+    return best
+
+
+def _pencil(a: NDArray, b: NDArray, c: NDArray, d: NDArray, discrete: bool) -> tuple[NDArray, NDArray]:
+    n, m = b.shape
+    i_n, z_nm, z_mn = np.eye(n), np.zeros((n, m)), np.zeros((m, n))
+    ctc, ctd, dtc = c.T @ c, c.T @ d, d.T @ c
+    r = np.eye(m) - d.T @ d
+    if discrete:
+        e = np.block([[i_n, np.zeros((n, n)), z_nm], [ctc, a.T, ctd], [z_mn, z_mn, np.zeros((m, m))]])
+        f = np.block([[a, np.zeros((n, n)), b], [np.zeros((n, n)), i_n, z_nm], [-dtc, -b.T, r]])
+    else:
+        e = sla.block_diag(i_n, i_n, np.zeros((m, m)))
+        f = np.block([[a, np.zeros((n, n)), b], [-ctc, -a.T, -ctd], [-dtc, -b.T, r]])
+    return e, f
+
+
+def _boundary_eigs(a, b, c, d, gamma: float, dt_s: float | None) -> tuple[NDArray, NDArray]:
+    """Pencil eigenvalues at level gamma near the boundary: (relative distance, frequency rad/s)."""
+    e, f = _pencil(a, b, c / gamma, d / gamma, dt_s is not None)
+    alpha, beta = sla.eig(f, e, right=False, homogeneous_eigvals=True)
+    alpha, beta = np.asarray(alpha), np.asarray(beta)
+    fin = np.abs(beta) > 1e-14 * np.maximum(np.abs(alpha), 1e-300)
+    lam = alpha[fin] / beta[fin]
+    if dt_s is not None:
+        dist = np.abs(np.abs(lam) - 1.0) / np.maximum(np.abs(lam), 1.0)
+        w = np.abs(np.angle(lam)) / dt_s
+    else:
+        dist = np.abs(lam.real) / (1.0 + np.abs(lam))
+        w = np.abs(lam.imag)
+    keep = dist < BAND
+    return dist[keep], w[keep]
+
+
+def _level_test(a, b, c, d, sigma: _Sigma, gamma: float, best: tuple[float, float]) -> tuple[bool, tuple]:
+    """(gamma verified as an upper bound, improved (lower, w))."""
+    dist, w = _boundary_eigs(a, b, c, d, gamma, sigma.dt_s)
+    if w.size:
+        vals = sigma(w)
+        for i in np.nonzero(vals >= gamma * (1 - 1e-3))[0]:
+            scale = 1.0 / sigma.dt_s if sigma.dt_s is not None else max(w[i], 1.0)
+            cand = _refine(sigma, float(w[i]), max(4 * dist[i], 1e-9) * scale)
+            best = max(best, cand)
+        i = int(np.argmax(vals))
+        best = max(best, (float(vals[i]), float(w[i])))
+    verified = bool(not np.any(dist <= CIRCLE_TOL) and best[0] < gamma)
+    return verified, best
+
+
+def _ab13dd(a, b, c, d, dt_s: float | None, tol: float) -> tuple[float, float]:
+    try:
+        value, peak = control.linfnorm(control.ss(a, b, c, d, 0 if dt_s is None else dt_s), tol=tol)
+        return float(value), float(peak)
+    except Exception:  # noqa: BLE001 - AB13DD failing is reported as NaN, never trusted
+        return float("nan"), float("nan")
+
+
+def _start(sigma: _Sigma, ab: tuple[float, float]) -> tuple[float, float]:
+    nyq = _w_max(sigma.dt_s)
+    pts = [0.0, nyq] if np.isfinite(nyq) else [0.0, 1e12]
+    best = max((float(sigma(x)[0]), x) for x in pts)
+    if np.isfinite(ab[1]):
+        width = (1e-3 * nyq) if np.isfinite(nyq) else 1e-3 * max(ab[1], 1.0)
+        best = max(best, _refine(sigma, ab[1], width))
+    return best
+
+
+def _bisect(a, b, c, d, sigma: _Sigma, best: tuple, ab: float) -> tuple[float, tuple, int]:
+    """Raise, then bisect, gamma until verified with the target gap: (upper or inf, best, iterations)."""
+    hi, step, failed_at = float("inf"), 1e-12, 0.0
+    gamma = max(best[0], ab if np.isfinite(ab) else 0.0) * (1 + step)
+    for it in range(1, _MAX_ITER + 1):
+        ok, best = _level_test(a, b, c, d, sigma, gamma, best)
+        if ok:
+            hi = gamma
+        else:
+            failed_at = max(failed_at, gamma)
+        lo = max(best[0], failed_at)
+        if np.isfinite(hi) and hi - best[0] <= TARGET_GAP * hi:
+            return hi, best, it
+        if not np.isfinite(hi):
+            step *= 4.0
+            gamma = max(gamma, best[0]) * (1 + step)
+            if step > 1e3:
+                break
+        else:
+            gamma = 0.5 * (lo + hi) if hi - lo > 0.25 * TARGET_GAP * hi else best[0] * (1 + 0.5 * TARGET_GAP)
+    return hi, best, _MAX_ITER
+
+
+def _as_matrices(a: Any, b: Any, c: Any, d: Any) -> tuple[NDArray, ...]:
+    mats = [np.atleast_2d(np.asarray(x, float)) for x in (a, b, c, d)]
+    a_, b_, c_, d_ = mats
+    n = a_.shape[0] if a_.size else 0
+    if a_.size == 0:
+        a_, b_, c_ = np.zeros((0, 0)), np.zeros((0, d_.shape[1])), np.zeros((d_.shape[0], 0))
+    for name, x in zip("abcd", (a_, b_, c_, d_)):
+        if not np.all(np.isfinite(x)):
+            raise InvalidParameter(f"{name}: expected finite entries, got a non-finite entry")
+    if a_.shape != (n, n) or b_.shape[0] != n or c_.shape[1] != n or d_.shape != (c_.shape[0], b_.shape[1]):
+        raise InvalidParameter(f"a, b, c, d: expected shapes (n, n), (n, m), (p, n), (p, m), got "
+                               f"{a_.shape}, {b_.shape}, {c_.shape}, {d_.shape}")
+    return a_, b_, c_, d_
+
+
+def _result(upper: float, best: tuple, grid: tuple[float, float], tol: float, ab: float, how: str,
+            roundoff: float = 0.0) -> NormResult:
+    verified = bool(np.isfinite(upper) and best[0] <= upper)
+    if np.isfinite(upper) and not verified and best[0] - upper <= roundoff:
+        # Evaluation and level test disagree by less than the evaluation's own
+        # roundoff bound (a near-zero norm): the norm is below lower + roundoff.
+        upper, verified = best[0] + roundoff, True
+        how += f"; roundoff-dominated: upper = lower + evaluation roundoff bound {roundoff:.3g}"
+    return NormResult(upper if verified else float("inf"), best[1], best[1] / (2 * np.pi), grid[0],
+                      grid[1] / (2 * np.pi), tol, lower=best[0], upper=upper if verified else float("inf"),
+                      verified=verified, verified_by=how, ab13dd_value=ab, roundoff=roundoff)
+
+
+def _grid_refined(sigma: _Sigma, best: tuple, grid: tuple[float, float]) -> tuple[float, float]:
+    """best improved by re-evaluating (and refining) the grid's peak frequency with the
+    verification evaluator (the grid value itself is only a cross-check)."""
+    if not np.isfinite(grid[1]):
+        return best
+    width = 1e-3 * (_w_max(sigma.dt_s) if sigma.dt_s is not None else max(grid[1], 1.0))
+    return max(best, _refine(sigma, grid[1], width))
+
+
+def certified_hinf(a: Any, b: Any, c: Any, d: Any, *, dt_s: float | None, tol: float = 1e-10,
+                   grid: tuple[float, float] | None = None) -> NormResult:
+    """Verified interval for the L-infinity norm of a (MIMO) state-space system.
+
+    Parameters
+    ----------
+    a, b, c, d : array_like
+        Realization, shapes (n, n), (n, m), (p, n), (p, m).
+    dt_s : float or None, keyword-only
+        Sampling period in seconds (None: continuous time).
+    tol : float, keyword-only
+        Relative tolerance of the AB13DD starting value.
+    grid : (float, float), keyword-only
+        (peak, rad/s) of an independent grid cross-check; default: a
+        1000-point grid evaluated here.
+
+    Returns
+    -------
+    NormResult
+        ``value == upper``; ``inf`` with ``verified = False`` when the
+        level test does not converge or A has a root on the boundary.
+    """
+    a_, b_, c_, d_ = _as_matrices(a, b, c, d)
+    if a_.shape[0]:
+        ab_, (scale, _) = sla.matrix_balance(a_, permute=False, separate=True)
+        a_, b_, c_ = ab_, b_ / scale[:, None], c_ * scale[None, :]
+    sigma = _Sigma(a_, b_, c_, d_, dt_s)
+    if grid is None:
+        w = _frequency_grid(dt_s, 1000)
+        s = sigma(w)
+        grid = (float(np.max(s)), float(w[int(np.argmax(s))]))
+    ab_value, ab_peak = _ab13dd(a_, b_, c_, d_, dt_s, tol)
+    if a_.shape[0] == 0 or (not np.any(c_) and not np.any(b_)):
+        val = float(np.linalg.norm(d_, 2)) if d_.size else 0.0
+        return _result(val, (val, 0.0), grid, tol, ab_value, "exact: static gain sigma_max(D)")
+    if not np.any(c_) or not np.any(b_):
+        val = float(np.linalg.norm(d_, 2))
+        return _result(val, (val, 0.0), grid, tol, ab_value, "exact: B = 0 or C = 0, norm sigma_max(D)")
+    poles = sla.eigvals(a_)
+    edge = np.abs(np.abs(poles) - 1.0) if dt_s is not None else np.abs(poles.real)
+    if np.any(edge <= 1e-12 * (1 + np.abs(poles))):
+        return _result(float("inf"), _start(sigma, (ab_value, ab_peak)), grid, tol, ab_value,
+                       "not verified: a pole on the stability boundary (unbounded norm)")
+    best = _start(sigma, (ab_value, ab_peak))
+    if best[0] == 0.0 and not (np.isfinite(ab_value) and ab_value > 0):
+        best = (float(np.max(sigma(_frequency_grid(dt_s, 64)))), best[1])
+    upper, best, it = _bisect(a_, b_, c_, d_, sigma, best, ab_value)
+    refined = _grid_refined(sigma, best, grid)
+    if refined[0] > best[0]:
+        # The grid's frequency carries a larger evaluated value (a peak the level
+        # test missed, or roundoff of a near-zero norm above the exact level of
+        # the stored realization): start again above it.  ``upper`` then stays
+        # independent of the grid size unless the grid found more.
+        best = refined
+        if not best[0] < upper:
+            upper, best, it2 = _bisect(a_, b_, c_, d_, sigma, best, ab_value)
+            it += it2
+    how = (f"level-gamma pencil: no eigenvalue within {CIRCLE_TOL:g} of the "
+           f"{'unit circle' if dt_s is not None else 'imaginary axis'} at gamma = upper and sigma_max < gamma "
+           f"at {best[1]:.6g} rad/s ({it} level tests, start max(lower, AB13DD))"
+           if np.isfinite(upper) else f"not verified: level test did not converge in {it} steps")
+    w_check = np.unique(np.concatenate([_frequency_grid(dt_s, 64), [best[1], grid[1]]]))
+    return _result(upper, best, grid, tol, ab_value, how, sigma.roundoff(w_check[np.isfinite(w_check)]))
 
 
 def _frequency_grid(dt_s: float | None, n: int) -> np.ndarray:
@@ -87,19 +434,20 @@ def linf_norm(system: Any, *, tol: float = 1e-10, grid_points: int = 1000) -> No
     system : Lti, Advanced, python-control or scipy system
         For an ``Advanced`` operator the causal part is used (|z^m| = 1).
     tol : float, keyword-only
-        Relative tolerance of AB13DD.
+        Relative tolerance of the AB13DD starting value.
     grid_points : int, keyword-only
-        Size of the cross-check grid.
+        Size of the cross-check grid (it does not change ``value``).
 
     Returns
     -------
     NormResult
+        ``value == upper`` (verified); see :func:`certified_hinf`.
 
     References
     ----------
-    SLICOT AB13DD; Bruinsma and Steinbuch, Systems & Control Letters 14 (1990).
+    SLICOT AB13DD; Bruinsma and Steinbuch, Systems & Control Letters 14 (1990);
+    Boyd, Balakrishnan and Kabamba, Math. Control Signals Systems 2 (1989).
     """
     sys = system.causal if isinstance(system, Advanced) else as_lti(system)
-    value, peak = control.linfnorm(sys.to_control_ss(), tol=tol)
-    gv, gw = grid_norm(sys, n=grid_points)
-    return NormResult(float(value), float(peak), float(peak) / (2 * np.pi), gv, gw / (2 * np.pi), tol)
+    grid = grid_norm(sys, n=grid_points)
+    return certified_hinf(sys.a, sys.b, sys.c, sys.d, dt_s=sys.dt_s, tol=tol, grid=grid)

@@ -71,4 +71,8 @@ def test_continuous_system_norm():
 
 
 def test_delay_is_all_pass():
-    assert linf_norm(delay(4, 1e-3)).value == pytest.approx(1.0, rel=1e-12)
+    """|z^-4| = 1: the evaluated lower bound is 1 to roundoff, the verified upper bound just above it
+    (``value`` is the upper bound of a verified interval of relative width <= 1e-6)."""
+    res = linf_norm(delay(4, 1e-3))
+    assert res.lower == pytest.approx(1.0, rel=1e-12)
+    assert 1.0 <= res.upper <= 1.0 + 1e-6 and res.value == res.upper
