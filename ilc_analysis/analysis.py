@@ -76,9 +76,23 @@ class JointAnalysis:
 
     @property
     def holds(self) -> bool:
-        """Every deciding verdict of this joint holds."""
+        """Every deciding verdict of this joint holds (the lemma check includes sampling/invertibility)."""
         return (self.lemma.passes and self.dob_proper and self.sampled_stable.holds
                 and all(v.holds for v in self.ilc.values()))
+
+    @property
+    def sampling(self) -> dict[str, Any]:
+        """Pathological-sampling verdict of the joint's PD loop (:mod:`ilc_analysis.sampling`)."""
+        s = self.lemma.sampling
+        return {"pathological": s.pathological, "reason": s.reason} if s is not None else {}
+
+    @property
+    def invertibility(self) -> dict[str, Any]:
+        """Gain/condition of L = (z P)^{-1} for G_bar and Gr_bar; ``holds`` when both hold."""
+        inv = self.lemma.invertibility
+        reasons = "; ".join(f"{k}_bar: {v.reason}" for k, v in inv.items())
+        return {"holds": all(v.holds for v in inv.values()), "reason": reasons,
+                **{k: v.to_dict() for k, v in inv.items()}}
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
@@ -91,7 +105,8 @@ class JointAnalysis:
                         "sampled_reason": self.sampled_stable.reason,
                         "sampled_spectral_radius": (self.sampled_spectral_radius
                                                     if np.isfinite(self.sampled_spectral_radius) else None)},
-                "ilc": {k: v.to_dict() for k, v in self.ilc.items()}, "holds": self.holds}
+                "ilc": {k: v.to_dict() for k, v in self.ilc.items()}, "holds": self.holds,
+                "sampling": self.sampling, "invertibility": self.invertibility}
 
 
 @dataclass(frozen=True)

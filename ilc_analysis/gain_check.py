@@ -9,13 +9,16 @@ that the two agree.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 from .discretize import impulse_invariant
 from .exceptions import InvalidParameter
 from .loops import PdGains, loop_G, loop_Gr
 from .properties import DEFAULT_TOL, SystemProperties, system_properties
+from .sampling import InvertibilityVerdict, SamplingVerdict, invertibility_verdict, sampling_verdict
 from .validation import positive_float
 
 __all__ = ["GainCheck", "check_gain_pair"]
@@ -33,12 +36,18 @@ class GainCheck:
         Sampling period in seconds.
     G, Gr : SystemProperties
         Properties of G_bar and Gr_bar.
+    sampling : SamplingVerdict or None
+        Pathological-sampling verdict (shared poles of G and Gr).
+    invertibility : dict of InvertibilityVerdict
+        ``{"G": ..., "Gr": ...}``: gain and condition of L = (z P)^{-1}.
     """
 
     gains: PdGains
     dt_s: float
     G: SystemProperties
     Gr: SystemProperties
+    sampling: SamplingVerdict | None = None
+    invertibility: dict[str, InvertibilityVerdict] = field(default_factory=dict)
 
     @property
     def critically_damped(self) -> bool:
@@ -47,9 +56,12 @@ class GainCheck:
 
     @property
     def passes(self) -> bool:
-        """Both minimum phase with relative degrees 1 (G_bar) and 0 (Gr_bar)."""
+        """Both minimum phase with relative degrees 1 (G_bar) and 0 (Gr_bar), sampling not
+        pathological and both practically invertible."""
         return (self.G.minimum_phase.holds and self.Gr.minimum_phase.holds
-                and self.G.relative_degree == 1 and self.Gr.relative_degree == 0)
+                and self.G.relative_degree == 1 and self.Gr.relative_degree == 0
+                and not (self.sampling is not None and self.sampling.pathological)
+                and all(v.holds for v in self.invertibility.values()))
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (the ``ctilc check --json`` contract)."""
@@ -57,8 +69,17 @@ class GainCheck:
             "kp": self.gains.kp, "kd": self.gains.kd, "T": self.dt_s,
             "zeta": self.gains.zeta, "wn_rad_s": self.gains.wn_rad_s,
             "critically_damped": self.critically_damped,
-            "G": self.G.to_dict(), "Gr": self.Gr.to_dict(), "passes": self.passes,
+            "G": self._loop_dict("G"), "Gr": self._loop_dict("Gr"), "passes": self.passes,
         }
+
+    def _loop_dict(self, name: str) -> dict[str, Any]:
+        out = getattr(self, name).to_dict()
+        if self.sampling is not None:
+            out["sampling"] = {"pathological": self.sampling.pathological, "reason": self.sampling.reason,
+                               "rho": self.sampling.rho, "wd_T": self.sampling.wd_T}
+        if name in self.invertibility:
+            out["invertibility"] = self.invertibility[name].to_dict()
+        return out
 
 
 def check_gain_pair(kp: Any, kd: Any, dt_s: Any, *, tol: float = DEFAULT_TOL) -> GainCheck:
@@ -84,10 +105,31 @@ def check_gain_pair(kp: Any, kd: Any, dt_s: Any, *, tol: float = DEFAULT_TOL) ->
     """
     gains = PdGains(kp=kp, kd=kd)
     t = positive_float("T", dt_s)
+    _representable(gains, t)
     try:
         g = system_properties(impulse_invariant(loop_G(gains), t).with_label("G_bar"), tol=tol)
         gr = system_properties(impulse_invariant(loop_Gr(gains), t).with_label("Gr_bar"), tol=tol)
     except InvalidParameter:
         raise InvalidParameter(f"kp, kd, T: expected values whose sampled loop is representable in floating point "
                                f"(exp(A T) overflows), got kp={gains.kp:g}, kd={gains.kd:g}, T={t:g}") from None
-    return GainCheck(gains, t, g, gr)
+    inv = {"G": invertibility_verdict(impulse_invariant(loop_G(gains), t)),
+           "Gr": invertibility_verdict(impulse_invariant(loop_Gr(gains), t))}
+    return GainCheck(gains, t, g, gr, sampling_verdict(gains, t), inv)
+
+
+def _representable(gains: PdGains, t: float) -> None:
+    """Refuse subnormal inputs and products that overflow or underflow float64 (named)."""
+    tiny = np.finfo(float).tiny
+    for name, v in (("kp", gains.kp), ("kd", gains.kd), ("T", t)):
+        if v < tiny:
+            raise InvalidParameter(f"{name}: expected a normal float64 >= {tiny:.3g} (subnormal values underflow), "
+                                   f"got {v:g}")
+    with np.errstate(over="ignore", under="ignore"):
+        terms = {"kp": (4.0 * gains.kp, gains.kp * t * t), "kd": (gains.kd * gains.kd, gains.kd * t)}
+    for name, (big, scaled) in terms.items():
+        if not np.isfinite(big):
+            raise InvalidParameter(f"{name}: expected a value whose loop coefficients are finite in float64 "
+                                   f"(overflow), got {getattr(gains, name):g}")
+        if scaled < tiny:
+            raise InvalidParameter(f"T: expected a period with {name} T^{2 if name == 'kp' else 1} a normal float64 "
+                                   f"(underflow), got T={t:g}")

@@ -29,5 +29,9 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
         for name, p in (("G_bar", res.G), ("Gr_bar", res.Gr)):
             out.write(f"{name}: relative degree {p.relative_degree}; minimum phase: {p.minimum_phase.holds} "
                       f"({p.minimum_phase.reason}); stable: {p.stable.holds}\n")
+        if res.sampling is not None:
+            out.write(f"sampling: {'PATHOLOGICAL' if res.sampling.pathological else 'ok'} ({res.sampling.reason})\n")
+        for name, v in res.invertibility.items():
+            out.write(f"invertibility {name}_bar: {v.holds} ({v.reason})\n")
         out.write(f"verdict: {'PASS' if res.passes else 'FAIL'}\n")
     return 0 if res.passes else 1
