@@ -77,7 +77,7 @@ class JointAnalysis:
     @property
     def holds(self) -> bool:
         """Every deciding verdict of this joint holds (the lemma check includes sampling/invertibility)."""
-        return (self.lemma.passes and self.dob_proper and self.sampled_stable.holds
+        return (self.lemma.usable and self.dob_proper and self.sampled_stable.holds
                 and all(v.holds for v in self.ilc.values()))
 
     @property

@@ -56,11 +56,14 @@ class GainCheck:
 
     @property
     def passes(self) -> bool:
-        """Both minimum phase with relative degrees 1 (G_bar) and 0 (Gr_bar), sampling not
-        pathological and both practically invertible."""
+        """The lemma's conclusions: both minimum phase with relative degrees 1 (G_bar) and 0 (Gr_bar)."""
         return (self.G.minimum_phase.holds and self.Gr.minimum_phase.holds
-                and self.G.relative_degree == 1 and self.Gr.relative_degree == 0
-                and not (self.sampling is not None and self.sampling.pathological)
+                and self.G.relative_degree == 1 and self.Gr.relative_degree == 0)
+
+    @property
+    def usable(self) -> bool:
+        """``passes``, sampling not pathological, and both practically invertible (``check``'s exit code)."""
+        return (self.passes and not (self.sampling is not None and self.sampling.pathological)
                 and all(v.holds for v in self.invertibility.values()))
 
     def to_dict(self) -> dict[str, Any]:
@@ -69,7 +72,7 @@ class GainCheck:
             "kp": self.gains.kp, "kd": self.gains.kd, "T": self.dt_s,
             "zeta": self.gains.zeta, "wn_rad_s": self.gains.wn_rad_s,
             "critically_damped": self.critically_damped,
-            "G": self._loop_dict("G"), "Gr": self._loop_dict("Gr"), "passes": self.passes,
+            "G": self._loop_dict("G"), "Gr": self._loop_dict("Gr"), "passes": self.passes, "usable": self.usable,
         }
 
     def _loop_dict(self, name: str) -> dict[str, Any]:
