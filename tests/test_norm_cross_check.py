@@ -1,10 +1,13 @@
 """The grid cross-check of a certified norm can fail, and says so.
 
-``NormResult.grid_consistent`` is the fail-safe of every certified
-||.||_inf: a grid value above the certified one means the certified value
-is wrong.  These tests show the check failing on a wrong certified value
-(python-control's ``linfnorm`` monkeypatched to under-report) and staying
-silent where the grid merely misses a narrow peak.
+The certified ||.||_inf is an interval [lower, upper] whose upper end is
+verified by a level test, independently of SLICOT AB13DD; AB13DD and a
+dense grid are cross-checks.  These tests show the AB13DD cross-check
+failing on a wrong optimizer claim (python-control's ``linfnorm``
+monkeypatched to under-report) while the verified interval stays right, and
+the grid check staying silent where the grid merely misses a narrow peak.
+(The grid check failing on a broken level test is in
+tests/test_norm_interval.py.)
 
 Reference: closed forms worked here.  H = b/(z - a) peaks at w = 0 with
 |b|/(1 - |a|) (a > 0); the grid includes w = 0, so its value is that peak
@@ -12,8 +15,8 @@ to roundoff.  A lightly damped resonance H = (1 - r)^2 / ((z - r e^{jt})(z -
 r e^{-jt})) has a peak of half-width ~ (1 - r) rad/sample that a coarse grid
 misses.
 
-Mutation this file kills: ``ilc_analysis/norms.py`` ``+ 1e-9`` -> ``+ 1e9`` in
-``grid_consistent`` (the cross-check becomes vacuous).
+Mutations these tests kill: trusting AB13DD's claim as the upper bound
+(the interval would be [0.5 x, 0.5 x]), or a vacuous AB13DD cross-check.
 """
 
 from __future__ import annotations
@@ -40,10 +43,10 @@ def test_correct_certified_value_is_grid_consistent() -> None:
     assert res.grid_consistent
 
 
-@pytest.mark.parametrize("factor", [0.5, 0.99, 1.0 - 1e-6])
+@pytest.mark.parametrize("factor", [0.5, 0.99, 1.0 - 1e-5])   # 1e-5: 10 x the certified precision TARGET_GAP
 def test_under_reported_certified_value_fails_the_cross_check(monkeypatch: pytest.MonkeyPatch,
                                                               factor: float) -> None:
-    """A certified value below the true peak by a relative 1e-6 (100 x AB13DD's tol) is caught."""
+    """An optimizer claim below the true peak by a relative 1e-5 or more is caught; the interval stays right."""
     true_linfnorm = norms.control.linfnorm
 
     def wrong(sys, **kw):
@@ -52,10 +55,12 @@ def test_under_reported_certified_value_fails_the_cross_check(monkeypatch: pytes
 
     monkeypatch.setattr(norms.control, "linfnorm", wrong)
     res = linf_norm(_first_order())
-    assert res.value == pytest.approx(factor * 3.0, rel=1e-9)
+    assert res.ab13dd_value == pytest.approx(factor * 3.0, rel=1e-9)
+    assert res.lower <= 3.0 * (1 + 1e-12) and res.upper >= 3.0 * (1 - 1e-12)   # exact peak 3.0 inside
+    assert res.relative_gap <= 1e-6
     assert res.grid_value == pytest.approx(3.0, rel=1e-12)
-    assert not res.grid_consistent
-    assert not res.to_dict()["grid_consistent"]
+    assert res.grid_consistent                       # the grid agrees with the verified interval
+    assert not res.ab13dd_consistent                 # ... and flags the optimizer's wrong claim
 
 
 def test_over_reported_value_is_consistent_the_grid_can_only_miss() -> None:
