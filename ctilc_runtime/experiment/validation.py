@@ -50,29 +50,52 @@ reproduces the first learning step e^1 - e^0 = P v^1 to 0.3-1.4 %
 (integrator and encoder quantization), the contraction to 0.011 and the
 converged RMS to 0.3 % of what the ILC changed
 (tests/test_runtime_experiment.py).  With friction, the one-step model
-error (``model_error_one_step``) rises to 3-13 % (16 % with one sample of
-delay): Coulomb friction is a stick-slip constraint in MuJoCo, and where a
-joint reverses, the friction torque depends on the motion that the ILC is
-changing.  The tolerances are sized for that effect:
+error (``model_error_one_step``) rises to 3-12 % at the defaults (16 % with
+one sample of delay, 21-22 % on joint 5 with a 60 Hz robust filter):
+Coulomb friction is a stick-slip constraint in MuJoCo, and where a joint
+reverses, the friction torque depends on the motion that the ILC is
+changing.
 
 * contraction: ``|c_meas - c_pred| <= contraction_abs_tol + contraction_rel_tol * c_pred``
-  (0.05 + 25 %).  M = Q (1 - K P) is the small difference of two near-unity
-  operators, so a model error of the trial response moves c in absolute
-  terms (observed up to 0.04 on joints 2 and 5), plus in proportion to c
-  where friction adds to a large step (the 25 %).  A wrong sign, advance or
-  plant changes c by O(1): the printed law gives c >= 1.
+  with the defaults 0.01 + 0.3 c_pred, and never wider (:data:`MAX_ABS_TOL`,
+  :data:`MAX_REL_TOL`; a wider configuration is bad input).  The absolute
+  part is the friction-free residual (integrator and quantization: 0.001 to
+  0.011 measured).  The relative part is what a one-step model error eps
+  can do to a ratio of two trial responses that each carry it:
+  (1 + eps) / (1 - eps) <= 1.3 for eps <= 0.13.  A wrong sign, advance or
+  plant changes c by O(1) (the printed law gives c >= 1), a wrong inertia
+  ratio or coupling by a factor 2-6 on joints 2, 4, 5 (see the
+  alternatives below), far beyond this band.
+* one-step model error: at most :data:`MODEL_ERROR_LIMIT` = 0.13, the eps
+  for which the relative band above was sized.  Beyond it the linear model
+  does not describe the arm's trial response; an agreement of the
+  contraction is then no evidence, and the verdict is ``inconclusive``.
 * converged RMS: ``|rms_meas - rms_pred| <= converged_tol * learned`` (20 %),
   ``learned`` = predicted RMS change the ILC makes (last trial minus trial
   0).  Most of the converged error is what no ILC touches (the part of the
   disturbance above Q's cutoff and the noise floor); both the model and the
   arm carry it identically, so it would make any relative tolerance on the
   total meaningless.  What the model can get wrong is the learned
-  correction, and it gets it wrong by about the one-step model error:
-  observed up to 16 % of ``learned`` (0.81 of the band with one sample of
-  delay, 0.47 at the defaults).  20 % is the largest one-step model error
-  the validation accepts as "the linear analysis describes the arm".
-  The floor does not enter: the prediction is driven by the same noise
-  realization (seeded by the trial index) as the arm.
+  correction, and it gets it wrong by about the one-step model error
+  (<= 0.13 when the verdict can be ``validated``), observed up to 16 % of
+  ``learned``.  The floor does not enter: the prediction is driven by the
+  same noise realization (seeded by the trial index) as the arm.
+
+Verdicts (per joint and ILC type; :func:`verdict_of`)
+    ``refuted``      the measured contraction lies outside the band around
+                     the prediction, or the converged RMS outside its band:
+                     the prediction is wrong for this arm, whatever the cause;
+    ``inconclusive`` both agree, but the one-step model error exceeds
+                     :data:`MODEL_ERROR_LIMIT` (or a figure is not finite);
+    ``validated``    both agree and the model describes the trial response.
+Only ``validated`` passes (fail closed).
+
+Alternatives the measurement must tell apart (:func:`alternatives`)
+    ``siso``          the per-joint sampled loops at the arm's alpha_i, no coupling;
+    ``alpha_1``       the analysis's sampled loop at inertia ratio 1 (no mismatch);
+    ``one_iteration`` the nominal claim "convergence in one iteration", c = 0.
+Each is ``rejected`` on a joint when the measured contraction lies outside
+the same band around that alternative's prediction.
 """
 
 from __future__ import annotations
@@ -96,9 +119,18 @@ from ctilc_runtime.sim.controller import ControllerSettings
 
 __all__ = ["coupling_matrix", "inertia_ratio", "siso_plants", "CoupledLoop", "coupled_loop", "JointValidation",
            "Validation", "validate", "contraction_measured", "contraction_siso", "contraction_coupled",
-           "predicted_trials", "converged_error", "sampling_floor", "rms"]
+           "predicted_trials", "converged_error", "sampling_floor", "rms", "VERDICTS", "MODEL_ERROR_LIMIT",
+           "MAX_ABS_TOL", "MAX_REL_TOL", "contraction_band", "verdict_of", "alternatives"]
 
 FloatArray = NDArray[np.float64]
+
+#: The three verdicts of a joint (module docstring).
+VERDICTS = ("validated", "refuted", "inconclusive")
+#: Largest one-step model error for which the contraction band is sized (module docstring).
+MODEL_ERROR_LIMIT = 0.13
+#: The widest contraction band any configuration may ask for: MAX_ABS_TOL + MAX_REL_TOL * c_pred.
+MAX_ABS_TOL = 0.01
+MAX_REL_TOL = 0.3
 
 
 def rms(x: FloatArray, axis: int = 0) -> FloatArray:
@@ -320,15 +352,19 @@ class JointValidation:
     e_inf_repetitive_rms_deg: float
     floor_rms_deg: float
     model_error_one_step: float
+    contraction_tolerance: float = float("nan")
+    verdict: str = "inconclusive"
+    alternatives: dict[str, tuple[float, bool]] = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
-        """Both checks hold."""
-        return self.contraction_ok and self.converged_ok
+        """The verdict is ``validated`` (fail closed: refuted and inconclusive do not pass)."""
+        return self.verdict == "validated"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
         d = dict(self.__dict__)
+        d["alternatives"] = {k: {"predicted": p, "rejected": r} for k, (p, r) in self.alternatives.items()}
         d["passed"] = self.passed
         return d
 
@@ -369,11 +405,16 @@ class Validation:
         floor = np.asarray(per("floor_rms_deg"))
         conv = np.asarray(per("converged_rms_measured_deg"))
         out = {"contraction_predicted": per("contraction_predicted"),
-               "contraction_measured": per("contraction_measured"), "passed": self.passed}
-        for key in ("contraction_predicted_siso", "hinf_siso", "contraction_ok", "converged_rms_predicted_deg",
-                    "converged_rms_measured_deg", "converged_ok", "learned_rms_deg", "e_inf_repetitive_rms_deg",
-                    "floor_rms_deg", "model_error_one_step", "alpha"):
+               "contraction_measured": per("contraction_measured"), "passed": self.passed,
+               "verdict": per("verdict"),
+               "alternatives": {name: {"predicted": [j.alternatives[name][0] for j in self.joints],
+                                       "rejected": [j.alternatives[name][1] for j in self.joints]}
+                                for name in (self.joints[0].alternatives if self.joints else {})}}
+        for key in ("contraction_tolerance", "contraction_predicted_siso", "hinf_siso", "contraction_ok",
+                    "converged_rms_predicted_deg", "converged_rms_measured_deg", "converged_ok", "learned_rms_deg",
+                    "e_inf_repetitive_rms_deg", "floor_rms_deg", "model_error_one_step", "alpha"):
             out[key] = per(key)
+        out["model_error_limit"] = MODEL_ERROR_LIMIT
         e_inf = np.asarray(per("e_inf_repetitive_rms_deg"))
         out["converged_over_floor"] = (conv / np.maximum(floor, 1e-300)).tolist()
         out["quadrature_e_inf_floor_deg"] = np.hypot(e_inf, floor).tolist()
@@ -382,6 +423,41 @@ class Validation:
         out["noisy_contraction"] = self.noisy_contraction
         out["tolerances"] = self.tolerances
         return out
+
+
+def contraction_band(c_pred: float, tolerances: dict[str, float]) -> float:
+    """Half-width of the band around a predicted contraction: abs_tol + rel_tol * |c_pred|."""
+    return float(tolerances["contraction_abs_tol"] + tolerances["contraction_rel_tol"] * abs(c_pred))
+
+
+def _check_tolerances(tolerances: dict[str, float]) -> None:
+    for key, cap in (("contraction_abs_tol", MAX_ABS_TOL), ("contraction_rel_tol", MAX_REL_TOL)):
+        if not 0.0 <= tolerances[key] <= cap:
+            raise InvalidParameter(f"validation.{key}: expected a value in [0, {cap:g}] (the band may never be "
+                                   f"wider than {MAX_ABS_TOL:g} + {MAX_REL_TOL:g} c_pred), got {tolerances[key]!r}")
+
+
+def verdict_of(*, contraction_ok: bool, converged_ok: bool, model_error: float) -> str:
+    """``refuted`` when a measured figure leaves its band, else ``inconclusive`` when the
+    one-step model error exceeds :data:`MODEL_ERROR_LIMIT` (or is not finite), else ``validated``."""
+    if not (contraction_ok and converged_ok):
+        return "refuted"
+    if not (np.isfinite(model_error) and model_error <= MODEL_ERROR_LIMIT):
+        return "inconclusive"
+    return "validated"
+
+
+def alternatives(laws: Sequence[LearningLaw], controller: ControllerSettings, kind: str, alpha: FloatArray,
+                 v1: FloatArray, c_meas: FloatArray, tolerances: dict[str, float],
+                 siso_pred: Sequence[float]) -> list[dict[str, tuple[float, bool]]]:
+    """Per joint ``{name: (predicted contraction, rejected by the measurement)}`` (module docstring)."""
+    unit = siso_plants(controller, kind, np.ones(len(laws)))
+    out = []
+    for i, law in enumerate(laws):
+        preds = {"siso": float(siso_pred[i]), "alpha_1": contraction_siso(law, unit[i], v1[:, i]),
+                 "one_iteration": 0.0}
+        out.append({k: (p, bool(not abs(c_meas[i] - p) <= contraction_band(p, tolerances))) for k, p in preds.items()})
+    return out
 
 
 def _noisy_contraction(ilc_errors: Sequence[FloatArray], predicted: Sequence[FloatArray]) -> dict | None:
@@ -421,6 +497,7 @@ def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSetti
     n_cmp = min(len(ilc_errors), len(reference_errors))
     if n_cmp < 1:
         raise InvalidParameter("ilc_errors: expected at least one trial with its CT+DOB reference, got none")
+    _check_tolerances(tolerances)
     alpha = inertia_ratio(coupling)
     plant = coupled_loop(controller, kind, coupling)
     siso = siso_plants(controller, kind, alpha)
@@ -436,15 +513,21 @@ def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSetti
     floor = np.degrees(rms(np.concatenate([r - e_rep for r in ref])))
     step1 = np.asarray(noise_free_errors[1]) - e_rep
     model_err = rms(step1 - plant.apply(v1, e_rep.shape[0])) / rms(step1)
-    c_ok = np.abs(c_meas - c_pred) <= tolerances["contraction_abs_tol"] + tolerances["contraction_rel_tol"] * c_pred
+    band = np.array([contraction_band(c, tolerances) for c in c_pred])
+    c_ok = np.abs(c_meas - c_pred) <= band                    # NaN compares False: not ok
     conv_ok = np.abs(rms_meas - rms_pred) <= tolerances["converged_tol"] * learned
+    c_siso = [contraction_siso(laws[i], siso[i], v1[:, i]) for i in range(len(laws))]
+    alts = alternatives(laws, controller, kind, alpha, v1, c_meas, tolerances, c_siso)
     joints = tuple(JointValidation(
         joint=i + 1, alpha=float(alpha[i]), hinf_siso=convergence(laws[i], siso[i]).hinf,
-        contraction_predicted=float(c_pred[i]), contraction_predicted_siso=contraction_siso(laws[i], siso[i], v1[:, i]),
+        contraction_predicted=float(c_pred[i]), contraction_predicted_siso=c_siso[i],
         contraction_measured=float(c_meas[i]), contraction_ok=bool(c_ok[i]),
         converged_rms_predicted_deg=float(rms_pred[i]), converged_rms_measured_deg=float(rms_meas[i]),
         converged_ok=bool(conv_ok[i]), learned_rms_deg=float(learned[i]), e_inf_repetitive_rms_deg=float(e_inf[i]),
-        floor_rms_deg=float(floor[i]), model_error_one_step=float(model_err[i]))
+        floor_rms_deg=float(floor[i]), model_error_one_step=float(model_err[i]), contraction_tolerance=float(band[i]),
+        verdict=verdict_of(contraction_ok=bool(c_ok[i]), converged_ok=bool(conv_ok[i]),
+                           model_error=float(model_err[i])),
+        alternatives=alts[i])
         for i in range(len(laws)))
     return Validation(kind, joints, dict(tolerances), n_cmp - 1, [np.degrees(rms(p)).tolist() for p in pred],
                       _noisy_contraction(ilc_errors, pred))
