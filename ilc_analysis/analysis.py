@@ -6,13 +6,24 @@ against
 
 * ``nominal``: the impulse-invariant model the paper uses;
 * ``sampled``: the loop the controller really drives (ZOH-held plant,
-  discrete PD and DOB, ``plant.delay_samples``, ``plant.inertia_ratio``);
-* ``perturbed``: the sampled loop with the inertia ratio halved and
-  doubled, the DOB cutoff halved and doubled, and one more sample of delay.
+  discrete PD and DOB, ``plant.delay_samples``), worst case over the
+  inertia ratios of the plant set: with a :class:`~ilc_analysis.plant_set.PlantSet`
+  (the arm's ranges, computed by the runtime) :data:`N_ALPHA_POINTS` ratios
+  spanning each joint's range, endpoints included; without one the
+  configured ``plant.inertia_ratio``;
+* ``perturbed``: the sampled loop at that worst ratio with the inertia
+  ratio halved and doubled, the DOB cutoff halved and doubled, and one more
+  sample of delay;
+* ``coupled`` (with a plant set): the multi-joint condition with the arm's
+  W = M^-1 M0 frozen at each coupling sample (:mod:`ilc_analysis.coupled`).
 
 Verdicts that decide the exit status: the lemma check, DOB properness and
 sampled-loop stability, and both ILC conditions on ``nominal`` and
-``sampled``.  Perturbed plants are reported as robustness information.
+``sampled``.  Perturbed plants and the coupled condition (its own verdict,
+decided on the upper end of its interval, ``coupled_holds``) are reported
+beside them: on the paper's arm the coupled norm exceeds 1 (joint 1 drives
+joint 4 through W_41 ~ -0.8 near Q's cutoff), so the per-joint certificates
+do not certify monotone convergence of the coupled arm.
 """
 
 from __future__ import annotations
@@ -23,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from .config import Config
+from .coupled import CoupledCondition, coupled_condition
 from .discretize import impulse_invariant
 from .dob import design_q, dob_filters
 from .gain_check import GainCheck, check_gain_pair
@@ -30,13 +42,16 @@ from .ilc import Convergence, LearningLaw, convergence, make_law
 from .ilc_filters import causality_requirement, robust_filter
 from .loops import PdGains, loop_G, loop_Gr
 from .properties import Verdict, system_properties
-from .sampled import discretize_dob, sampled_loop_ss
+from .plant_set import PlantSet
+from .sampled import discretize_dob, loop_factor, sampled_loop_ss
 from .systems import Lti
 
 __all__ = ["IlcVerdicts", "JointAnalysis", "Analysis", "analyze", "joint_plants", "E_INF_FREQUENCIES_HZ"]
 
 E_INF_FREQUENCIES_HZ = (1.0, 3.0, 10.0)
 KINDS = ("control", "command")
+#: Inertia ratios evaluated per joint range of a plant set (endpoints included).
+N_ALPHA_POINTS = 5
 
 
 @dataclass(frozen=True)
@@ -49,15 +64,23 @@ class IlcVerdicts:
     perturbed: dict[str, Convergence]
     causality: dict[str, Any]
     e_inf_gain: dict[str, float]
+    worst_inertia_ratio: float = float("nan")
+    sampled_over_set: dict[float, float] = field(default_factory=dict)
 
     @property
     def holds(self) -> bool:
         """Both the nominal and the sampled condition hold."""
         return self.nominal.holds and self.sampled.holds
 
+    def _sampled_dict(self) -> dict[str, Any]:
+        fin = lambda x: float(x) if np.isfinite(x) else None  # noqa: E731
+        return {**self.sampled.to_dict(), "worst_inertia_ratio": fin(self.worst_inertia_ratio),
+                "plant": "sampled PD + DOB loop, worst case over the inertia ratios evaluated",
+                "over_set": [[float(a), fin(h)] for a, h in self.sampled_over_set.items()]}
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (``nominal`` and ``sampled`` per the analyze contract)."""
-        return {"nominal": self.nominal.to_dict(), "sampled": self.sampled.to_dict(),
+        return {"nominal": self.nominal.to_dict(), "sampled": self._sampled_dict(),
                 "perturbed": {k: v.to_dict() for k, v in self.perturbed.items()},
                 "holds": self.holds, "causality": self.causality, "e_inf_gain": self.e_inf_gain}
 
@@ -73,6 +96,7 @@ class JointAnalysis:
     sampled_stable: Verdict
     sampled_spectral_radius: float
     ilc: dict[str, IlcVerdicts]
+    plant: dict[str, Any] = field(default_factory=dict)
 
     @property
     def holds(self) -> bool:
@@ -91,7 +115,7 @@ class JointAnalysis:
                         "sampled_reason": self.sampled_stable.reason,
                         "sampled_spectral_radius": (self.sampled_spectral_radius
                                                     if np.isfinite(self.sampled_spectral_radius) else None)},
-                "ilc": {k: v.to_dict() for k, v in self.ilc.items()}, "holds": self.holds}
+                "plant": self.plant, "ilc": {k: v.to_dict() for k, v in self.ilc.items()}, "holds": self.holds}
 
 
 @dataclass(frozen=True)
@@ -100,15 +124,24 @@ class Analysis:
 
     joints: list[JointAnalysis]
     config: dict[str, Any] = field(default_factory=dict)
+    coupled: dict[str, CoupledCondition] | None = None
+    plant_source: str = "configured plant.inertia_ratio"
 
     @property
     def holds(self) -> bool:
-        """Every deciding verdict of every joint holds."""
+        """Every deciding verdict of every joint holds (the coupled condition is reported beside it)."""
         return all(j.holds for j in self.joints)
+
+    @property
+    def coupled_holds(self) -> bool | None:
+        """The coupled condition of both types holds (None when not evaluated)."""
+        return None if self.coupled is None else all(c.holds for c in self.coupled.values())
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (the ``ctilc analyze --json`` contract)."""
-        return {"holds": self.holds, "joints": [j.to_dict() for j in self.joints], "config": self.config}
+        return {"holds": self.holds, "coupled_holds": self.coupled_holds, "joints": [j.to_dict() for j in self.joints],
+                "coupled": None if self.coupled is None else {k: v.to_dict() for k, v in self.coupled.items()},
+                "plant_source": self.plant_source, "config": self.config}
 
 
 def _q_of(config: Config, joint: int) -> LearningLaw | Any:
@@ -118,15 +151,19 @@ def _q_of(config: Config, joint: int) -> LearningLaw | Any:
 
 
 def joint_plants(config: Config, joint: int, *, alpha_scale: float = 1.0, cutoff_scale: float = 1.0,
-                 extra_delay: int = 0) -> tuple[Any, Any]:
-    """(SampledLoop, gains) of one joint for the configuration, optionally perturbed."""
+                 extra_delay: int = 0, alpha: float | None = None) -> tuple[Any, Any]:
+    """(SampledLoop, gains) of one joint for the configuration, optionally perturbed.
+
+    ``alpha`` replaces the configured ``plant.inertia_ratio`` (e.g. a ratio of the arm's plant set).
+    """
     dt = config.get("sampling.T_s")
     gains = PdGains(kp=config.joint("pd.kp", joint), kd=config.joint("pd.kd", joint))
     dob = None
     if config.get("dob.enabled"):
         q = design_q(config.get("dob.order"), config.joint("dob.cutoff_hz", joint) * cutoff_scale)
         dob = discretize_dob(q, dt_s=dt, method=config.get("dob.method"))
-    loop = sampled_loop_ss(gains, dob, dt_s=dt, alpha=config.joint("plant.inertia_ratio", joint) * alpha_scale,
+    base = config.joint("plant.inertia_ratio", joint) if alpha is None else alpha
+    loop = sampled_loop_ss(gains, dob, dt_s=dt, alpha=base * alpha_scale,
                            delay_samples=config.get("plant.delay_samples") + extra_delay)
     return loop, gains
 
@@ -143,60 +180,113 @@ def _failed(kind: str, reason: str) -> IlcVerdicts:
     return IlcVerdicts(kind, bad, bad, {}, {}, {})
 
 
-def _ilc_verdicts(config: Config, joint: int, kind: str, loops: dict[str, Any] | None,
-                  gains: PdGains) -> IlcVerdicts:
-    dt = config.get("sampling.T_s")
-    nominal = impulse_invariant((loop_G if kind == "control" else loop_Gr)(gains), dt)
+def _law_of(config: Config, joint: int, kind: str, gains: PdGains) -> tuple[LearningLaw | None, Lti, str]:
+    """(law or None, nominal plant, reason when the law cannot be built)."""
+    nominal = impulse_invariant((loop_G if kind == "control" else loop_Gr)(gains), config.get("sampling.T_s"))
     mp = system_properties(nominal).minimum_phase
     if not mp.holds:
-        return _failed(kind, f"nominal plant not invertible by plant inversion: {mp.reason}")
-    if loops is None:
+        return None, nominal, f"nominal plant not invertible by plant inversion: {mp.reason}"
+    return make_law(kind, nominal, _q_of(config, joint), variant=config.get("ilc.learning")), nominal, ""
+
+
+def _worst(law: LearningLaw, sampled: dict[float, Any], inp: str) -> tuple[float, Convergence, dict[float, float]]:
+    """The worst (largest certified norm; an unstable loop is worst) ratio of the set."""
+    verdicts = {a: convergence(law, loop.lti(inp)) for a, loop in sampled.items()}
+    worst = max(verdicts, key=lambda a: verdicts[a].hinf)
+    return worst, verdicts[worst], {a: v.hinf for a, v in verdicts.items()}
+
+
+def _ilc_verdicts(config: Config, joint: int, kind: str, sampled: dict[float, Any] | None,
+                  gains: PdGains) -> IlcVerdicts:
+    law, nominal, why = _law_of(config, joint, kind, gains)
+    if law is None:
+        return _failed(kind, why)
+    if sampled is None:
         return _failed(kind, "the sampled loop cannot be realized: the DOB filters of (5) are improper")
-    law = make_law(kind, nominal, _q_of(config, joint), variant=config.get("ilc.learning"))
     inp = "u_ilc" if kind == "control" else "r"
-    sampled = loops["sampled"].lti(inp)
-    perturbed = {name: convergence(law, loop.lti(inp)) for name, loop in loops.items() if name != "sampled"}
+    worst, worst_verdict, over = _worst(law, sampled, inp)
+    loops = _perturbed_loops(config, joint, worst)
+    perturbed = {name: convergence(law, loop.lti(inp)) for name, loop in loops.items()}
     rd = 1 if kind == "control" else 0
     q_rd = law.q.causal.poles().size - law.q.causal.zeros().size
     need = causality_requirement(rd, variant=config.get("ilc.learning"))
     causality = {"robust_filter_relative_degree": int(q_rd), "required_for_causal_QzL": need,
                  "causal_if_implemented_causally": bool(q_rd >= need and not law.q.zero_phase),
                  "implementation": "offline: the whole recorded trial is filtered between trials"}
-    return IlcVerdicts(kind, convergence(law, nominal), convergence(law, sampled), perturbed, causality,
-                       _e_inf_gain(law, sampled))
+    return IlcVerdicts(kind, convergence(law, nominal), worst_verdict, perturbed, causality,
+                       _e_inf_gain(law, sampled[worst].lti(inp)), worst, over)
 
 
-def _perturbed_loops(config: Config, joint: int) -> dict[str, Any]:
-    loops = {"sampled": joint_plants(config, joint)[0],
-             "inertia_x0.5": joint_plants(config, joint, alpha_scale=0.5)[0],
-             "inertia_x2": joint_plants(config, joint, alpha_scale=2.0)[0],
-             "delay_plus_1": joint_plants(config, joint, extra_delay=1)[0]}
+def _perturbed_loops(config: Config, joint: int, alpha: float) -> dict[str, Any]:
+    loops = {"inertia_x0.5": joint_plants(config, joint, alpha_scale=0.5, alpha=alpha)[0],
+             "inertia_x2": joint_plants(config, joint, alpha_scale=2.0, alpha=alpha)[0],
+             "delay_plus_1": joint_plants(config, joint, extra_delay=1, alpha=alpha)[0]}
     if config.get("dob.enabled"):
         nyq = 0.5 / config.get("sampling.T_s")
-        loops["dob_cutoff_x0.5"] = joint_plants(config, joint, cutoff_scale=0.5)[0]
+        loops["dob_cutoff_x0.5"] = joint_plants(config, joint, cutoff_scale=0.5, alpha=alpha)[0]
         if 2.0 * config.joint("dob.cutoff_hz", joint) < nyq:
-            loops["dob_cutoff_x2"] = joint_plants(config, joint, cutoff_scale=2.0)[0]
+            loops["dob_cutoff_x2"] = joint_plants(config, joint, cutoff_scale=2.0, alpha=alpha)[0]
     return loops
 
 
-def analyze_joint(config: Config, joint: int) -> JointAnalysis:
+def _plant_of(config: Config, joint: int, plant_set: PlantSet | None) -> tuple[tuple[float, ...], dict[str, Any]]:
+    if plant_set is None:
+        a = float(config.joint("plant.inertia_ratio", joint))
+        return (a,), {"inertia_ratio_range": [a, a], "inertia_ratio_source": "configured plant.inertia_ratio",
+                      "inertia_ratio_override": True, "trajectory_samples": 0}
+    return plant_set.ratios(joint, N_ALPHA_POINTS), plant_set.joint_dict(joint)
+
+
+def analyze_joint(config: Config, joint: int, *, plant_set: PlantSet | None = None) -> JointAnalysis:
     """All verdicts of 0-based ``joint``; a failing verdict never raises."""
     gains = PdGains(kp=config.joint("pd.kp", joint), kd=config.joint("pd.kd", joint))
     lemma = check_gain_pair(gains.kp, gains.kd, config.get("sampling.T_s"))
     proper = (dob_filters(design_q(config.get("dob.order"), config.joint("dob.cutoff_hz", joint))).proper
               if config.get("dob.enabled") else True)
+    alphas, plant = _plant_of(config, joint, plant_set)
+    plant["inertia_ratios_evaluated"] = list(alphas)
     if not proper:
         ilc = {k: _ilc_verdicts(config, joint, k, None, gains) for k in KINDS}
         why = Verdict(False, f"DOB filters of (5) improper for order {config.get('dob.order')} (needs >= 2)")
-        return JointAnalysis(joint + 1, gains, lemma, False, why, float("nan"), ilc)
-    loops = _perturbed_loops(config, joint)
-    ilc = {k: _ilc_verdicts(config, joint, k, loops, gains) for k in KINDS}
-    return JointAnalysis(joint + 1, gains, lemma, proper, loops["sampled"].stability(),
-                         loops["sampled"].spectral_radius(), ilc)
+        return JointAnalysis(joint + 1, gains, lemma, False, why, float("nan"), ilc, plant)
+    sampled = {a: joint_plants(config, joint, alpha=a)[0] for a in alphas}
+    ilc = {k: _ilc_verdicts(config, joint, k, sampled, gains) for k in KINDS}
+    radius = {a: loop.spectral_radius() for a, loop in sampled.items()}
+    worst = max(radius, key=radius.get)
+    return JointAnalysis(joint + 1, gains, lemma, proper, sampled[worst].stability(), radius[worst], ilc, plant)
 
 
-def analyze(config: Config) -> Analysis:
+def _coupled(config: Config, plant_set: PlantSet) -> dict[str, CoupledCondition] | None:
+    n = len(config.get("pd.kp"))
+    dt = config.get("sampling.T_s")
+    laws = {k: [_law_of(config, j, k, PdGains(config.joint("pd.kp", j), config.joint("pd.kd", j)))[0]
+                for j in range(n)] for k in KINDS}
+    factors = []
+    for j in range(n):
+        dob = None
+        if config.get("dob.enabled"):
+            filters = dob_filters(design_q(config.get("dob.order"), config.joint("dob.cutoff_hz", j)))
+            if not filters.proper:
+                return None
+            dob = discretize_dob(design_q(config.get("dob.order"), config.joint("dob.cutoff_hz", j)), dt_s=dt,
+                                 method=config.get("dob.method"))
+        factors.append(loop_factor(PdGains(config.joint("pd.kp", j), config.joint("pd.kd", j)), dob, dt_s=dt,
+                                   delay_samples=config.get("plant.delay_samples")))
+    return {k: coupled_condition(law, factors, plant_set.couplings, plant_set.coupling_times_s)
+            for k, law in laws.items() if all(x is not None for x in law)}
+
+
+def analyze(config: Config, *, plant_set: PlantSet | None = None) -> Analysis:
     """The stability report for every joint of ``config``.
+
+    Parameters
+    ----------
+    config : Config
+    plant_set : PlantSet, keyword-only, optional
+        The inertia-ratio ranges and couplings of the arm (computed by the
+        runtime, :func:`ctilc_runtime.experiment.plant_set.arm_plant_set`);
+        ``None`` analyses the configured ``plant.inertia_ratio`` alone and
+        no coupled condition.
 
     Examples
     --------
@@ -206,4 +296,7 @@ def analyze(config: Config) -> Analysis:
     (6, True)
     """
     n = len(config.get("pd.kp"))
-    return Analysis([analyze_joint(config, j) for j in range(n)], config.to_dict())
+    joints = [analyze_joint(config, j, plant_set=plant_set) for j in range(n)]
+    if plant_set is None:
+        return Analysis(joints, config.to_dict())
+    return Analysis(joints, config.to_dict(), _coupled(config, plant_set), plant_set.source)

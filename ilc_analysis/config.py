@@ -138,6 +138,8 @@ class Config:
 
     values: Mapping[str, Mapping[str, Any]]
     source: str = "paper default"
+    #: Dotted keys given by the user's file or ``--set`` (not by the defaults).
+    explicit: frozenset[str] = frozenset()
 
     def __getitem__(self, section: str) -> Mapping[str, Any]:
         return self.values[section]
@@ -217,14 +219,18 @@ def load_config(path: str | Path | None = None, overrides: Sequence[str] = (), *
             raise ConfigError(f"--config: expected valid TOML in {str(p)!r}, got: {exc}") from None
         _merge(schema, values, layer, str(p))
         source = str(p)
+        explicit = {f"{sec}.{k}" for sec, kv in layer.items() if isinstance(kv, Mapping) for k in kv}
+    else:
+        explicit = set()
     for text in overrides:
         section, key, value = parse_override(text)
         _merge(schema, values, {section: {key: value}}, "--set")
+        explicit.add(f"{section}.{key}")
     missing = [f"{s}.{k}" for s, fields in schema.items() for k in fields if k not in values.get(s, {})]
     if missing:
         raise ConfigError(f"{missing[0]}: missing from the configuration (no default)")
     _check_nyquist(values)
-    return Config({s: dict(kv) for s, kv in values.items()}, source)
+    return Config({s: dict(kv) for s, kv in values.items()}, source, frozenset(explicit))
 
 
 def _check_nyquist(values: Mapping[str, Mapping[str, Any]]) -> None:
