@@ -1,5 +1,10 @@
 """``ctilc analyze [--config FILE] [--set K=V ...] [--out DIR] [--json]``: stability report of all joints.
 
+The sampled plant is the set the arm of ``ctilc run`` presents: per joint
+the inertia-ratio range 1/(M^-1 M0)_ii over the trajectory (an explicit
+``plant.inertia_ratio`` in the file or ``--set`` overrides it), plus the
+coupled multi-joint condition with W = M^-1 M0 at trajectory samples.
+
 Exit 0 when every condition holds (lemma, DOB, both ILC types on the
 nominal and the sampled plant), 1 when any fails, 2 for bad input.
 """
@@ -24,12 +29,14 @@ def register(subs: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ilc_analysis.analysis import analyze
 
+    from ctilc_runtime.experiment.plant_set import arm_plant_set
     from ctilc_runtime.report.analysis import analysis_markdown, write_analysis
     from ctilc_runtime.output.atomic import dumps_json
 
     config = config_from_args(args)
-    result = analyze(config)
+    plant_set = arm_plant_set(config)
+    result = analyze(config, plant_set=plant_set)
     if args.out is not None:
-        write_analysis(result, config, args.out)
+        write_analysis(result, config, args.out, plant_set=plant_set)
     out.write(dumps_json(result.to_dict()) if args.json else analysis_markdown(result))
     return 0 if result.holds else 1

@@ -106,13 +106,13 @@ from typing import Any, Sequence
 import mujoco
 import numpy as np
 import pinocchio as pin
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
+from ilc_analysis.coupled import coupled_plant
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.ilc import LearningLaw, convergence, lti_filter
 from ilc_analysis.lifted import lifted_operator
-from ilc_analysis.sampled import LOOP_INPUTS, loop_factor, sampled_loop
+from ilc_analysis.sampled import loop_factor, sampled_loop
 from ilc_analysis.systems import Lti
 
 from ctilc_runtime.sim.controller import ControllerSettings
@@ -217,14 +217,10 @@ class CoupledLoop:
 
 def coupled_loop(controller: ControllerSettings, kind: str, coupling: FloatArray) -> CoupledLoop:
     """The :class:`CoupledLoop` of ``kind`` for the arm's ``coupling`` = M^-1 M0."""
-    col = LOOP_INPUTS.index(_input_name(kind))
     facs = [loop_factor(g, dob, dt_s=controller.dt_s, delay_samples=controller.delay_samples)
             for g, dob in zip(controller.gains, _dobs(controller))]
-    bp = sla.block_diag(*[f.b_plant for f in facs])
-    w = np.asarray(coupling, dtype=np.float64)
-    a = sla.block_diag(*[f.a0 for f in facs]) + bp @ w @ sla.block_diag(*[f.k_state for f in facs])
-    b = sla.block_diag(*[f.b0[:, [col]] for f in facs]) + bp @ w @ sla.block_diag(*[f.k_input[:, [col]] for f in facs])
-    return CoupledLoop(a, b, sla.block_diag(*[f.c for f in facs]), kind)
+    a, b, c = coupled_plant(facs, coupling, input=_input_name(kind))    # the analysis's coupled condition's plant
+    return CoupledLoop(a, b, c, kind)
 
 
 def sampling_floor(controller: ControllerSettings, q_rad: FloatArray, qd_rad_s: FloatArray,

@@ -4,17 +4,51 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from typing import Any
+
 from ilc_analysis.analysis import Analysis
 from ilc_analysis.config import Config
+from ilc_analysis.plant_set import PlantSet
 
 from ctilc_runtime.output.atomic import write_json, write_text
 
-__all__ = ["analysis_markdown", "write_analysis", "analysis_figures"]
+__all__ = ["analysis_markdown", "write_analysis", "analysis_figures", "plant_markdown"]
+
+
+def _fmt(x: Any) -> str:
+    return "n/a" if x is None else f"{x:.3g}"
+
+
+def plant_markdown(result: Analysis) -> list[str]:
+    """The plant set (inertia-ratio ranges, where they came from) and the coupled condition."""
+    lines = ["", f"Sampled plant: {result.plant_source}.", "",
+             "| joint | inertia ratio range | ctrl-ILC worst at ratio | cmd-ILC worst at ratio |", "|---|---|---|---|"]
+    for j in result.joints:
+        lo, hi = j.plant.get("inertia_ratio_range", [float("nan")] * 2)
+        c, m = j.ilc["control"], j.ilc["command"]
+        lines.append(f"| {j.joint} | [{lo:.3f}, {hi:.3f}] | {c.sampled.hinf:.3g} @ {c.worst_inertia_ratio:.3f} | "
+                     f"{m.sampled.hinf:.3g} @ {m.worst_inertia_ratio:.3f} |")
+    if result.coupled is None:
+        return lines + ["", "Coupled condition: not evaluated (no plant set of an arm given)."]
+    lines += ["", "Coupled multi-joint condition ||Q (I - z L P_W)||_inf < 1, W = M^-1 M0 of the arm frozen at "
+              "trajectory samples (plant: all six joints coupled; reported beside the per-joint verdicts):", "",
+              "| type | H-inf interval (worst sample) | holds | peak Hz | worst at t (s) | samples |",
+              "|---|---|---|---|---|---|"]
+    for kind, c in result.coupled.items():
+        d = c.to_dict()
+        lines.append(f"| {kind} | [{_fmt(d['hinf_lower'])}, {_fmt(d['hinf_upper'])}] | "
+                     f"{'ok' if c.holds else '**FAIL**'} | {_fmt(d['peak_hz'])} | {_fmt(d['worst_time_s'])} | "
+                     f"{c.n_samples} |")
+    return lines
 
 
 def analysis_markdown(result: Analysis) -> str:
-    """Per-joint tables of the verdicts."""
-    lines = ["# Stability analysis", "", f"**All conditions hold: {result.holds}**", "",
+    """Per-joint tables of the verdicts (each contraction figure names its plant)."""
+    lines = ["# Stability analysis", "", f"**All conditions hold: {result.holds}**"
+             f" (coupled condition: {'not evaluated' if result.coupled_holds is None else result.coupled_holds})",
+             *plant_markdown(result), "",
+             "Per-joint conditions (nominal: impulse-invariant model; sampled: worst case over the inertia ratios "
+             "above):", "",
              "| joint | lemma | DOB proper | sampled loop stable (max abs pole) | "
              "ctrl-ILC nominal | ctrl-ILC sampled | cmd-ILC nominal | cmd-ILC sampled |",
              "|---|---|---|---|---|---|---|---|"]
@@ -40,22 +74,23 @@ def analysis_markdown(result: Analysis) -> str:
     return "\n".join(lines) + "\n"
 
 
-def analysis_figures(config: Config) -> dict[str, bytes]:
-    """PNG bytes of the analysis figures by file name."""
+def analysis_figures(config: Config, *, plant_set: PlantSet | None = None) -> dict[str, bytes]:
+    """PNG bytes of the analysis figures by file name (the ILC condition drawn over the plant set)."""
     from ctilc_runtime.report.figures import png_bytes
     from ctilc_runtime.report.plots_analysis import ilc_condition_figure, pole_zero_figure, robust_filter_figure
 
-    return {"ilc_condition.png": png_bytes(ilc_condition_figure(config)),
+    return {"ilc_condition.png": png_bytes(ilc_condition_figure(config, plant_set=plant_set)),
             "robust_filters.png": png_bytes(robust_filter_figure(config)),
             "pole_zero.png": png_bytes(pole_zero_figure(config))}
 
 
-def write_analysis(result: Analysis, config: Config, out_dir: str | Path) -> list[Path]:
+def write_analysis(result: Analysis, config: Config, out_dir: str | Path, *,
+                   plant_set: PlantSet | None = None) -> list[Path]:
     """Write analysis.json, analysis.md and figures/*.png atomically."""
     from ctilc_runtime.output.atomic import write_bytes
 
     out = Path(out_dir)
     paths = [write_json(out / "analysis.json", result.to_dict()), write_text(out / "analysis.md", analysis_markdown(result))]
-    for name, data in analysis_figures(config).items():
+    for name, data in analysis_figures(config, plant_set=plant_set).items():
         paths.append(write_bytes(out / "figures" / name, data))
     return paths

@@ -140,11 +140,13 @@ def _audit(_config: Config) -> Section:
 def _analysis(config: Config) -> Section:
     from ilc_analysis.analysis import analyze
 
+    from ctilc_runtime.experiment.plant_set import arm_plant_set
     from ctilc_runtime.report.analysis import analysis_figures, analysis_markdown
 
-    result = analyze(config)
+    plant_set = arm_plant_set(config)
+    result = analyze(config, plant_set=plant_set)
     md = analysis_markdown(result).replace("# Stability analysis", "## Stability analysis", 1)
-    return Section("analysis", result.to_dict(), md, analysis_figures(config), result.holds)
+    return Section("analysis", result.to_dict(), md, analysis_figures(config, plant_set=plant_set), result.holds)
 
 
 def _runs(config: Config, out_dir: Path | None, progress: Callable[[str], None] | None) -> Section:
@@ -167,15 +169,43 @@ def _runs(config: Config, out_dir: Path | None, progress: Callable[[str], None] 
                "fig8_error_vs_time.png": png_bytes(error_vs_time_figure(result.time_s, result.errors_rad,
                                                                          iteration=result.table_trial)),
                "table1.png": png_bytes(table1_figure(result.table))}
-    md = ["## Runs on the simulated arm", "", table1_markdown(result.table), "", "### Predicted vs measured convergence",
-          "", "| configuration | joint | contraction predicted | measured | passed |", "|---|---|---|---|---|"]
-    for name, conf in confs.items():
-        v = conf.get("validation")
-        if v:
-            for j in range(6):
-                md.append(f"| {name} | {j + 1} | {v['contraction_predicted'][j]:.3f} | "
-                          f"{v['contraction_measured'][j]:.3f} | {v['passed'][j]} |")
+    md = ["## Runs on the simulated arm", "", table1_markdown(result.table), "", *_reconciliation(config, confs)]
     return Section("runs", data, "\n".join(md) + "\n", figures, result.passed)
+
+
+def _reconciliation(config: Config, confs: dict[str, Any]) -> list[str]:
+    """One table per joint: every contraction figure of the report, each with the plant it refers to."""
+    from ilc_analysis.analysis import analyze
+
+    from ctilc_runtime.experiment.plant_set import arm_plant_set
+
+    an = analyze(config, plant_set=arm_plant_set(config))
+    kinds = {"control": "CT+DOB+Ctrl-ILC", "command": "CT+DOB+Cmd-ILC"}
+    md = ["### Contraction figures reconciled (per joint)", "",
+          "Certified H-inf norms bound the trial-to-trial gain for every input; the run's figures are the "
+          "ratio ||e2 - e1|| / ||e1 - e0|| on the arm's own learning step, hence smaller."]
+    for j in range(len(an.joints)):
+        ja = an.joints[j]
+        md += ["", f"Joint {j + 1}:", "", "| figure | plant | control | command |", "|---|---|---|---|"]
+        cell = lambda f: " | ".join(f(k) for k in kinds)  # noqa: E731
+        md.append(f"| analysis H-inf, alpha = 1 | sampled loop, inertia ratio 1 (no mismatch) | "
+                  + cell(lambda k: f"{ja.ilc[k].sampled_over_set.get(1.0, float('nan')):.3f}"
+                         if 1.0 in ja.ilc[k].sampled_over_set else "n/a") + " |")
+        md.append(f"| analysis H-inf, worst case | sampled loop over inertia ratios {ja.plant['inertia_ratio_range']} | "
+                  + cell(lambda k: f"{ja.ilc[k].sampled.hinf:.3f} @ {ja.ilc[k].worst_inertia_ratio:.3f}") + " |")
+        md.append("| coupled H-inf (upper) | all six joints, W = M^-1 M0 at trajectory samples | "
+                  + cell(lambda k: f"{an.coupled[k].hinf_upper:.3f}" if an.coupled and k in an.coupled else "n/a")
+                  + " |")
+        for label, plant, key in (("SISO prediction for the run", "per-joint loop at alpha_i = 1/W_ii(q_d(0))",
+                                   "contraction_predicted_siso"),
+                                  ("predicted for the run", "coupled loop, W at q_d(0), on the arm's v^1",
+                                   "contraction_predicted"),
+                                  ("measured", "the MuJoCo arm (noise-free trials 0-2)", "contraction_measured")):
+            md.append(f"| {label} | {plant} | "
+                      + cell(lambda k: f"{confs[kinds[k]]['validation'][key][j]:.3f}") + " |")
+        md.append("| verdict | band 0.01 + 0.3 c_pred, model error <= limit | "
+                  + cell(lambda k: confs[kinds[k]]['validation']['verdict'][j]) + " |")
+    return md
 
 
 _BUILDERS: dict[str, Callable[..., Section]] = {"lemma": _lemma, "dob": _dob, "audit": _audit, "analysis": _analysis}

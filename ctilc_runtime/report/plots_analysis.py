@@ -15,6 +15,7 @@ from ilc_analysis.discretize import impulse_invariant  # noqa: E402
 from ilc_analysis.ilc import error_operator, make_law  # noqa: E402
 from ilc_analysis.ilc_filters import robust_filter  # noqa: E402
 from ilc_analysis.loops import loop_G, loop_Gr  # noqa: E402
+from ilc_analysis.plant_set import PlantSet  # noqa: E402
 
 __all__ = ["ilc_condition_figure", "robust_filter_figure", "pole_zero_figure"]
 
@@ -32,17 +33,25 @@ def _law(config: Config, joint: int, kind: str, gains):
     return make_law(kind, nominal, q, variant=config.get("ilc.learning")), nominal
 
 
-def ilc_condition_figure(config: Config) -> Figure:
-    """|Q(1 - zLP)| against 1 for both types, nominal and sampled, per joint."""
+def ilc_condition_figure(config: Config, *, plant_set: PlantSet | None = None) -> Figure:
+    """|Q(1 - zLP)| against 1 for both types, nominal and sampled, per joint.
+
+    With a plant set the sampled curves are drawn at both ends of each
+    joint's inertia-ratio range (solid: max, dashed: min).
+    """
     f = _freqs(config)
     w = 2 * np.pi * f
     fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True)
     for j, ax in enumerate(axes.flat):
-        loop, gains = joint_plants(config, j)
+        base = float(config.joint("plant.inertia_ratio", j))
+        ends = (base,) if plant_set is None else (plant_set.alpha_max[j], plant_set.alpha_min[j])
         for kind, color in (("control", "C0"), ("command", "C3")):
-            law, nominal = _law(config, j, kind, gains)
-            sampled = loop.lti("u_ilc" if kind == "control" else "r")
-            ax.loglog(f, np.abs(error_operator(law, sampled).freqresp(w)), color=color, label=f"{kind}, sampled")
+            for k, alpha in enumerate(ends):
+                loop, gains = joint_plants(config, j, alpha=alpha)
+                law, nominal = _law(config, j, kind, gains)
+                sampled = loop.lti("u_ilc" if kind == "control" else "r")
+                ax.loglog(f, np.abs(error_operator(law, sampled).freqresp(w)), color=color, ls="-" if k == 0 else "--",
+                          label=f"{kind}, sampled (ratio {alpha:.2f})")
             ax.loglog(f, np.maximum(np.abs(error_operator(law, nominal).freqresp(w)), 1e-16), color=color,
                       ls=":", label=f"{kind}, nominal")
         ax.axhline(1.0, color="k", lw=0.8)
