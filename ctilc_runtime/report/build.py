@@ -181,7 +181,7 @@ def _reconciliation(config: Config, confs: dict[str, Any]) -> list[str]:
 
     an = analyze(config, plant_set=arm_plant_set(config))
     kinds = {"control": "CT+DOB+Ctrl-ILC", "command": "CT+DOB+Cmd-ILC"}
-    md = ["### Contraction figures reconciled (per joint)", "",
+    md = ["### Predicted vs measured convergence: every contraction figure reconciled (per joint)", "",
           "Certified H-inf norms bound the trial-to-trial gain for every input; the run's figures are the "
           "ratio ||e2 - e1|| / ||e1 - e0|| on the arm's own learning step, hence smaller."]
     for j in range(len(an.joints)):
