@@ -62,7 +62,8 @@ def test_out_directory_holds_trials_results_and_figures(json_run):
 
 
 def test_text_output_shows_table_1_beside_the_paper():
-    code, text = run(["--iterations", "3", "--duration-s", "1"])
+    # 2 s: on a 1 s trial (mostly the 0.5 s ramps) joints 5-6 come out refuted/inconclusive at the 0.01 + 0.3 c band.
+    code, text = run(["--iterations", "3", "--duration-s", "2"])
     assert code == 0
     assert "Table 1 at iteration 2" in text and "paper" in text
     assert f"{paper.TABLE1['CT']['rms_deg'][2]:8.4f}" in text           # the paper's CT RMS of joint 3

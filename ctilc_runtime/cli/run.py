@@ -94,6 +94,11 @@ def _text(data: dict[str, Any], wall_s: float) -> str:
         lines.append(f"  converged RMS pred    {_row(v['converged_rms_predicted_deg'])}")
         lines.append(f"  converged RMS meas    {_row(v['converged_rms_measured_deg'])}")
         lines.append(f"  converged / floor     {_row(v['converged_over_floor'], '{:8.2f}')}")
+        lines.append(f"  band (abs)           {_row(v['contraction_tolerance'])}")
+        lines.append(f"  model error one step  {_row(v['model_error_one_step'])}  (limit {v['model_error_limit']:g})")
+        lines.append("  verdict               " + " ".join(f"{x[:8]:>8s}" for x in v["verdict"]))
+        for alt, a in v["alternatives"].items():
+            lines.append(f"  alt. {alt:16s} {_row(a['predicted'])}  rejected: {sum(a['rejected'])}/{len(a['rejected'])}")
         lines.append("  passed                " + " ".join(f"{str(p):>8s}" for p in v["passed"]))
     lines.append(f"verdict: {'all validations pass' if data['passed'] else 'SOME VALIDATION FAILS'} "
                  f"({wall_s:.1f} s)")
