@@ -18,8 +18,18 @@ def paper_result():
 
 
 def test_contract_six_joints(paper_result):
+    """Every joint's verdicts hold on the paper's setup; the coupled condition does not, so exit 1.
+
+    With the default mismatch (2 kg payload unknown to the model, links 12 %
+    light) W = M^-1 M0 couples joint 1 into joint 4 (W_41 ~ -0.8) and the
+    coupled ||Q(I - zLP_W)||_inf exceeds 1: the per-joint certificates do not
+    certify the coupled arm, and the analysis fails closed.
+    """
     code, d = paper_result
-    assert code == 0 and d["holds"] is True
+    assert code == 1 and d["holds"] is False
+    assert all(j["holds"] for j in d["joints"])
+    assert d["coupled_holds"] is False
+    assert all(d["coupled"][k]["hinf_lower"] > 1.0 for k in ("control", "command"))
     assert len(d["joints"]) == 6
     for j in d["joints"]:
         for kind in ("control", "command"):
@@ -38,6 +48,19 @@ def test_sampled_plant_is_not_the_nominal_one(paper_result):
     for j in d["joints"]:
         assert j["ilc"]["control"]["nominal"]["hinf"] < 1e-9
         assert j["ilc"]["command"]["sampled"]["hinf"] > 0.9 * (1e-3 * j["kd"] / 2) / (1 + 1e-3 * j["kd"] / 2)
+
+
+def test_exact_model_decouples_and_every_verdict_holds():
+    """Without mismatch W = I: the coupled operator is block-diagonal, its norm the largest per-joint one."""
+    out = io.StringIO()
+    code = main(["analyze", "--json", "--set", "mismatch.payload_mass_kg=0", "--set", "mismatch.link_mass_scale=1",
+                 "--set", "mismatch.link_inertia_scale=1", "--set", "mismatch.armature_scale=1"], out=out)
+    d = json.loads(out.getvalue())
+    assert code == 0 and d["holds"] is True and d["coupled_holds"] is True
+    for kind in ("control", "command"):
+        worst = max(j["ilc"][kind]["sampled"]["hinf"] for j in d["joints"])
+        # 1e-6: both are verified intervals of relative width <= 1e-6 around the same peak
+        assert d["coupled"][kind]["hinf_upper"] == pytest.approx(worst, rel=1e-6)
 
 
 def test_failing_condition_exits_1():
@@ -66,7 +89,7 @@ def test_bad_input_exit_2(args, needle):
 
 
 def test_out_dir_writes_files(tmp_path):
-    assert main(["analyze", "--out", str(tmp_path)], out=io.StringIO()) == 0
+    assert main(["analyze", "--out", str(tmp_path)], out=io.StringIO()) == 1    # coupled condition fails (see above)
     assert (tmp_path / "analysis.json").exists() and (tmp_path / "analysis.md").exists()
     for name in ("ilc_condition.png", "robust_filters.png", "pole_zero.png"):
         assert (tmp_path / "figures" / name).read_bytes()[:4] == b"\x89PNG"
