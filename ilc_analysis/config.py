@@ -21,16 +21,19 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
+from . import limits
 from .exceptions import ConfigError
 from .sampled import MAX_DELAY_SAMPLES
+from .validation import is_subnormal
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["Field", "ANALYSIS_SCHEMA", "check_positive", "check_nonneg", "check_at_least_one", "Config", "load_config",
-           "parse_override", "N_JOINTS", "default_toml"]
+__all__ = ["Field", "ANALYSIS_SCHEMA", "check_positive", "check_nonneg", "check_at_least_one", "check_range",
+           "check_above", "Config", "load_config",
+           "parse_override", "N_JOINTS", "default_toml", "read_toml", "MAX_FILE_BYTES"]
 
 N_JOINTS = 6
 
@@ -72,16 +75,35 @@ def check_at_least_one(v: Any) -> str | None:
     return None if v >= 1 else "an integer >= 1"
 
 
+def check_range(low: float, high: float, unit: str = "") -> Callable[[Any], str | None]:
+    """A check accepting ``low <= v <= high`` (a stated bound, see :mod:`ilc_analysis.limits`)."""
+    u = f" {unit}" if unit else ""
+
+    def check(v: Any) -> str | None:
+        return None if low <= v <= high else f"a value in [{low:g}, {high:g}]{u}"
+    return check
+
+
+def check_above(low: float, high: float, unit: str = "") -> Callable[[Any], str | None]:
+    """A check accepting ``low < v <= high``."""
+    u = f" {unit}" if unit else ""
+
+    def check(v: Any) -> str | None:
+        return None if low < v <= high else f"a value in ({low:g}, {high:g}]{u}"
+    return check
+
+
 ANALYSIS_SCHEMA: dict[str, dict[str, Field]] = {
-    "sampling": {"T_s": Field("float", check=check_positive, doc="sampling period (s)")},
-    "pd": {"kp": Field("float", True, check_positive, doc="proportional gains (1/s^2)"),
-           "kd": Field("float", True, check_positive, doc="derivative gains (1/s)")},
+    "sampling": {"T_s": Field("float", check=check_range(*limits.T_S, "s"), doc="sampling period (s)")},
+    "pd": {"kp": Field("float", True, check_range(*limits.KP), doc="proportional gains (1/s^2)"),
+           "kd": Field("float", True, check_range(*limits.KD), doc="derivative gains (1/s)")},
     "dob": {"enabled": Field("bool", doc="DOB in the loop"),
-            "order": Field("int", check=check_at_least_one, doc="Butterworth order of Q_DOB"),
+            "order": Field("int", check=check_range(*limits.FILTER_ORDER), doc="Butterworth order of Q_DOB"),
             "cutoff_hz": Field("float", True, check_positive, doc="Q_DOB cutoff per joint (Hz)"),
             "method": Field("str", choices=("tustin", "zoh"), doc="discretization of the DOB filters")},
     "ilc": {"type": Field("str", choices=("control", "command"), doc="ILC type analysed by default"),
-            "robust_order": Field("int", check=check_at_least_one, doc="Butterworth order of the robust filter Q"),
+            "robust_order": Field("int", check=check_range(*limits.FILTER_ORDER),
+                                  doc="Butterworth order of the robust filter Q"),
             "robust_cutoff_hz": Field("float", True, check_positive, doc="robust filter cutoff per joint (Hz)"),
             "zero_phase": Field("bool", doc="forward-backward (zero-phase) robust filter"),
             "learning": Field("str", choices=("derived", "printed"),
@@ -89,7 +111,8 @@ ANALYSIS_SCHEMA: dict[str, dict[str, Field]] = {
     "plant": {"delay_samples": Field("int", check=lambda v: None if 0 <= v <= MAX_DELAY_SAMPLES else
                                      f"an integer in [0, {MAX_DELAY_SAMPLES}]",
                                      doc="computation delay (samples)"),
-              "inertia_ratio": Field("float", True, check_positive, doc="alpha = M_true / M_nominal per joint")},
+              "inertia_ratio": Field("float", True, check_range(*limits.INERTIA_RATIO),
+                                     doc="alpha = M_true / M_nominal per joint")},
 }
 
 
@@ -101,6 +124,8 @@ def default_toml() -> str:
 def _coerce(where: str, field: Field, value: Any) -> Any:
     kinds = {"float": (int, float), "int": (int,), "bool": (bool,), "str": (str,)}
     ok = kinds[field.kind]
+    if isinstance(value, str) and len(value) > 200:
+        raise ConfigError(f"{where}: expected a {field.kind}, got a string of {len(value)} characters")
     if isinstance(value, bool) and field.kind != "bool" or not isinstance(value, ok):
         article = "an" if field.kind == "int" else "a"
         raise ConfigError(f"{where}: expected {article} {field.kind}, got {type(value).__name__} {value!r}")
@@ -108,6 +133,9 @@ def _coerce(where: str, field: Field, value: Any) -> Any:
         value = float(value)
         if not math.isfinite(value):
             raise ConfigError(f"{where}: expected a finite number, got {value}")
+        if is_subnormal(value):
+            raise ConfigError(f"{where}: expected 0 or a normal number (|x| >= {sys.float_info.min:.3g}), "
+                              f"got the subnormal {value:g}")
     if field.choices is not None and value not in field.choices:
         raise ConfigError(f"{where}: expected one of {list(field.choices)}, got {value!r}")
     if field.check is not None:
@@ -183,6 +211,45 @@ def parse_override(text: str) -> tuple[str, str, Any]:
     return section.strip(), key.strip(), value
 
 
+#: Largest configuration or spec file read (bytes); a real one is a few kB.
+MAX_FILE_BYTES = 1_000_000
+
+
+def read_toml(path: str | Path, *, flag: str) -> dict[str, Any]:
+    """Parse the TOML file ``path`` given by ``flag``, refusing anything but a small UTF-8 TOML text.
+
+    Raises
+    ------
+    ConfigError
+        One line naming ``flag`` and the path: missing, a directory, larger
+        than :data:`MAX_FILE_BYTES`, not UTF-8, or invalid TOML.
+    """
+    p = Path(path)
+    if str(path) == "":
+        raise ConfigError(f"{flag}: expected a TOML file, got the empty path ''")
+    try:
+        with open(p, "rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)
+    except FileNotFoundError:
+        raise ConfigError(f"{flag}: expected an existing TOML file, got {str(p)!r}") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{flag}: expected a TOML file, got the directory {str(p)!r}") from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise ConfigError(f"{flag}: expected a TOML file of at most {MAX_FILE_BYTES} bytes, got a larger one "
+                          f"{str(p)!r}")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ConfigError(f"{flag}: expected a UTF-8 text file, got undecodable bytes in {str(p)!r}") from None
+    if "\x00" in text:
+        raise ConfigError(f"{flag}: expected a text file, got NUL bytes in {str(p)!r}")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ConfigError(f"{flag}: expected valid TOML in {str(p)!r}, got: {detail}") from None
+
+
 def load_config(path: str | Path | None = None, overrides: Sequence[str] = (), *,
                 schema: Mapping[str, Mapping[str, Field]] = ANALYSIS_SCHEMA,
                 defaults: Sequence[str] | None = None) -> Config:
@@ -205,16 +272,7 @@ def load_config(path: str | Path | None = None, overrides: Sequence[str] = (), *
     source = "paper default"
     if path is not None:
         p = Path(path)
-        try:
-            layer = tomllib.loads(p.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise ConfigError(f"--config: expected an existing TOML file, got {str(p)!r}") from None
-        except IsADirectoryError:
-            raise ConfigError(f"--config: expected a TOML file, got the directory {str(p)!r}") from None
-        except UnicodeDecodeError:
-            raise ConfigError(f"--config: expected a UTF-8 text file, got undecodable bytes in {str(p)!r}") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"--config: expected valid TOML in {str(p)!r}, got: {exc}") from None
+        layer = read_toml(p, flag="--config")
         _merge(schema, values, layer, str(p))
         source = str(p)
     for text in overrides:
@@ -233,9 +291,13 @@ def _check_nyquist(values: Mapping[str, Mapping[str, Any]]) -> None:
     if t is None:
         return
     nyq = 0.5 / t
+    low = limits.MIN_CUTOFF_T / t
     for key in ("dob.cutoff_hz", "ilc.robust_cutoff_hz"):
         section, name = key.split(".")
         for i, f in enumerate(values.get(section, {}).get(name, ())):
             if not f < nyq:
                 raise ConfigError(f"{key}[{i}]: expected below the Nyquist frequency {nyq:g} Hz of sampling.T_s, "
                                   f"got {f:g}")
+            if f < low:        # wc T below 2 pi 1e-6: the filter poles are indistinguishable from z = 1
+                raise ConfigError(f"{key}[{i}]: expected at least {limits.MIN_CUTOFF_T:g} / sampling.T_s = "
+                                  f"{low:g} Hz, got {f:g}")

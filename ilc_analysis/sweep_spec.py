@@ -47,29 +47,23 @@ from __future__ import annotations
 
 import itertools
 import math
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
-from .config import load_config
-from .dob import MAX_ORDER
+from . import limits
+from .config import load_config, read_toml
 from .sampled import MAX_DELAY_SAMPLES
 from .exceptions import ConfigError
 from .verdicts import ILC_TYPES, PointParams
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
 __all__ = ["Knob", "KNOBS", "MAX_POINTS", "Defaults", "paper_defaults", "resolve", "SweepSpec", "parse_spec",
            "load_spec"]
 
-#: Largest number of points a spec may describe.
-MAX_POINTS = 1_000_000
+#: Largest number of points a spec may describe (about 10 min at the benchmarked 1e4 points per minute).
+MAX_POINTS = limits.MAX_SWEEP_POINTS
 
 
 @dataclass(frozen=True)
@@ -100,17 +94,17 @@ class Knob:
 
 
 KNOBS: dict[str, Knob] = {
-    "kp": Knob("float", doc="proportional gain (1/s^2)"),
-    "zeta": Knob("float", doc="damping ratio; kd = 2 zeta sqrt(kp)"),
-    "wn_T": Knob("float", doc="normalized natural frequency sqrt(kp) T_s; sets kp = (wn_T / T_s)^2"),
-    "T_s": Knob("float", doc="sampling period (s)"),
-    "dob_cutoff_hz": Knob("float", doc="Q_DOB cutoff (Hz)"),
-    "dob_order": Knob("int", 1, MAX_ORDER, doc="Butterworth order of Q_DOB"),
-    "robust_cutoff_hz": Knob("float", doc="cutoff of the ILC robust filter (Hz)"),
-    "robust_order": Knob("int", 1, MAX_ORDER, doc="Butterworth order of the ILC robust filter"),
+    "kp": Knob("float", *limits.KP, doc="proportional gain (1/s^2)"),
+    "zeta": Knob("float", 1e-3, 1e3, doc="damping ratio; kd = 2 zeta sqrt(kp)"),
+    "wn_T": Knob("float", 1e-6, 100.0, doc="normalized natural frequency sqrt(kp) T_s; sets kp = (wn_T / T_s)^2"),
+    "T_s": Knob("float", *limits.T_S, doc="sampling period (s)"),
+    "dob_cutoff_hz": Knob("float", 0.0, 0.5 / limits.T_S[0], doc="Q_DOB cutoff (Hz)"),
+    "dob_order": Knob("int", *limits.FILTER_ORDER, doc="Butterworth order of Q_DOB"),
+    "robust_cutoff_hz": Knob("float", 0.0, 0.5 / limits.T_S[0], doc="cutoff of the ILC robust filter (Hz)"),
+    "robust_order": Knob("int", *limits.FILTER_ORDER, doc="Butterworth order of the ILC robust filter"),
     "zero_phase": Knob("bool", choices=(False, True), doc="forward-backward robust filter"),
     "delay_samples": Knob("int", 0, MAX_DELAY_SAMPLES, doc="computation delay (samples)"),
-    "inertia_ratio": Knob("float", doc="alpha = M_true / M_nominal"),
+    "inertia_ratio": Knob("float", *limits.INERTIA_RATIO, doc="alpha = M_true / M_nominal"),
     "ilc_type": Knob("str", choices=ILC_TYPES, doc="ILC input: control (u_ILC) or command (r)"),
 }
 _SWEEP_KEYS = ("kind", "joint", "seed", "samples", "log", "shrink", "max_counterexamples", "maps", "grid",
@@ -203,6 +197,9 @@ def _value(where: str, knob: Knob, value: Any) -> Any:
     value = float(value)
     if not (math.isfinite(value) and value > 0.0):
         raise ConfigError(f"{where}: expected a finite number > 0, got {value!r}")
+    if not (knob.low <= value <= knob.high) or value < 2.2250738585072014e-308:   # includes subnormals
+        raise ConfigError(f"{where}: expected a value in [{max(knob.low, 2.2250738585072014e-308):g}, "
+                          f"{knob.high:g}], got {value!r}")
     return value
 
 
@@ -381,7 +378,7 @@ def _parse_random(sweep: Mapping[str, Any]) -> dict[str, Any]:
             raise ConfigError(f"sweep.log: expected float keys of [sweep.ranges] {[r for r in ranges if KNOBS[r].kind == 'float']}, got {k!r}")
     return {"keys": tuple(ranges), "ranges": ranges, "log": frozenset(log),
             "seed": _int_option(sweep, "seed", 0, 0, 2 ** 63 - 1),
-            "samples": _int_option(sweep, "samples", 0, 1, MAX_POINTS)}
+            "samples": _int_option(sweep, "samples", 0, 1, MAX_POINTS)}   # the same budget as a grid
 
 
 def _parse_grid(sweep: Mapping[str, Any]) -> dict[str, Any]:
@@ -392,8 +389,50 @@ def _parse_grid(sweep: Mapping[str, Any]) -> dict[str, Any]:
             for k, v in _checked_keys("sweep.grid", sweep.get("grid")).items()}
     n = math.prod(len(v) for v in grid.values())
     if n > MAX_POINTS:
-        raise ConfigError(f"sweep.grid: expected at most {MAX_POINTS} points, got {n}")
+        raise ConfigError(f"sweep.grid: expected at most {MAX_POINTS} points (the budget, about 10 min at 1e4 "
+                          f"points per minute), got {n} (an estimated {n / 1e4:.3g} min)")
     return {"keys": tuple(grid), "grid": grid}
+
+
+def _extent(name: str, parts: Mapping[str, Any], defaults: Defaults) -> tuple[float, float, str]:
+    """Smallest and largest value of knob ``name`` over the spec, and the key that sets it."""
+    if name in parts.get("grid", {}):
+        vals = parts["grid"][name]
+        return float(min(vals)), float(max(vals)), f"sweep.grid.{name}"
+    if name in parts.get("ranges", {}):
+        lo, hi = parts["ranges"][name]
+        return float(lo), float(hi), f"sweep.ranges.{name}"
+    v = float(defaults.knob(name))
+    return v, v, f"joint {defaults.joint} default {name}"
+
+
+def _check_every_point(parts: Mapping[str, Any], defaults: Defaults) -> None:
+    """The cross-key checks of ``--config`` at every point: cutoffs vs Nyquist, derived kp and kd in bounds.
+
+    Every condition is monotonic in each knob, so checking the extremes covers every point.
+    """
+    t_lo, t_hi, _ = _extent("T_s", parts, defaults)
+    for name in ("dob_cutoff_hz", "robust_cutoff_hz"):
+        f_lo, f_hi, key = _extent(name, parts, defaults)
+        if not f_hi < 0.5 / t_hi:
+            raise ConfigError(f"{key}: expected below the Nyquist frequency {0.5 / t_hi:g} Hz of T_s = {t_hi:g} s "
+                              f"at every point, got {f_hi:g}")
+        if f_lo < limits.MIN_CUTOFF_T / t_lo:
+            raise ConfigError(f"{key}: expected at least {limits.MIN_CUTOFF_T:g} / T_s = "
+                              f"{limits.MIN_CUTOFF_T / t_lo:g} Hz at every point, got {f_lo:g}")
+    if "wn_T" in parts.get("grid", {}) or "wn_T" in parts.get("ranges", {}):
+        w_lo, w_hi, key = _extent("wn_T", parts, defaults)
+        kp_lo, kp_hi = (w_lo / t_hi) ** 2, (w_hi / t_lo) ** 2
+    else:
+        kp_lo, kp_hi, key = _extent("kp", parts, defaults)
+    if not (limits.KP[0] <= kp_lo and kp_hi <= limits.KP[1]):
+        raise ConfigError(f"{key}: expected kp in [{limits.KP[0]:g}, {limits.KP[1]:g}] 1/s^2 at every point, "
+                          f"got kp from {kp_lo:g} to {kp_hi:g}")
+    z_lo, z_hi, zkey = _extent("zeta", parts, defaults)
+    kd_lo, kd_hi = 2.0 * z_lo * math.sqrt(kp_lo), 2.0 * z_hi * math.sqrt(kp_hi)
+    if not (limits.KD[0] <= kd_lo and kd_hi <= limits.KD[1]):
+        raise ConfigError(f"{zkey}: expected kd = 2 zeta sqrt(kp) in [{limits.KD[0]:g}, {limits.KD[1]:g}] 1/s at "
+                          f"every point, got kd from {kd_lo:g} to {kd_hi:g}")
 
 
 def parse_spec(data: Mapping[str, Any], *, origin: str = "spec") -> SweepSpec:
@@ -421,7 +460,9 @@ def parse_spec(data: Mapping[str, Any], *, origin: str = "spec") -> SweepSpec:
     if not isinstance(shrink, bool):
         raise ConfigError(f"sweep.shrink: expected a bool, got {shrink!r}")
     maps = _parse_maps(sweep["maps"], parts["keys"]) if "maps" in sweep else ()
-    return SweepSpec(kind=kind, defaults=paper_defaults(_int_option(sweep, "joint", 1, 1, 6)), shrink=shrink,
+    defaults = paper_defaults(_int_option(sweep, "joint", 1, 1, 6))
+    _check_every_point(parts, defaults)
+    return SweepSpec(kind=kind, defaults=defaults, shrink=shrink,
                      max_counterexamples=_int_option(sweep, "max_counterexamples", 8, 0, 1000), maps=maps, **parts)
 
 
@@ -434,10 +475,5 @@ def load_spec(path: str | Path) -> SweepSpec:
         Missing file, invalid TOML, or an invalid key (named).
     """
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"--spec: expected an existing TOML file, got {str(p)!r}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"--spec: expected valid TOML in {str(p)!r}, got: {exc}") from None
+    data = read_toml(p, flag="--spec")
     return parse_spec(data, origin=str(p))

@@ -4,13 +4,20 @@ from __future__ import annotations
 
 import math
 import numbers
+import sys
 from typing import Any
 
 import numpy as np
 
 from .exceptions import InvalidParameter, InvalidType
 
-__all__ = ["as_float", "positive_float", "positive_int", "nonneg_int", "as_float_array"]
+__all__ = ["as_float", "positive_float", "positive_int", "nonneg_int", "as_float_array", "bounded_float", "bounded_int",
+           "is_subnormal"]
+
+
+def is_subnormal(x: float) -> bool:
+    """True for a nonzero float below the smallest normal double (2.2e-308): all precision is lost there."""
+    return x != 0.0 and abs(x) < sys.float_info.min
 
 
 def _describe(value: Any) -> str:
@@ -31,6 +38,29 @@ def as_float(name: str, value: Any, *, finite: bool = True) -> float:
     out = float(value)
     if finite and not math.isfinite(out):
         raise InvalidParameter(f"{name}: expected a finite number, got {out}")
+    if is_subnormal(out):
+        raise InvalidParameter(f"{name}: expected 0 or a normal number (|x| >= {sys.float_info.min:.3g}), "
+                               f"got the subnormal {out:g}")
+    return out
+
+
+def bounded_float(name: str, value: Any, low: float, high: float, *, unit: str = "") -> float:
+    """Return ``value`` as a float in ``[low, high]`` or raise naming ``name``.
+
+    The bounds are the stated domain of ``name`` (see :mod:`ilc_analysis.limits`).
+    """
+    out = as_float(name, value)
+    if not low <= out <= high:
+        u = f" {unit}" if unit else ""
+        raise InvalidParameter(f"{name}: expected a value in [{low:g}, {high:g}]{u}, got {out:g}")
+    return out
+
+
+def bounded_int(name: str, value: Any, low: int, high: int) -> int:
+    """Return ``value`` as an int in ``[low, high]`` or raise naming ``name``."""
+    out = _as_int(name, value)
+    if not low <= out <= high:
+        raise InvalidParameter(f"{name}: expected an integer in [{low}, {high}], got {_describe(out)}")
     return out
 
 

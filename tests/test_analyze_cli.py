@@ -55,7 +55,7 @@ def test_large_delay_and_heavy_arm_break_the_sampled_condition():
 
 
 @pytest.mark.parametrize("args,needle", [
-    (["--set", "pd.kp=-1"], "pd.kp[0]: expected a value > 0"),
+    (["--set", "pd.kp=-1"], "pd.kp[0]: expected a value in [1e-06, 1e+10], got -1"),
     (["--set", "ilc.robust_cutoff_hz=600"], "ilc.robust_cutoff_hz[0]: expected below the Nyquist"),
     (["--config", "/tmp"], "--config: expected a TOML file, got the directory"),
     (["--set", "bogus"], "--set: expected SECTION.KEY=VALUE"),

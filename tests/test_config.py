@@ -31,7 +31,7 @@ def test_file_and_overrides(tmp_path):
     ("foo.x=1", "foo: unknown section"),
     ("pd.kx=1", "pd.kx: unknown key"),
     ("ilc.type=xx", "ilc.type: expected one of"),
-    ("pd.kp=-1", r"pd.kp\[0\]: expected a value > 0"),
+    ("pd.kp=-1", r"pd.kp\[0\]: expected a value in \[1e-06, 1e\+10\], got -1"),
     ("dob.order=1.5", "dob.order: expected an int"),
     ("plant.delay_samples=-1", r"plant.delay_samples: expected an integer in \[0, 50\]"),
     ("plant.delay_samples=1000", r"plant.delay_samples: expected an integer in \[0, 50\]"),

@@ -58,7 +58,7 @@ def test_text_output() -> None:
 
 
 @pytest.mark.parametrize("argv,fragment", [
-    (["--order", "0", "--cutoff-hz", "15"], "order: expected an integer >= 1, got 0"),
+    (["--order", "0", "--cutoff-hz", "15"], "order: expected an integer in [1, 10], got 0"),
     (["--order", "2", "--cutoff-hz", "0"], "cutoff_hz: expected a finite number > 0, got 0"),
     (["--order", "2", "--cutoff-hz", "-3"], "cutoff_hz: expected a finite number > 0, got -3"),
     (["--order", "2", "--cutoff-hz", "500"], "below the Nyquist frequency 500 Hz of dt_s = 0.001 s, got 500"),
@@ -68,8 +68,8 @@ def test_text_output() -> None:
     (["--order", "2", "--cutoff-hz", "15", "--T", "x"], "T: expected a real number, got 'x'"),
     (["--order", "2", "--cutoff-hz", "15", "--kp", "3600"], "kd: expected a number"),
     (["--order", "2"], "cutoff_hz: expected a value"),
-    (["--max-cutoff", "--alpha-min", "0"], "alpha_min: expected a finite number > 0, got 0"),
-    (["--max-cutoff", "--delay-samples", "-1"], "delay_samples: expected an integer >= 0, got -1"),
+    (["--max-cutoff", "--alpha-min", "0"], "alpha_min: expected a value in [0.001, 1000], got 0"),
+    (["--max-cutoff", "--delay-samples", "-1"], "delay_samples: expected an integer in [0, 50], got -1"),
     (["--max-cutoff", "--alpha-min", "2", "--alpha-max", "1"], "alpha_max: expected a value >= alpha_min"),
 ])
 def test_bad_input_exits_2_with_one_line(argv: list[str], fragment: str, capsys: pytest.CaptureFixture[str]) -> None:

@@ -93,7 +93,7 @@ def test_printed_law_diverges_exit_1_naming_joint_and_iteration(capsys, tmp_path
     (["--iterations", "many"], "iterations: expected an integer"),
     (["--duration-s", "0"], "duration_s: expected a finite number > 0"),
     (["--duration-s", "0.0005"], "ramp_s: expected <= duration_s / 2"),
-    (["--set", "pd.kp=-1"], "pd.kp[0]: expected a value > 0"),
+    (["--set", "pd.kp=-1"], "pd.kp[0]: expected a value in [1e-06, 1e+10], got -1"),
     (["--set", "nosuch.key=1"], "nosuch: unknown section"),
     (["--config", "/nonexistent/run.toml"], "--config: expected an existing TOML file"),
 ])

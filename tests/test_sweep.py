@@ -114,7 +114,7 @@ def test_random_draws_are_seeded_bounded_and_log_uniform_where_asked() -> None:
     (grid(zeta={"min": 2.0, "max": 1.0, "n": 3}), r"sweep\.grid\.zeta: expected min < max"),
     (grid(zeta=[1.0, 1.0]), r"sweep\.grid\.zeta: expected distinct values"),
     (grid(zeta={"min": 0.1, "max": 1.0, "n": 1001}, wn_T={"min": 0.1, "max": 1.0, "n": 1001}),
-     r"sweep\.grid: expected at most 1000000 points, got 1002001"),
+     r"sweep\.grid: expected at most 100000 points .*, got 1002001 \(an estimated 100 min\)"),
     ({"sweep": {"kind": "random", "ranges": {"zeta": [0.5, 1.0]}}}, r"sweep\.samples: missing"),
     ({"sweep": {"kind": "random", "samples": 5, "ranges": {"zeta": [1.0, 0.5]}}}, r"sweep\.ranges\.zeta: expected min <= max"),
     ({"sweep": {"kind": "random", "samples": 5, "log": ["dob_order"], "ranges": {"dob_order": [1, 3]}}},

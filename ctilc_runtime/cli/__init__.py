@@ -13,8 +13,14 @@ from __future__ import annotations
 import argparse
 import importlib
 import re
+import signal
 import sys
-from typing import IO, Sequence
+import threading
+import warnings
+from pathlib import Path
+from typing import IO, Any, Sequence
+
+import numpy as np
 
 from ilc_analysis.exceptions import CtilcError, InvalidParameter, InvalidType
 
@@ -49,23 +55,128 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Numeric failures inside the toolkit: the inputs are outside what the computation can evaluate (exit 2).
+_NUMERIC_ERRORS: tuple[type[BaseException], ...] = (ArithmeticError, MemoryError, ValueError, np.linalg.LinAlgError)
+
+
+def _numeric_errors() -> tuple[type[BaseException], ...]:
+    extra: list[type[BaseException]] = []
+    if "mujoco" in sys.modules:
+        extra += [sys.modules["mujoco"].FatalError]
+    return _NUMERIC_ERRORS + tuple(extra)
+
+
+def _first_line(exc: BaseException, limit: int = 160) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _inputs(argv: Sequence[str]) -> str:
+    """The user's flags and values after the subcommand, for messages that cannot name one key."""
+    text = " ".join(repr(a) if (not a or " " in a) else a for a in argv[1:]) or "(the defaults)"
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
+def _refuse_empty_out(argv: Sequence[str]) -> str | None:
+    """``--out ""`` (or ``--out=``) would write into the current folder: refuse it."""
+    for i, a in enumerate(argv):
+        value = a[len("--out="):] if a.startswith("--out=") else (argv[i + 1] if a == "--out" and i + 1 < len(argv)
+                                                                    else None)
+        if value is not None and not value.strip():
+            return f"--out: expected a folder path, got the empty string {value!r}"
+    return None
+
+
+class _Interrupted:
+    """SIGTERM handled like SIGINT: the first signal raises KeyboardInterrupt, later ones are ignored so the
+    partial report can still be written."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._previous: dict[int, Any] = {}
+
+    def _handler(self, signum: int, _frame: Any) -> None:
+        if self.signum is None:
+            self.signum = signum
+            raise KeyboardInterrupt
+
+    def __enter__(self) -> "_Interrupted":
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGTERM, signal.SIGINT):
+                self._previous[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def __exit__(self, *_exc: Any) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+
+    @property
+    def exit_code(self) -> int:
+        """128 + the signal number (130 for SIGINT, 143 for SIGTERM)."""
+        return 128 + (self.signum or signal.SIGINT)
+
+
+#: The signal state of the running command (read by ``reproduce`` for its exit code).
+INTERRUPT = _Interrupted()
+
+
 def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> int:
-    """Entry point of the console script; returns the exit status."""
+    """Entry point of the console script; returns the exit status.
+
+    0: every verdict holds; 1: a verdict fails; 2: bad input, including
+    inputs the computation cannot evaluate (overflow, singular matrices,
+    MuJoCo errors), reported in one line naming the flags; 128 + signal
+    number after SIGINT (130) or SIGTERM (143).
+    """
     out = out or sys.stdout
+    argv = list(argv) if argv is not None else sys.argv[1:]
     parser = build_parser()
-    args = parser.parse_args(list(argv) if argv is not None else None)
-    try:
-        return int(args.func(args, out))
-    except (InvalidParameter, InvalidType) as exc:
-        sys.stderr.write(f"ctilc {args.command}: error: {exc}\n")
+    problem = _refuse_empty_out(argv)
+    if problem:
+        command = argv[0] if argv and argv[0] in COMMANDS else "ctilc"
+        sys.stderr.write(f"ctilc {command}: error: {problem}\n" if command != "ctilc" else f"ctilc: error: {problem}\n")
         return 2
+    args = parser.parse_args(argv)
+    global INTERRUPT
+    INTERRUPT = _Interrupted()
+    with warnings.catch_warnings(record=True) as caught, INTERRUPT:
+        warnings.simplefilter("default")           # once per location: a flood is one record
+        code, message = _call(args, argv, out)
+    if message:
+        sys.stderr.write(message + "\n")
+    elif caught:
+        sys.stderr.write(_warning_summary(args.command, caught) + "\n")
+    if code in (0, 1):
+        from ctilc_runtime.sim import mj_warnings
+
+        if "ctilc_runtime.sim.trial" in sys.modules and mj_warnings.summary():
+            sys.stderr.write(f"ctilc {args.command}: note: {mj_warnings.summary()}\n")
+    return code
+
+
+def _warning_summary(command: str, caught: list[warnings.WarningMessage]) -> str:
+    first = caught[0]
+    return (f"ctilc {command}: note: {len(caught)} numeric warning{'s' if len(caught) != 1 else ''} "
+            f"(first: {first.category.__name__}: {_first_line(first.message)} at "
+            f"{Path(first.filename).name}:{first.lineno})")
+
+
+def _call(args: argparse.Namespace, argv: Sequence[str], out: IO[str]) -> tuple[int, str]:
+    """Run the subcommand; map every failure to (exit code, one-line message)."""
+    cmd = f"ctilc {args.command}"
+    try:
+        return int(args.func(args, out)), ""
+    except (InvalidParameter, InvalidType) as exc:
+        return 2, f"{cmd}: error: {_first_line(exc, 400)}"
     except OSError as exc:                       # --out on a file, unreadable --config/--spec, ...
         where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
-        sys.stderr.write(f"ctilc {args.command}: error: expected a usable path, got{where}: {exc.strerror or exc}\n")
-        return 2
+        return 2, f"{cmd}: error: expected a usable path, got{where}: {exc.strerror or _first_line(exc)}"
     except CtilcError as exc:
-        sys.stderr.write(f"ctilc {args.command}: {type(exc).__name__}: {exc}\n")
-        return 1
+        return 1, f"{cmd}: {type(exc).__name__}: {_first_line(exc, 400)}"
     except KeyboardInterrupt:
-        sys.stderr.write(f"ctilc {args.command}: interrupted\n")
-        return 130
+        return INTERRUPT.exit_code, f"{cmd}: interrupted"
+    except RecursionError:
+        raise
+    except _numeric_errors() as exc:
+        return 2, (f"{cmd}: error: the inputs {_inputs(argv)}: expected values the computation can evaluate "
+                   f"(see the bounds in the README), got {type(exc).__name__}: {_first_line(exc)}")

@@ -3,7 +3,8 @@
 ``ctilc dob --order N --cutoff-hz F [--T 0.001] [--kp KP --kd KD] [--json]``
     Q_DOB (Butterworth), properness / relative degree / poles of
     Q s^2/(1-Q) and Q/(1-Q); with --kp/--kd also the continuous modes and
-    the sampled loop.  Exit 0 when both filters are proper, 1 when not.
+    the sampled loop.  Exit 0 when both filters are proper (and, with
+    --kp/--kd, the sampled loop is stable), 1 when not.
 
 ``ctilc dob --max-cutoff --alpha-min A --alpha-max B --delay-samples D [--json] [--out DIR]``
     The largest cutoff per joint (paper's gains, or --kp/--kd) for which
@@ -12,7 +13,10 @@
     cutoffs (or --cutoff-hz).  Exit 0 when those cutoffs are robustly
     stable, 1 when one is not.
 
-Bad input (order < 1, cutoff <= 0 or >= Nyquist, non-numeric values) exits 2.
+Bad input exits 2: order outside [1, 10], T outside [1e-6, 1] s, kp outside
+[1e-6, 1e10], kd outside [1e-6, 1e5], cutoff below 1e-6 / T or at/above
+Nyquist, inertia ratios outside [1e-3, 1e3], delay outside [0, 50] samples,
+non-numeric values.
 """
 
 from __future__ import annotations
@@ -44,15 +48,40 @@ def register(subs: argparse._SubParsersAction) -> None:
 
 
 def _gains(args: argparse.Namespace) -> Any:
+    from ilc_analysis import limits
     from ilc_analysis.exceptions import InvalidParameter
     from ilc_analysis.loops import PdGains
+    from ilc_analysis.validation import bounded_float
 
     if args.kp is None and args.kd is None:
         return None
     if args.kp is None or args.kd is None:
         missing = "kp" if args.kp is None else "kd"
         raise InvalidParameter(f"{missing}: expected a number when --kp and --kd are used together, got none")
-    return PdGains(kp=args.kp, kd=args.kd)
+    return PdGains(kp=bounded_float("kp", args.kp, *limits.KP, unit="1/s^2"),
+                   kd=bounded_float("kd", args.kd, *limits.KD, unit="1/s"))
+
+
+def _period_and_order(args: argparse.Namespace, default_order: int | None) -> tuple[float, int]:
+    """``--T`` and ``--order`` within their stated bounds (:mod:`ilc_analysis.limits`)."""
+    from ilc_analysis import limits
+    from ilc_analysis.validation import bounded_float, bounded_int
+
+    order = bounded_int("order", default_order if args.order is None else args.order, *limits.FILTER_ORDER)
+    return bounded_float("T", args.T, *limits.T_S, unit="s"), order
+
+
+def _cutoff(args: argparse.Namespace, dt_s: float) -> float:
+    """``--cutoff-hz`` below Nyquist and at least MIN_CUTOFF_T / T."""
+    from ilc_analysis import limits
+    from ilc_analysis.exceptions import InvalidParameter
+    from ilc_analysis.sampled import check_cutoff_below_nyquist
+
+    cutoff = check_cutoff_below_nyquist(args.cutoff_hz, dt_s)
+    if cutoff < limits.MIN_CUTOFF_T / dt_s:     # wc T below 2 pi 1e-6: poles indistinguishable from z = 1
+        raise InvalidParameter(f"cutoff_hz: expected at least {limits.MIN_CUTOFF_T:g} / T = "
+                               f"{limits.MIN_CUTOFF_T / dt_s:g} Hz, got {cutoff:g}")
+    return cutoff
 
 
 _MAX_CUTOFF_ONLY = (("alpha_min", "--alpha-min", "1"), ("alpha_max", "--alpha-max", "1"),
@@ -82,8 +111,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 def _run_filters(args: argparse.Namespace, out: IO[str]) -> int:
     from ilc_analysis.dob import continuous_loop_modes, design_q, dob_filters
     from ilc_analysis.exceptions import InvalidParameter
-    from ilc_analysis.sampled import check_cutoff_below_nyquist, discretize_dob, sampled_loop_ss
-    from ilc_analysis.validation import positive_float, positive_int
+    from ilc_analysis.sampled import discretize_dob, sampled_loop_ss
 
     from ctilc_runtime.output.atomic import dumps_json
 
@@ -91,9 +119,8 @@ def _run_filters(args: argparse.Namespace, out: IO[str]) -> int:
         name = "order" if args.order is None else "cutoff_hz"
         raise InvalidParameter(f"{name}: expected a value (--order and --cutoff-hz are required "
                                "without --max-cutoff), got none")
-    order = positive_int("order", args.order)
-    dt_s = positive_float("T", args.T)
-    cutoff = check_cutoff_below_nyquist(args.cutoff_hz, dt_s)
+    dt_s, order = _period_and_order(args, None)
+    cutoff = _cutoff(args, dt_s)
     gains = _gains(args)
     filters = dob_filters(design_q(order, cutoff))
     result = filters.to_dict()
@@ -115,23 +142,28 @@ def _run_filters(args: argparse.Namespace, out: IO[str]) -> int:
         if "sampled_loop" in result:
             sl = result["sampled_loop"]
             out.write(f"sampled loop (T = {dt_s:g} s): stable {sl['stable']} ({sl['stable_reason']})\n")
-        out.write(f"verdict: {'both filters proper' if filters.proper else 'NOT proper'}\n")
-    return 0 if filters.proper else 1
+        verdict = "both filters proper" if filters.proper else "NOT proper"
+        if "sampled_loop" in result:
+            verdict += ", sampled loop stable" if result["sampled_loop"]["stable"] else ", sampled loop UNSTABLE"
+        out.write(f"verdict: {verdict}\n")
+    stable = result.get("sampled_loop", {}).get("stable", True)
+    return 0 if filters.proper and stable else 1
 
 
 def _run_max_cutoff(args: argparse.Namespace, out: IO[str]) -> int:
+    from ilc_analysis import limits
     from ilc_analysis.dob_robust import cutoff_report
-    from ilc_analysis.validation import as_float, nonneg_int, positive_float, positive_int
+    from ilc_analysis.sampled import MAX_DELAY_SAMPLES
+    from ilc_analysis.validation import as_float, bounded_float, bounded_int
 
     from ctilc_runtime.output.atomic import dumps_json
 
-    order = positive_int("order", 2 if args.order is None else args.order)
-    dt_s = positive_float("T", args.T)
+    dt_s, order = _period_and_order(args, 2)
     gains = _gains(args)
-    cutoff = None if args.cutoff_hz is None else positive_float("cutoff_hz", args.cutoff_hz)
-    common = dict(order=order, dt_s=dt_s, alpha_min=positive_float("alpha_min", args.alpha_min),
-                  alpha_max=positive_float("alpha_max", args.alpha_max),
-                  delay_samples=nonneg_int("delay_samples", args.delay_samples),
+    cutoff = None if args.cutoff_hz is None else _cutoff(args, dt_s)
+    common = dict(order=order, dt_s=dt_s, alpha_min=bounded_float("alpha_min", args.alpha_min, *limits.INERTIA_RATIO),
+                  alpha_max=bounded_float("alpha_max", args.alpha_max, *limits.INERTIA_RATIO),
+                  delay_samples=bounded_int("delay_samples", args.delay_samples, 0, MAX_DELAY_SAMPLES),
                   phase_margin_deg=as_float("phase_margin_deg", args.phase_margin_deg), method=args.method)
     if gains is None:
         from ilc_analysis import paper

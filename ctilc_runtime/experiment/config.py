@@ -22,8 +22,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Sequence
 
-from ilc_analysis.config import (ANALYSIS_SCHEMA, Config, Field, check_at_least_one, check_nonneg, check_positive,
-                                 default_toml, load_config)
+from ilc_analysis import limits
+from ilc_analysis.config import ANALYSIS_SCHEMA, Config, Field, check_above, check_range, default_toml, load_config
 from ilc_analysis.dob import design_q
 from ilc_analysis.exceptions import ConfigError, InvalidParameter
 from ilc_analysis.loops import PdGains
@@ -37,65 +37,71 @@ from ctilc_runtime.sim.robot.model import substeps_for
 from ctilc_runtime.sim.trajectory import TrajectoryConfig
 
 __all__ = ["RUNTIME_SECTIONS", "RUNTIME_SCHEMA", "runtime_toml", "load_runtime_config", "RunSettings",
-           "run_settings"]
+           "run_settings", "physics_steps", "check_budget"]
 
 
-def _above_one(v: Any) -> str | None:
-    return None if v > 1 else "a value > 1"
-
+_NONNEG = check_range(0.0, 1e6)          # a generic non-negative factor or amplitude, bounded
+_SCALE = check_range(1e-3, 1e3)          # nominal / true ratios
+_FREQ = check_above(0.0, 0.5 / limits.T_S[0], "Hz")   # below Nyquist: checked against T_s in _check_cross
 
 RUNTIME_SECTIONS: dict[str, dict[str, Field]] = {
     "robot": {
         "gear_ratios": Field("str", choices=("paper", "vendor"), doc="gear-ratio set (vendor: J4 = 108)"),
-        "timestep_s": Field("float", check=check_positive, doc="MuJoCo physics step (s); must divide T_s"),
-        "noslip_iterations": Field("int", check=check_nonneg, doc="MuJoCo noslip iterations"),
-        "friction_scale": Field("float", check=check_nonneg,
+        "timestep_s": Field("float", check=check_range(*limits.TIMESTEP_S, "s"),
+                            doc="MuJoCo physics step (s); must divide T_s"),
+        "noslip_iterations": Field("int", check=check_range(0, 1000), doc="MuJoCo noslip iterations"),
+        "friction_scale": Field("float", check=check_range(0.0, 100.0),
                                 doc="factor on the file's joint friction (true plant; F0 follows via the scales)"),
     },
     "mismatch": {
-        "payload_mass_kg": Field("float", check=check_nonneg, doc="payload in the true plant (kg)"),
-        "payload_com_x_m": Field("float", doc="payload COM x in the flange frame (m)"),
-        "payload_com_y_m": Field("float", doc="payload COM y in the flange frame (m)"),
-        "payload_com_z_m": Field("float", doc="payload COM z in the flange frame (m)"),
-        "payload_inertia_kgm2": Field("float", check=check_nonneg, doc="payload principal moments (kg m^2)"),
-        "link_mass_scale": Field("float", True, check_positive, doc="nominal / true link mass"),
-        "link_inertia_scale": Field("float", True, check_positive, doc="nominal / true link inertia"),
-        "armature_scale": Field("float", True, check_positive, doc="nominal / true armature"),
-        "coulomb_scale": Field("float", True, check_positive, doc="nominal / true Coulomb friction"),
-        "viscous_scale": Field("float", True, check_positive, doc="nominal / true viscous friction"),
+        "payload_mass_kg": Field("float", check=check_range(0.0, 100.0, "kg"), doc="payload in the true plant (kg)"),
+        "payload_com_x_m": Field("float", check=check_range(-1.0, 1.0, "m"), doc="payload COM x in the flange frame (m)"),
+        "payload_com_y_m": Field("float", check=check_range(-1.0, 1.0, "m"), doc="payload COM y in the flange frame (m)"),
+        "payload_com_z_m": Field("float", check=check_range(-1.0, 1.0, "m"), doc="payload COM z in the flange frame (m)"),
+        "payload_inertia_kgm2": Field("float", check=check_range(0.0, 10.0, "kg m^2"),
+                                      doc="payload principal moments (kg m^2)"),
+        "link_mass_scale": Field("float", True, _SCALE, doc="nominal / true link mass"),
+        "link_inertia_scale": Field("float", True, _SCALE, doc="nominal / true link inertia"),
+        "armature_scale": Field("float", True, _SCALE, doc="nominal / true armature"),
+        "coulomb_scale": Field("float", True, _SCALE, doc="nominal / true Coulomb friction"),
+        "viscous_scale": Field("float", True, _SCALE, doc="nominal / true viscous friction"),
     },
     "disturbance": {
-        "repetitive_amplitude_nm": Field("float", True, check_nonneg, doc="repetitive amplitude (N m)"),
-        "repetitive_f1_hz": Field("float", check=check_positive, doc="first repetitive frequency (Hz)"),
-        "repetitive_f2_hz": Field("float", check=check_positive, doc="second repetitive frequency (Hz)"),
-        "second_harmonic_ratio": Field("float", doc="amplitude of the second sinusoid / first"),
-        "nonrepetitive_rms_nm": Field("float", True, check_nonneg, doc="non-repetitive RMS (N m)"),
-        "nonrepetitive_band_hz": Field("float", check=check_positive, doc="non-repetitive band edge (Hz)"),
+        "repetitive_amplitude_nm": Field("float", True, check_range(0.0, 1e4, "N m"), doc="repetitive amplitude (N m)"),
+        "repetitive_f1_hz": Field("float", check=_FREQ, doc="first repetitive frequency (Hz)"),
+        "repetitive_f2_hz": Field("float", check=_FREQ, doc="second repetitive frequency (Hz)"),
+        "second_harmonic_ratio": Field("float", check=check_range(-100.0, 100.0),
+                                       doc="amplitude of the second sinusoid / first"),
+        "nonrepetitive_rms_nm": Field("float", True, check_range(0.0, 1e4, "N m"), doc="non-repetitive RMS (N m)"),
+        "nonrepetitive_band_hz": Field("float", check=_FREQ, doc="non-repetitive band edge (Hz)"),
     },
     "trajectory": {
-        "ramp_s": Field("float", check=check_positive, doc="window edge length (s)"),
-        "q0_deg": Field("float", True, doc="nominal pose (deg)"),
-        "amplitude_scale": Field("float", check=check_nonneg, doc="factor on the default amplitudes"),
+        "ramp_s": Field("float", check=check_above(0.0, limits.DURATION_S[1] / 2, "s"), doc="window edge length (s)"),
+        "q0_deg": Field("float", True, check_range(-360.0, 360.0, "deg"), doc="nominal pose (deg)"),
+        "amplitude_scale": Field("float", check=check_range(0.0, 10.0), doc="factor on the default amplitudes"),
     },
     "experiment": {
-        "iterations": Field("int", check=lambda v: None if v >= 2 else
-                            "an integer >= 2 (trial 0 runs without ILC; validation needs a learning trial)",
+        "iterations": Field("int", check=lambda v: None if limits.ITERATIONS[0] <= v <= limits.ITERATIONS[1] else
+                            f"an integer in [{limits.ITERATIONS[0]}, {limits.ITERATIONS[1]}] (trial 0 runs without "
+                            "ILC; validation needs a learning trial)",
                             doc="trials per ILC configuration"),
-        "duration_s": Field("float", check=check_positive, doc="trial length (s)"),
-        "settle_s": Field("float", check=check_nonneg, doc="hold at q0 before each trial (s)"),
-        "seed": Field("int", check=check_nonneg, doc="seed of the non-repetitive disturbance"),
-        "workers": Field("int", check=check_at_least_one, doc="worker processes"),
-        "divergence_ratio": Field("float", check=_above_one, doc="RMS growth that flags ILC divergence"),
-        "table_iteration": Field("int", check=check_nonneg, doc="trial reported in Table 1"),
+        "duration_s": Field("float", check=check_range(*limits.DURATION_S, "s"), doc="trial length (s)"),
+        "settle_s": Field("float", check=check_range(*limits.SETTLE_S, "s"), doc="hold at q0 before each trial (s)"),
+        "seed": Field("int", check=check_range(0, 2 ** 63 - 1), doc="seed of the non-repetitive disturbance"),
+        "workers": Field("int", check=check_range(*limits.WORKERS), doc="worker processes"),
+        "divergence_ratio": Field("float", check=check_above(1.0, 1e6), doc="RMS growth that flags ILC divergence"),
+        "table_iteration": Field("int", check=check_range(0, limits.ITERATIONS[1]), doc="trial reported in Table 1"),
     },
     "sensors": {
-        "encoder_bits": Field("int", check=check_at_least_one, doc="encoder bits per motor revolution"),
-        "velocity_filter_hz": Field("float", check=check_nonneg, doc="velocity low-pass for C0 qd (Hz), 0 = off"),
+        "encoder_bits": Field("int", check=check_range(*limits.ENCODER_BITS),
+                              doc="encoder bits per motor revolution"),
+        "velocity_filter_hz": Field("float", check=check_range(0.0, 0.5 / limits.T_S[0], "Hz"),
+                                    doc="velocity low-pass for C0 qd (Hz), 0 = off"),
     },
     "validation": {
-        "contraction_abs_tol": Field("float", check=check_nonneg, doc="absolute tolerance on the contraction"),
-        "contraction_rel_tol": Field("float", check=check_nonneg, doc="relative tolerance on the contraction"),
-        "converged_tol": Field("float", check=check_nonneg,
+        "contraction_abs_tol": Field("float", check=_NONNEG, doc="absolute tolerance on the contraction"),
+        "contraction_rel_tol": Field("float", check=_NONNEG, doc="relative tolerance on the contraction"),
+        "converged_tol": Field("float", check=_NONNEG,
                                doc="tolerance on the converged RMS, as a fraction of the RMS change ILC makes"),
     },
 }
@@ -111,7 +117,52 @@ def runtime_toml() -> str:
 
 def load_runtime_config(path: str | Path | None = None, overrides: Sequence[str] = ()) -> Config:
     """The paper's analysis defaults, the runtime defaults, a user file and ``--set`` overrides."""
-    return load_config(path, overrides, schema=RUNTIME_SCHEMA, defaults=[default_toml(), runtime_toml()])
+    cfg = load_config(path, overrides, schema=RUNTIME_SCHEMA, defaults=[default_toml(), runtime_toml()])
+    _check_cross(cfg)
+    return cfg
+
+
+def _check_cross(cfg: Config) -> None:
+    """Runtime keys bounded by T_s: frequencies below Nyquist, physics step within one period."""
+    t = cfg.get("sampling.T_s")
+    nyq = 0.5 / t
+    for key in ("disturbance.repetitive_f1_hz", "disturbance.repetitive_f2_hz", "disturbance.nonrepetitive_band_hz",
+                "sensors.velocity_filter_hz"):
+        if not cfg.get(key) < nyq:
+            raise ConfigError(f"{key}: expected below the Nyquist frequency {nyq:g} Hz of sampling.T_s, "
+                              f"got {cfg.get(key):g}")
+    step = cfg.get("robot.timestep_s")
+    if not t / limits.MAX_SUBSTEPS * (1 - 1e-9) <= step <= t * (1 + 1e-9):   # 1e-9: float rounding of T/step
+        raise ConfigError(f"robot.timestep_s: expected a value in [sampling.T_s / {limits.MAX_SUBSTEPS}, sampling.T_s]"
+                          f" = [{t / limits.MAX_SUBSTEPS:g}, {t:g}] s, got {step:g}")
+    for key in ("experiment.duration_s", "experiment.settle_s"):
+        if cfg.get(key) / t > 1e7:
+            raise ConfigError(f"{key}: expected at most 1e7 samples of sampling.T_s = {t:g} s, got "
+                              f"{cfg.get(key) / t:.3g} samples")
+
+
+def physics_steps(settings: "RunSettings") -> int:
+    """Estimated cost of one experiment: MuJoCo steps over every trial of every job."""
+    from ctilc_runtime.experiment.run import plan_jobs
+
+    per_trial = round((settings.trajectory.duration_s + settings.settle_s) / settings.timestep_s)
+    return sum(j.n_trials for j in plan_jobs(settings)) * per_trial
+
+
+def check_budget(settings: "RunSettings") -> None:
+    """Refuse an experiment whose estimated cost exceeds :data:`ilc_analysis.limits.MAX_PHYSICS_STEPS`.
+
+    Raises
+    ------
+    ConfigError
+        With the estimate and the keys that set it.
+    """
+    steps = physics_steps(settings)
+    if steps > limits.MAX_PHYSICS_STEPS:
+        raise ConfigError(f"experiment.duration_s/settle_s/iterations, robot.timestep_s: expected at most "
+                          f"{limits.MAX_PHYSICS_STEPS:.3g} physics steps in total (the budget), got an estimated "
+                          f"{steps:.3g} (duration_s {settings.trajectory.duration_s:g} s + settle_s "
+                          f"{settings.settle_s:g} s at timestep_s {settings.timestep_s:g} s)")
 
 
 @dataclass(frozen=True)
@@ -237,7 +288,7 @@ def run_settings(cfg: Config) -> RunSettings:
         raise ConfigError(f"robot.timestep_s: {exc}") from None
     gears = GEAR_RATIOS if cfg.get("robot.gear_ratios") == "paper" else GEAR_RATIOS_VENDOR
     e, v = cfg["experiment"], cfg["validation"]
-    return RunSettings(
+    settings = RunSettings(
         controller=controller, ilc_robust_order=cfg.get("ilc.robust_order"),
         ilc_robust_cutoff_hz=tuple(cfg.get("ilc.robust_cutoff_hz")), ilc_zero_phase=cfg.get("ilc.zero_phase"),
         ilc_learning=cfg.get("ilc.learning"), gear_ratios=tuple(gears), timestep_s=cfg.get("robot.timestep_s"),
@@ -247,3 +298,5 @@ def run_settings(cfg: Config) -> RunSettings:
         divergence_ratio=e["divergence_ratio"], table_iteration=e["table_iteration"],
         encoder_bits=cfg.get("sensors.encoder_bits"), contraction_abs_tol=v["contraction_abs_tol"],
         contraction_rel_tol=v["contraction_rel_tol"], converged_tol=v["converged_tol"], config=cfg)
+    check_budget(settings)
+    return settings

@@ -36,10 +36,13 @@ from ilc_analysis.exceptions import InvalidParameter, InvalidType, SimulationDiv
 from ilc_analysis.paper import ENCODER_BITS, N_JOINTS
 from ilc_analysis.validation import positive_int
 
+from ctilc_runtime.sim import mj_warnings
 from ctilc_runtime.sim.controller import LinearLaw
 from ctilc_runtime.sim.robot.mismatch import NominalFriction
 from ctilc_runtime.sim.robot.model import RobotModel, substeps_for
 from ctilc_runtime.sim.sensors import encoder_resolution_rad, quantize
+
+mj_warnings.install()      # count MuJoCo warnings instead of printing one line per physics step
 
 __all__ = ["PhaseLog", "LoopState", "ClosedLoop", "WARNING_NAMES"]
 

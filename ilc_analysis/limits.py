@@ -1,0 +1,63 @@
+"""Stated bounds of every user-facing number (the toolkit's numeric domain).
+
+Inputs outside these closed ranges are refused at the boundary (CLI flags,
+``--config``/``--set`` keys, sweep specs) before anything is computed or
+allocated, with a one-line message naming the key.  The bounds are wide
+enough for any physical robot-joint loop and narrow enough that the
+double-precision computations stay meaningful:
+
+* ``T_s`` in [1e-6, 1] s: below 1 µs the sampled poles e^{-wn T} of any
+  gain in range sit within 1e-6 of z = 1 and the 1e-10 boundary
+  tolerance of the verdicts (``properties.py``) is no longer small
+  against their distance from the unit circle; subnormal periods (1e-320)
+  would otherwise be evaluated as if T were 0.
+* ``kp`` in [1e-6, 1e10] 1/s^2, ``kd`` in [1e-6, 1e5] 1/s: kp = 1e308
+  overflows the balancing of the state-space loops; 1e10 is wn = 1e5 rad/s.
+* cutoffs at least ``MIN_CUTOFF_T`` / T_s (wc T >= 2 pi 1e-6, poles of a
+  Butterworth of order <= 10 still 1e-6 apart from z = 1) and below Nyquist.
+* Runtime sizes (trial length, settle time, physics step, encoder bits,
+  iterations, workers) are bounded so that one trial's records stay below
+  a few hundred MB, and the whole experiment's cost below
+  ``MAX_PHYSICS_STEPS`` (checked in ``ctilc_runtime.experiment.config``).
+"""
+
+from __future__ import annotations
+
+__all__ = ["T_S", "KP", "KD", "MIN_CUTOFF_T", "FILTER_ORDER", "INERTIA_RATIO", "DURATION_S", "SETTLE_S",
+           "TIMESTEP_S", "MAX_SUBSTEPS", "ENCODER_BITS", "ITERATIONS", "WORKERS", "MAX_PHYSICS_STEPS",
+           "GRID_POINTS", "MAX_SWEEP_POINTS"]
+
+#: Sampling period (s).
+T_S = (1e-6, 1.0)
+#: Proportional gain (1/s^2).
+KP = (1e-6, 1e10)
+#: Derivative gain (1/s).
+KD = (1e-6, 1e5)
+#: Smallest cutoff * T_s (dimensionless): cutoff_hz >= MIN_CUTOFF_T / T_s.
+MIN_CUTOFF_T = 1e-6
+#: Butterworth orders of Q_DOB and of the robust filter (``ilc_analysis.dob.MAX_ORDER``).
+FILTER_ORDER = (1, 10)
+#: Inertia ratio alpha = M_true / M_nominal.
+INERTIA_RATIO = (1e-3, 1e3)
+#: Trial length (s): 600 s at T = 1 ms is 6e5 samples, ~30 MB of records per trial.
+DURATION_S = (1e-3, 600.0)
+#: Hold before a trial (s).
+SETTLE_S = (0.0, 60.0)
+#: MuJoCo physics step (s), at most one control period.
+TIMESTEP_S = (1e-6, 1.0)
+#: Physics steps per control period.
+MAX_SUBSTEPS = 100
+#: Encoder bits per motor revolution (2^bits counts held exactly in float64 up to 2^52).
+ENCODER_BITS = (1, 32)
+#: Trials per ILC configuration.
+ITERATIONS = (2, 200)
+#: Worker processes.
+WORKERS = (1, 64)
+#: Budget of one ``run``/``reproduce``: physics steps over every trial of every job
+#: (about 2.5e2 s of simulated time per 1e6 steps at the default 0.25 ms step; the
+#: paper's run needs about 1e6).
+MAX_PHYSICS_STEPS = 20_000_000
+#: Points per axis of a grid flag (``region --n-zeta``, ...).
+GRID_POINTS = (2, 2000)
+#: Points of one sweep spec.
+MAX_SWEEP_POINTS = 100_000
