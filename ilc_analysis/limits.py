@@ -54,9 +54,9 @@ ITERATIONS = (2, 200)
 #: Worker processes.
 WORKERS = (1, 64)
 #: Budget of one ``run``/``reproduce``: physics steps over every trial of every job
-#: (about 2.5e2 s of simulated time per 1e6 steps at the default 0.25 ms step; the
-#: paper's run needs about 1e6).
-MAX_PHYSICS_STEPS = 20_000_000
+#: (1e6 steps are 250 s of simulated time at the default 0.25 ms step; the paper's
+#: run, 37 trials of 4.5 s, needs 6.7e5).
+MAX_PHYSICS_STEPS = 5_000_000
 #: Points per axis of a grid flag (``region --n-zeta``, ...).
 GRID_POINTS = (2, 2000)
 #: Points of one sweep spec.

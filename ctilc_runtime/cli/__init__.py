@@ -139,9 +139,14 @@ def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> in
     args = parser.parse_args(argv)
     global INTERRUPT
     INTERRUPT = _Interrupted()
+    from ctilc_runtime.output import manifest
+
     with warnings.catch_warnings(record=True) as caught, INTERRUPT:
         warnings.simplefilter("default")           # once per location: a flood is one record
-        code, message = _call(args, argv, out)
+        try:
+            code, message = _call(args, argv, out)
+        finally:
+            manifest.release()
     if message:
         sys.stderr.write(message + "\n")
     elif caught:
@@ -163,8 +168,12 @@ def _warning_summary(command: str, caught: list[warnings.WarningMessage]) -> str
 
 def _call(args: argparse.Namespace, argv: Sequence[str], out: IO[str]) -> tuple[int, str]:
     """Run the subcommand; map every failure to (exit code, one-line message)."""
+    from ctilc_runtime.output import manifest
+
     cmd = f"ctilc {args.command}"
     try:
+        if getattr(args, "out", None) is not None:
+            manifest.claim(args.out)             # clears what ctilc wrote there before, refuses foreign folders
         return int(args.func(args, out)), ""
     except (InvalidParameter, InvalidType) as exc:
         return 2, f"{cmd}: error: {_first_line(exc, 400)}"

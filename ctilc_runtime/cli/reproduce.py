@@ -46,10 +46,12 @@ def _run_progress(config, out: Path, quiet: bool):
 def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ctilc_runtime.output.atomic import dumps_json
     from ctilc_runtime.report.build import QUICK_OVERRIDES, build_report, write_report
-    from ctilc_runtime.experiment.config import load_runtime_config
+    from ctilc_runtime.experiment.budget import check_budget
+    from ctilc_runtime.experiment.config import load_runtime_config, run_settings
 
     overrides = (list(QUICK_OVERRIDES) if args.quick else []) + list(args.overrides)
     config = load_runtime_config(args.config, overrides)
+    check_budget(run_settings(config))            # refuse an oversized experiment before any section runs
     quiet = args.json or not sys.stderr.isatty()
     state = {"progress": None}
 

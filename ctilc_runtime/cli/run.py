@@ -59,6 +59,8 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ctilc_runtime.report.plots_runs import write_run_figures
 
     settings = run_settings(load_runtime_config(args.config, _overrides(args)))
+    from ctilc_runtime.experiment.budget import check_budget    # (issue 11.7) refuse an oversized run first
+    check_budget(settings)
     quiet = args.json or not sys.stderr.isatty()
     t0 = time.perf_counter()
     result = run_experiment(settings, out=args.out, figures=write_run_figures,

@@ -37,7 +37,7 @@ from ctilc_runtime.sim.robot.model import substeps_for
 from ctilc_runtime.sim.trajectory import TrajectoryConfig
 
 __all__ = ["RUNTIME_SECTIONS", "RUNTIME_SCHEMA", "runtime_toml", "load_runtime_config", "RunSettings",
-           "run_settings", "physics_steps", "check_budget"]
+           "run_settings"]
 
 
 _NONNEG = check_range(0.0, 1e6)          # a generic non-negative factor or amplitude, bounded
@@ -139,30 +139,6 @@ def _check_cross(cfg: Config) -> None:
         if cfg.get(key) / t > 1e7:
             raise ConfigError(f"{key}: expected at most 1e7 samples of sampling.T_s = {t:g} s, got "
                               f"{cfg.get(key) / t:.3g} samples")
-
-
-def physics_steps(settings: "RunSettings") -> int:
-    """Estimated cost of one experiment: MuJoCo steps over every trial of every job."""
-    from ctilc_runtime.experiment.run import plan_jobs
-
-    per_trial = round((settings.trajectory.duration_s + settings.settle_s) / settings.timestep_s)
-    return sum(j.n_trials for j in plan_jobs(settings)) * per_trial
-
-
-def check_budget(settings: "RunSettings") -> None:
-    """Refuse an experiment whose estimated cost exceeds :data:`ilc_analysis.limits.MAX_PHYSICS_STEPS`.
-
-    Raises
-    ------
-    ConfigError
-        With the estimate and the keys that set it.
-    """
-    steps = physics_steps(settings)
-    if steps > limits.MAX_PHYSICS_STEPS:
-        raise ConfigError(f"experiment.duration_s/settle_s/iterations, robot.timestep_s: expected at most "
-                          f"{limits.MAX_PHYSICS_STEPS:.3g} physics steps in total (the budget), got an estimated "
-                          f"{steps:.3g} (duration_s {settings.trajectory.duration_s:g} s + settle_s "
-                          f"{settings.settle_s:g} s at timestep_s {settings.timestep_s:g} s)")
 
 
 @dataclass(frozen=True)
@@ -298,5 +274,4 @@ def run_settings(cfg: Config) -> RunSettings:
         divergence_ratio=e["divergence_ratio"], table_iteration=e["table_iteration"],
         encoder_bits=cfg.get("sensors.encoder_bits"), contraction_abs_tol=v["contraction_abs_tol"],
         contraction_rel_tol=v["contraction_rel_tol"], converged_tol=v["converged_tol"], config=cfg)
-    check_budget(settings)
     return settings

@@ -8,6 +8,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from ctilc_runtime.output import manifest
+
 __all__ = ["write_text", "write_bytes", "write_json", "dumps_json"]
 
 
@@ -15,6 +17,7 @@ def write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically (same-directory temp file + rename)."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
+    manifest.record(target)                      # listed before it exists: a killed run still lists it
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=".tmp")
     try:
         umask = os.umask(0)

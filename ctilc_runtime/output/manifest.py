@@ -1,0 +1,145 @@
+"""Which files ctilc wrote into an output folder, so a rerun never leaves stale ones that look current.
+
+:func:`claim` is called once per command on its ``--out`` folder before
+anything is computed:
+
+* a missing or empty folder is created and gets a manifest
+  (:data:`MANIFEST_NAME`);
+* a folder with a manifest is one ctilc wrote: every file the manifest
+  lists is moved into the hidden :data:`PREVIOUS_NAME` subfolder (then the
+  directories left empty are removed), so old ``trial_*.npz`` or a previous
+  complete ``report.md`` cannot sit beside the new run's files.
+  :func:`release` deletes them when the command wrote anything, and puts
+  them back when it wrote nothing (bad input refused before any output);
+* a non-empty folder without a manifest is refused (ctilc did not write
+  it, and deleting a user's files is not ours to do).
+
+While a folder is claimed, :func:`record` (called by
+:func:`ctilc_runtime.output.atomic.write_bytes` before the rename) appends
+the path of every file written under it, one relative path per line, so
+even a run killed half-way leaves a manifest listing what it wrote.
+Appends of one short line are atomic on POSIX, so forked workers may
+record too.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+from ilc_analysis.exceptions import InvalidParameter
+
+__all__ = ["MANIFEST_NAME", "PREVIOUS_NAME", "claim", "record", "release", "listed"]
+
+MANIFEST_NAME = ".ctilc-manifest"
+#: Where the previous run's files wait until the command has written something.
+PREVIOUS_NAME = ".ctilc-previous"
+_HEADER = "# files written by ctilc into this folder (one per line); the next ctilc run here deletes them\n"
+#: Claimed folder -> (relative paths of the previous run moved aside, folder created by the claim).
+_CLAIMED: dict[Path, tuple[list[str], bool]] = {}
+_SEEN: set[Path] = set()
+
+
+def listed(folder: str | os.PathLike[str]) -> list[str]:
+    """Relative paths the manifest of ``folder`` lists (empty without one), in order, without duplicates."""
+    path = Path(folder) / MANIFEST_NAME
+    if not path.is_file():
+        return []
+    lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
+    return list(dict.fromkeys(line for line in lines if line and not line.startswith("#")))
+
+
+def _move_aside(folder: Path) -> list[str]:
+    """Move every listed file into PREVIOUS_NAME; return the relative paths moved."""
+    root = folder.resolve()
+    previous = root / PREVIOUS_NAME
+    if previous.exists():
+        shutil.rmtree(previous)                   # left by a killed run: ours, and stale
+    moved: list[str] = []
+    parents: set[Path] = set()
+    for rel in listed(folder):
+        target = (root / rel).resolve()
+        if root not in target.parents or target.name == MANIFEST_NAME or previous in target.parents:
+            continue                              # never outside the folder
+        if target.is_file() or target.is_symlink():
+            dest = previous / rel
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(target, dest)
+            moved.append(rel)
+        parents.update(p for p in target.parents if root in p.parents)
+    for d in sorted(parents, key=lambda p: len(p.parts), reverse=True):
+        try:
+            d.rmdir()                             # only when empty
+        except OSError:
+            pass
+    return moved
+
+
+def claim(folder: str | os.PathLike[str], *, flag: str = "--out") -> Path:
+    """Take ``folder`` for this command: create it, or clear what ctilc wrote there before.
+
+    Raises
+    ------
+    InvalidParameter
+        ``folder`` is a file, or a non-empty folder without a manifest.
+    """
+    path = Path(folder)
+    created = not path.exists()
+    if str(folder).strip() == "":
+        raise InvalidParameter(f"{flag}: expected a folder path, got the empty string {str(folder)!r}")
+    if path.exists() and not path.is_dir():
+        raise InvalidParameter(f"{flag}: expected a folder, got the existing file {str(path)!r}")
+    if path.is_dir():
+        if (path / MANIFEST_NAME).is_file():
+            moved = _move_aside(path)
+        else:
+            moved = []
+            stray = sorted(e.name for e in path.iterdir())
+            if stray:
+                raise InvalidParameter(f"{flag}: expected an empty folder or one ctilc wrote (with {MANIFEST_NAME}), "
+                                       f"got {str(path)!r} holding {stray[0]!r} and {len(stray) - 1} other entries")
+    else:
+        moved = []
+    path.mkdir(parents=True, exist_ok=True)
+    (path / MANIFEST_NAME).write_text(_HEADER, encoding="utf-8")
+    _CLAIMED[path.resolve()] = (moved, created)
+    return path
+
+
+def record(target: str | os.PathLike[str]) -> None:
+    """Append ``target`` to the manifest of the claimed folder holding it (no-op elsewhere)."""
+    if not _CLAIMED:
+        return
+    full = Path(target).resolve()
+    if full in _SEEN:
+        return
+    for root in _CLAIMED:
+        if root in full.parents:
+            _SEEN.add(full)
+            with open(root / MANIFEST_NAME, "a", encoding="utf-8") as fh:
+                fh.write(full.relative_to(root).as_posix() + "\n")
+            return
+
+
+def release() -> None:
+    """End the command: drop the previous run's files (or restore them if nothing was written); forget the claims."""
+    for root, (moved, created) in _CLAIMED.items():
+        previous = root / PREVIOUS_NAME
+        if created and not listed(root):          # nothing written into a folder we created: remove it again
+            (root / MANIFEST_NAME).unlink(missing_ok=True)
+            try:
+                root.rmdir()
+            except OSError:
+                pass
+            continue
+        if not listed(root) and moved:            # nothing written (refused input): put the old run back
+            for rel in moved:
+                (root / rel).parent.mkdir(parents=True, exist_ok=True)
+                os.replace(previous / rel, root / rel)
+            with open(root / MANIFEST_NAME, "a", encoding="utf-8") as fh:
+                fh.write("".join(rel + "\n" for rel in moved))
+        if previous.exists():
+            shutil.rmtree(previous)
+    _CLAIMED.clear()
+    _SEEN.clear()
