@@ -18,7 +18,7 @@ double-precision computations stay meaningful:
 * Runtime sizes (trial length, settle time, physics step, encoder bits,
   iterations, workers) are bounded so that one trial's records stay below
   a few hundred MB, and the whole experiment's cost below
-  ``MAX_PHYSICS_STEPS`` (checked in ``ctilc_runtime.experiment.config``).
+  ``MAX_PHYSICS_STEPS`` (checked in ``ctilc_runtime.experiment.budget``).
 """
 
 from __future__ import annotations

@@ -13,9 +13,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import re
-import signal
 import sys
-import threading
 import warnings
 from pathlib import Path
 from typing import IO, Any, Sequence
@@ -23,6 +21,8 @@ from typing import IO, Any, Sequence
 import numpy as np
 
 from ilc_analysis.exceptions import CtilcError, InvalidParameter, InvalidType
+
+from ctilc_runtime.cli import _common
 
 __all__ = ["main", "COMMANDS"]
 
@@ -87,39 +87,6 @@ def _refuse_empty_out(argv: Sequence[str]) -> str | None:
     return None
 
 
-class _Interrupted:
-    """SIGTERM handled like SIGINT: the first signal raises KeyboardInterrupt, later ones are ignored so the
-    partial report can still be written."""
-
-    def __init__(self) -> None:
-        self.signum: int | None = None
-        self._previous: dict[int, Any] = {}
-
-    def _handler(self, signum: int, _frame: Any) -> None:
-        if self.signum is None:
-            self.signum = signum
-            raise KeyboardInterrupt
-
-    def __enter__(self) -> "_Interrupted":
-        if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGTERM, signal.SIGINT):
-                self._previous[sig] = signal.signal(sig, self._handler)
-        return self
-
-    def __exit__(self, *_exc: Any) -> None:
-        for sig, handler in self._previous.items():
-            signal.signal(sig, handler)
-
-    @property
-    def exit_code(self) -> int:
-        """128 + the signal number (130 for SIGINT, 143 for SIGTERM)."""
-        return 128 + (self.signum or signal.SIGINT)
-
-
-#: The signal state of the running command (read by ``reproduce`` for its exit code).
-INTERRUPT = _Interrupted()
-
-
 def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status.
 
@@ -137,11 +104,11 @@ def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> in
         sys.stderr.write(f"ctilc {command}: error: {problem}\n" if command != "ctilc" else f"ctilc: error: {problem}\n")
         return 2
     args = parser.parse_args(argv)
-    global INTERRUPT
-    INTERRUPT = _Interrupted()
     from ctilc_runtime.output import manifest
 
-    with warnings.catch_warnings(record=True) as caught, INTERRUPT:
+    if "ctilc_runtime.sim.mj_warnings" in sys.modules:
+        sys.modules["ctilc_runtime.sim.mj_warnings"].reset()
+    with warnings.catch_warnings(record=True) as caught, _common.new_interrupt():
         warnings.simplefilter("default")           # once per location: a flood is one record
         try:
             code, message = _call(args, argv, out)
@@ -151,11 +118,9 @@ def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> in
         sys.stderr.write(message + "\n")
     elif caught:
         sys.stderr.write(_warning_summary(args.command, caught) + "\n")
-    if code in (0, 1):
-        from ctilc_runtime.sim import mj_warnings
-
-        if "ctilc_runtime.sim.trial" in sys.modules and mj_warnings.summary():
-            sys.stderr.write(f"ctilc {args.command}: note: {mj_warnings.summary()}\n")
+    mj = sys.modules.get("ctilc_runtime.sim.mj_warnings")      # only when the simulator was used
+    if code in (0, 1) and mj is not None and mj.summary():
+        sys.stderr.write(f"ctilc {args.command}: note: {mj.summary()}\n")
     return code
 
 
@@ -183,7 +148,7 @@ def _call(args: argparse.Namespace, argv: Sequence[str], out: IO[str]) -> tuple[
     except CtilcError as exc:
         return 1, f"{cmd}: {type(exc).__name__}: {_first_line(exc, 400)}"
     except KeyboardInterrupt:
-        return INTERRUPT.exit_code, f"{cmd}: interrupted"
+        return _common.INTERRUPT.exit_code, f"{cmd}: interrupted"
     except RecursionError:
         raise
     except _numeric_errors() as exc:

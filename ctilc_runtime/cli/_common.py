@@ -1,9 +1,12 @@
-"""Argument helpers shared by subcommands (config file + --set overrides)."""
+"""Helpers shared by subcommands: config file + --set overrides, and the signal state of the command."""
 
 from __future__ import annotations
 
 import argparse
+import signal
+import threading
 from pathlib import Path
+from typing import Any
 
 from ilc_analysis.config import Config
 
@@ -21,3 +24,43 @@ def config_from_args(args: argparse.Namespace) -> Config:
     from ctilc_runtime.experiment.config import load_runtime_config
 
     return load_runtime_config(args.config, args.overrides)
+
+
+class _Interrupted:
+    """SIGTERM handled like SIGINT: the first signal raises KeyboardInterrupt, later ones are ignored so the
+    partial report can still be written."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._previous: dict[int, Any] = {}
+
+    def _handler(self, signum: int, _frame: Any) -> None:
+        if self.signum is None:
+            self.signum = signum
+            raise KeyboardInterrupt
+
+    def __enter__(self) -> "_Interrupted":
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGTERM, signal.SIGINT):
+                self._previous[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def __exit__(self, *_exc: Any) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+
+    @property
+    def exit_code(self) -> int:
+        """128 + the signal number (130 for SIGINT, 143 for SIGTERM)."""
+        return 128 + (self.signum or signal.SIGINT)
+
+
+#: The signal state of the running command (``reproduce`` reads it for its exit code).
+INTERRUPT = _Interrupted()
+
+
+def new_interrupt() -> _Interrupted:
+    """A fresh signal state for one command (``main`` enters it around the call)."""
+    global INTERRUPT
+    INTERRUPT = _Interrupted()
+    return INTERRUPT

@@ -6,8 +6,11 @@ analysis and the four-configuration validated runs, and writes
 and ``DIR/figures/*.png``.  ``--quick`` runs a reduced experiment (3
 iterations of a 2 s trajectory).  Progress goes to stderr on a terminal;
 nothing with ``--json`` or when stderr is not a TTY.  Exit 0 when the report
-is complete and every verdict holds, 1 otherwise (an interrupted or failed
-run keeps the completed sections on disk and lists what is missing).
+is complete and every verdict holds, 1 otherwise; after SIGINT or SIGTERM
+the completed sections are kept, report.json/md/html are written listing
+what is missing, and the exit status is 130 (SIGINT) or 143 (SIGTERM).
+A rerun into DIR first moves aside every file an earlier ctilc run wrote
+there (``.ctilc-manifest``); a non-empty DIR ctilc did not write is refused.
 """
 
 from __future__ import annotations
@@ -74,5 +77,11 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
         out.write("".join(f"wrote {p}\n" for p in paths))
         if report.missing:
             out.write(f"missing sections: {', '.join(report.missing)} ({report.error})\n")
-        out.write(f"verdict: {'all checks pass' if report.passed else 'SOME CHECKS FAIL OR ARE MISSING'}\n")
+        out.write(f"verdict: {report.summary()['headline'][0]}\n")
+    if report.error.startswith("interrupted"):
+        from ctilc_runtime.cli import _common
+
+        sys.stderr.write(f"ctilc reproduce: interrupted; kept {', '.join(report.sections) or 'no section'}, "
+                         f"missing {', '.join(report.missing)} (see {args.out / 'report.json'})\n")
+        return _common.INTERRUPT.exit_code           # 130 after SIGINT, 143 after SIGTERM
     return 0 if report.passed else 1

@@ -71,9 +71,13 @@ class Report:
         return out
 
     def summary(self) -> dict[str, Any]:
-        """Verdict per section (the report's first table)."""
-        return {"complete": not self.missing, "all_pass": self.passed,
-                "sections": {n: self.sections[n].passed for n in SECTION_ORDER if n in self.sections}}
+        """The headline: findings first (audit disagreements, margins below threshold, run verdicts),
+        then the verdict per section (:func:`ctilc_runtime.report.summary.summarize`)."""
+        from ctilc_runtime.report.summary import summarize
+
+        present = [n for n in SECTION_ORDER if n in self.sections]
+        return summarize({n: self.sections[n].data for n in present},
+                         {n: self.sections[n].passed for n in present}, self.missing, self.error)
 
 
 def _lemma(config: Config) -> Section:
@@ -234,11 +238,8 @@ def build_report(config: Config, *, out_dir: str | Path | None = None,
 
 def report_markdown(report: Report) -> str:
     """The whole report as Markdown."""
-    s = report.summary()
-    lines = ["# ctilc reference report", "", f"Complete: **{s['complete']}**; all verdicts hold: **{s['all_pass']}**", ""]
-    lines += [f"- {n}: {'pass' if ok else 'FAIL'}" for n, ok in s["sections"].items()]
-    if report.missing:
-        lines += ["", f"**Missing sections: {', '.join(report.missing)}** ({report.error})"]
+    head = report.summary()["headline"]
+    lines = ["# ctilc reference report", "", f"**{head[0]}**", ""] + [f"- {line}" for line in head[1:]]
     for name in SECTION_ORDER:
         if name in report.sections:
             lines += ["", report.sections[name].markdown]

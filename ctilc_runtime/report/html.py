@@ -81,10 +81,12 @@ def _summary(report: Any) -> str:
     rows = "".join(f"<tr><td>{n}</td><td class='{'pass' if ok else 'fail'}'>{'pass' if ok else 'FAIL'}</td></tr>"
                    for n, ok in s["sections"].items())
     rows += "".join(f"<tr><td>{n}</td><td class='fail'>missing</td></tr>" for n in report.missing)
-    verdict = "all verdicts hold" if s["all_pass"] else "some verdicts fail or sections are missing"
+    head = s["headline"]
+    cls = "pass" if s["all_verdicts_hold"] else "fail"
+    findings = "".join(f"<li>{html.escape(line)}</li>" for line in head[1:])
     err = f"<p class='fail'>{html.escape(report.error)}</p>" if report.error else ""
-    return (f"<h2 id='summary'>Summary: {verdict}</h2>{err}<table><thead><tr><th>section</th><th>verdict</th></tr>"
-            f"</thead><tbody>{rows}</tbody></table>")
+    return (f"<h2 id='summary' class='{cls}'>{html.escape(head[0])}</h2><ul>{findings}</ul>{err}"
+            f"<table><thead><tr><th>section</th><th>verdict</th></tr></thead><tbody>{rows}</tbody></table>")
 
 
 def _config(config: dict[str, Any]) -> str:
