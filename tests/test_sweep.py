@@ -168,7 +168,7 @@ def test_text_output_names_the_counterexample(tmp_path: Path) -> None:
     ("[sweep]\nkind = \"grid\"\n[sweep.grid]\nzeta = [0]\n", (), "sweep.grid.zeta[0]: expected a finite number > 0"),
     ("[sweep\n", (), "--spec: expected valid TOML"),
     (PASSING_SPEC, ("--scheduler", "tcp://127.0.0.1:1"), "scheduler: expected only with --executor dask"),
-    (PASSING_SPEC, ("--workers", "-1"), "workers: expected an integer >= 0, got -1"),
+    (PASSING_SPEC, ("--workers", "-1"), "workers: expected an integer in [0, 64], got -1"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str,
                                          extra: tuple[str, ...], fragment: str) -> None:

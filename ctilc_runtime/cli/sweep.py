@@ -39,14 +39,15 @@ def register(subs: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ilc_analysis.sweep_spec import load_spec
-    from ilc_analysis.validation import nonneg_int
+    from ilc_analysis import limits
+    from ilc_analysis.validation import bounded_int
 
     from ctilc_runtime.output.atomic import dumps_json
     from ctilc_runtime.experiment.sweep import run_sweep
     from ctilc_runtime.report.sweep import write_outputs
 
     spec = load_spec(args.spec)
-    workers = None if args.workers is None else nonneg_int("workers", args.workers)
+    workers = None if args.workers is None else bounded_int("workers", args.workers, 0, limits.WORKERS[1])
     t0 = time.perf_counter()
     result = run_sweep(spec, executor=args.executor, workers=workers, scheduler=args.scheduler)
     wall_s = time.perf_counter() - t0

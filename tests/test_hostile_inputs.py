@@ -1,0 +1,216 @@
+"""Hostile inputs across every subcommand: exit 2, one stderr line naming the key or flag, bounded time/memory.
+
+Each case runs in-process through :func:`ctilc_runtime.cli.main` (stderr
+captured); a handful also run as real subprocesses under an address-space
+limit (RLIMIT_AS), which proves the bound is refused before any large
+allocation.  Reference: the stated bounds of ``ilc_analysis.limits`` and
+the README's table; nothing here is computed by the code under test.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ctilc_runtime.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _spec(tmp: Path, name: str, text: str) -> str:
+    path = tmp / name
+    path.write_text(text, encoding="utf-8")
+    return str(path)
+
+
+def _files(tmp: Path) -> dict[str, str]:
+    """Hostile files: binary, NUL bytes, oversized and over-budget sweep specs."""
+    binary = tmp / "binary.toml"
+    binary.write_bytes(bytes(range(256)) * 4)
+    nul = tmp / "nul.toml"
+    nul.write_bytes(b"[pd]\nkp = 1.0\x00\n")
+    big = tmp / "big.toml"
+    big.write_bytes(b"# " + b"x" * 1_100_000 + b"\n")
+    foreign = tmp / "foreign"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine\n")
+    return {
+        "BIN": str(binary), "NUL": str(nul), "BIG": str(big), "FOREIGN": str(foreign),
+        "SWEEP_1E6": _spec(tmp, "s1.toml", "[sweep]\nkind = \"grid\"\n[sweep.grid]\n"
+                           "zeta = {min = 0.1, max = 1.0, n = 1000}\nwn_T = {min = 0.01, max = 1.0, n = 1000}\n"),
+        "SWEEP_RANDOM_1E6": _spec(tmp, "s2.toml", "[sweep]\nkind = \"random\"\nsamples = 1000000\n"
+                                  "[sweep.ranges]\nzeta = [0.5, 1.0]\n"),
+        "SWEEP_KP": _spec(tmp, "s3.toml", "[sweep]\nkind = \"grid\"\n[sweep.grid]\nkp = [3600.0, 1e308]\n"),
+        "SWEEP_NYQ": _spec(tmp, "s4.toml", "[sweep]\nkind = \"grid\"\n[sweep.grid]\ndob_cutoff_hz = [10.0, 600.0]\n"),
+        "SWEEP_T": _spec(tmp, "s5.toml", "[sweep]\nkind = \"grid\"\n[sweep.grid]\nT_s = [1e-320]\n"),
+        "SWEEP_WN": _spec(tmp, "s6.toml", "[sweep]\nkind = \"grid\"\n[sweep.grid]\n"
+                          "wn_T = [0.1, 50.0]\nT_s = [1e-6, 1e-3]\n"),
+    }
+
+
+#: (argv, text the single stderr line must contain).  Placeholders in CAPS are files of _files().
+CASES: list[tuple[list[str], str]] = [
+    # lemma
+    (["lemma", "--out", ""], "--out: expected a folder path"),
+    (["lemma", "--bogus"], "--bogus"),
+    (["lemma", "extra"], "extra"),
+    # check
+    (["check", "--kp", "3600", "--kd", "120", "--T", "1e-320"], "T: expected"),
+    (["check", "--kp", "1e308", "--kd", "120", "--T", "1e-3"], "kp"),
+    (["check", "--kp", "abc", "--kd", "120", "--T", "1e-3"], "--kp"),
+    (["check", "--kp", "nan", "--kd", "1", "--T", "1e-3"], "kp: expected a finite number"),
+    (["check", "--kp", "-1", "--kd", "120", "--T", "1e-3"], "kp: expected"),
+    # region
+    (["region", "--n-zeta", "1"], "--n-zeta"),
+    (["region", "--n-wnT", "100000000"], "--n-wnT"),
+    (["region", "--n-zeta", "x"], "--n-zeta"),
+    (["region", "--out", ""], "--out: expected a folder path"),
+    # dob
+    (["dob", "--order", "2", "--cutoff-hz", "10", "--kp", "1e308", "--kd", "120"], "kp: expected a value in"),
+    (["dob", "--order", "2", "--cutoff-hz", "10", "--T", "1e-320"], "T: expected 0 or a normal number"),
+    (["dob", "--order", "99", "--cutoff-hz", "10"], "order: expected an integer in [1, 10]"),
+    (["dob", "--order", "2.5", "--cutoff-hz", "10"], "order: expected an integer"),
+    (["dob", "--order", "2", "--cutoff-hz", "600"], "cutoff_hz"),
+    (["dob", "--order", "2", "--cutoff-hz", "1e-320"], "cutoff_hz"),
+    (["dob", "--order", "2", "--cutoff-hz", "1e-9"], "cutoff_hz: expected at least"),
+    (["dob", "--order", "2", "--cutoff-hz", "10", "--kd", "1e300", "--kp", "3600"], "kd: expected a value in"),
+    (["dob", "--order", "2", "--cutoff-hz", "10", "--T", "10"], "T: expected a value in"),
+    (["dob", "--max-cutoff", "--delay-samples", "1000000000"], "delay_samples"),
+    (["dob", "--max-cutoff", "--alpha-max", "1e308"], "alpha_max: expected a value in"),
+    # audit
+    (["audit", "--out", ""], "--out: expected a folder path"),
+    (["audit", "--bogus"], "--bogus"),
+    # analyze
+    (["analyze", "--set", "pd.kp=1e-320"], "pd.kp[0]: expected 0 or a normal number"),
+    (["analyze", "--set", "pd.kp=1e308"], "pd.kp[0]: expected a value in"),
+    (["analyze", "--set", "sampling.T_s=1e-320"], "sampling.T_s"),
+    (["analyze", "--set", "sampling.T_s=1e-9"], "sampling.T_s: expected a value in"),
+    (["analyze", "--set", "dob.cutoff_hz=1e-320"], "dob.cutoff_hz[0]"),
+    (["analyze", "--set", "ilc.robust_cutoff_hz=1e-9"], "ilc.robust_cutoff_hz[0]: expected at least"),
+    (["analyze", "--set", "dob.order=1000"], "dob.order: expected a value in"),
+    (["analyze", "--set", "plant.inertia_ratio=1e9"], "plant.inertia_ratio[0]"),
+    (["analyze", "--set", "pd.kd=inf"], "pd.kd[0]: expected a finite number"),
+    (["analyze", "--config", "BIN"], "--config: expected a UTF-8 text file"),
+    (["analyze", "--config", "NUL"], "--config"),
+    (["analyze", "--config", "BIG"], "--config: expected a TOML file of at most"),
+    (["analyze", "--out", ""], "--out: expected a folder path"),
+    (["analyze", "--out", "FOREIGN"], "--out: expected an empty folder or one ctilc wrote"),
+    # reproduce
+    (["reproduce", "--set", "experiment.duration_s=1e6"], "experiment.duration_s: expected a value in"),
+    (["reproduce", "--set", "experiment.iterations=100000"], "experiment.iterations"),
+    (["reproduce", "--set", "experiment.duration_s=500", "--out", "FOREIGN/../r"], "physics steps"),
+    (["reproduce", "--out", ""], "--out: expected a folder path"),
+    (["reproduce", "--out", "FOREIGN"], "--out: expected an empty folder or one ctilc wrote"),
+    (["reproduce", "--config", "BIN"], "--config: expected a UTF-8 text file"),
+    # sweep
+    (["sweep", "--spec", "BIN"], "--spec: expected a UTF-8 text file"),
+    (["sweep", "--spec", "SWEEP_1E6"], "sweep.grid: expected at most"),
+    (["sweep", "--spec", "SWEEP_RANDOM_1E6"], "sweep.samples"),
+    (["sweep", "--spec", "SWEEP_KP"], "sweep.grid.kp[1]"),
+    (["sweep", "--spec", "SWEEP_NYQ"], "sweep.grid.dob_cutoff_hz: expected below the Nyquist"),
+    (["sweep", "--spec", "SWEEP_T"], "sweep.grid.T_s[0]"),
+    (["sweep", "--spec", "SWEEP_WN"], "sweep.grid.wn_T: expected kp in"),
+    (["sweep", "--spec", ""], "--spec"),
+    (["sweep", "--spec", str(ROOT / "examples" / "sweep_paper.toml"), "--workers", "100000"],
+     "workers: expected an integer in [0, 64]"),
+    # run
+    (["run", "--duration-s", "1e6"], "experiment.duration_s: expected a value in"),
+    (["run", "--duration-s", "1e308"], "experiment.duration_s"),
+    (["run", "--set", "sensors.encoder_bits=100000"], "sensors.encoder_bits: expected a value in"),
+    (["run", "--set", "robot.timestep_s=1e-9"], "robot.timestep_s: expected a value in"),
+    (["run", "--set", "robot.timestep_s=1e-6"], "robot.timestep_s: expected a value in [sampling.T_s / 100"),
+    (["run", "--set", "experiment.settle_s=1e9"], "experiment.settle_s"),
+    (["run", "--set", "experiment.duration_s=500"], "physics steps in total (the budget), got an estimated"),
+    (["run", "--set", "experiment.workers=1000"], "experiment.workers"),
+    (["run", "--set", "trajectory.q0_deg=1e308"], "trajectory.q0_deg[0]"),
+    (["run", "--set", "mismatch.payload_mass_kg=1e30"], "mismatch.payload_mass_kg"),
+    (["run", "--set", "disturbance.repetitive_f1_hz=1e5"], "disturbance.repetitive_f1_hz: expected below the Nyquist"),
+    (["run", "--set", "sensors.velocity_filter_hz=1e-320"], "sensors.velocity_filter_hz"),
+    (["run", "--out", ""], "--out: expected a folder path"),
+]
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, str]:
+    return _files(tmp_path_factory.mktemp("hostile"))
+
+
+def _argv(argv: list[str], files: dict[str, str]) -> list[str]:
+    out = []
+    for a in argv:
+        for key, path in files.items():
+            if a == key or a.startswith(key + "/"):
+                a = path + a[len(key):]
+        out.append(a)
+    return out
+
+
+def test_the_table_covers_every_subcommand() -> None:
+    from ctilc_runtime.cli import COMMANDS
+
+    counts = {c: sum(a[0] == c for a, _ in CASES) for c in COMMANDS}
+    assert len(CASES) >= 40 and all(n >= 2 for n in counts.values()), counts
+
+
+@pytest.mark.parametrize("argv,needle", CASES, ids=[" ".join(a)[:60] for a, _ in CASES])
+def test_hostile_input_exits_2_with_one_line(argv: list[str], needle: str, files: dict[str, str],
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    t0 = time.perf_counter()
+    try:
+        code = main(_argv(argv, files), out=io.StringIO())
+    except SystemExit as exc:                    # argparse errors exit from parse_args
+        code = exc.code
+    wall_s = time.perf_counter() - t0
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert err.count("\n") == 1 and err.endswith("\n"), err
+    assert needle in err and "Traceback" not in err and "Warning" not in err, err
+    assert wall_s < 10.0                          # refused before any real work
+
+
+def test_a_foreign_folder_is_left_untouched(files: dict[str, str]) -> None:
+    assert sorted(os.listdir(files["FOREIGN"])) == ["notes.txt"]
+
+
+#: Run as real processes under a 2 GB address-space limit: the bound is refused before any allocation.
+SUBPROCESS_CASES = [
+    (["run", "--duration-s", "1e6"], "experiment.duration_s"),
+    (["run", "--set", "robot.timestep_s=1e-9"], "robot.timestep_s"),
+    (["dob", "--order", "2", "--cutoff-hz", "10", "--kp", "1e308", "--kd", "120"], "kp"),
+    (["sweep", "--spec", "SWEEP_1E6"], "sweep.grid"),
+    (["sweep", "--spec", "BIN"], "--spec"),
+]
+
+
+def _limit_memory() -> None:
+    resource.setrlimit(resource.RLIMIT_AS, (2 * 1024 ** 3, 2 * 1024 ** 3))
+
+
+@pytest.mark.parametrize("argv,needle", SUBPROCESS_CASES, ids=[" ".join(a)[:40] for a, _ in SUBPROCESS_CASES])
+def test_hostile_input_as_a_process(argv: list[str], needle: str, files: dict[str, str], tmp_path: Path) -> None:
+    env = dict(os.environ, PYTHONPATH=str(ROOT), OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    proc = subprocess.run([sys.executable, "-m", "ctilc_runtime.cli", *_argv(argv, files)], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=60, preexec_fn=_limit_memory)
+    assert proc.returncode == 2, proc.stderr
+    assert len(proc.stderr.splitlines()) == 1 and needle in proc.stderr and "Traceback" not in proc.stderr
+    assert os.listdir(tmp_path) == []             # nothing written into the working folder (no MUJOCO_LOG.TXT)
+
+
+def test_an_unstable_sampled_dob_loop_is_a_failing_verdict(capsys: pytest.CaptureFixture[str]) -> None:
+    """Tustin Q_DOB at 490 Hz (just below Nyquist) with kp = 3600, kd = 120 at T = 1 ms: exit 1, not 0."""
+    out = io.StringIO()
+    code = main(["dob", "--order", "2", "--cutoff-hz", "490", "--kp", "3600", "--kd", "120", "--json"], out=out)
+    import json
+
+    data = json.loads(out.getvalue())
+    # The verdict against the listed poles (numpy modulus): a pair lies outside the unit circle.
+    radius = max(abs(complex(re, im)) for re, im in data["sampled_loop"]["poles"])
+    assert radius > 1.0 and data["sampled_loop"]["stable"] is False and code == 1
+    assert main(["dob", "--order", "2", "--cutoff-hz", "15", "--kp", "3600", "--kd", "120"], out=io.StringIO()) == 0
