@@ -39,8 +39,8 @@ MIN_CUTOFF_T = 1e-6
 FILTER_ORDER = (1, 10)
 #: Inertia ratio alpha = M_true / M_nominal.
 INERTIA_RATIO = (1e-3, 1e3)
-#: Trial length (s): 600 s at T = 1 ms is 6e5 samples, ~30 MB of records per trial.
-DURATION_S = (1e-3, 600.0)
+#: Trial length (s), > 0 (multiple of T_s, >= 2 ramp_s: checked by the trajectory): 600 s at T = 1 ms is 6e5 samples, ~30 MB of records per trial.
+DURATION_S = (0.0, 600.0)
 #: Hold before a trial (s).
 SETTLE_S = (0.0, 60.0)
 #: MuJoCo physics step (s), at most one control period.

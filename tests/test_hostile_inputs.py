@@ -103,7 +103,7 @@ CASES: list[tuple[list[str], str]] = [
     (["analyze", "--out", ""], "--out: expected a folder path"),
     (["analyze", "--out", "FOREIGN"], "--out: expected an empty folder or one ctilc wrote"),
     # reproduce
-    (["reproduce", "--set", "experiment.duration_s=1e6"], "experiment.duration_s: expected a value in"),
+    (["reproduce", "--set", "experiment.duration_s=1e6"], "experiment.duration_s: expected a value in (0, 600] s"),
     (["reproduce", "--set", "experiment.iterations=100000"], "experiment.iterations"),
     (["reproduce", "--set", "experiment.duration_s=500", "--out", "FOREIGN/../r"], "physics steps"),
     (["reproduce", "--out", ""], "--out: expected a folder path"),
@@ -121,7 +121,7 @@ CASES: list[tuple[list[str], str]] = [
     (["sweep", "--spec", str(ROOT / "examples" / "sweep_paper.toml"), "--workers", "100000"],
      "workers: expected an integer in [0, 64]"),
     # run
-    (["run", "--duration-s", "1e6"], "experiment.duration_s: expected a value in"),
+    (["run", "--duration-s", "1e6"], "experiment.duration_s: expected a value in (0, 600] s"),
     (["run", "--duration-s", "1e308"], "experiment.duration_s"),
     (["run", "--set", "sensors.encoder_bits=100000"], "sensors.encoder_bits: expected a value in"),
     (["run", "--set", "robot.timestep_s=1e-9"], "robot.timestep_s: expected a value in"),

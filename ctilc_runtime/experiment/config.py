@@ -85,7 +85,7 @@ RUNTIME_SECTIONS: dict[str, dict[str, Field]] = {
                             f"an integer in [{limits.ITERATIONS[0]}, {limits.ITERATIONS[1]}] (trial 0 runs without "
                             "ILC; validation needs a learning trial)",
                             doc="trials per ILC configuration"),
-        "duration_s": Field("float", check=check_range(*limits.DURATION_S, "s"), doc="trial length (s)"),
+        "duration_s": Field("float", check=check_above(*limits.DURATION_S, "s"), doc="trial length (s)"),
         "settle_s": Field("float", check=check_range(*limits.SETTLE_S, "s"), doc="hold at q0 before each trial (s)"),
         "seed": Field("int", check=check_range(0, 2 ** 63 - 1), doc="seed of the non-repetitive disturbance"),
         "workers": Field("int", check=check_range(*limits.WORKERS), doc="worker processes"),
@@ -117,13 +117,15 @@ def runtime_toml() -> str:
 
 def load_runtime_config(path: str | Path | None = None, overrides: Sequence[str] = ()) -> Config:
     """The paper's analysis defaults, the runtime defaults, a user file and ``--set`` overrides."""
-    cfg = load_config(path, overrides, schema=RUNTIME_SCHEMA, defaults=[default_toml(), runtime_toml()])
-    _check_cross(cfg)
-    return cfg
+    return load_config(path, overrides, schema=RUNTIME_SCHEMA, defaults=[default_toml(), runtime_toml()])
 
 
 def _check_cross(cfg: Config) -> None:
-    """Runtime keys bounded by T_s: frequencies below Nyquist, physics step within one period."""
+    """Runtime keys bounded by T_s: frequencies below Nyquist, physics step within one period.
+
+    Checked by :func:`run_settings` (a run), not by the loader, so that ``analyze`` with another T_s does not
+    need the simulator's keys changed too.
+    """
     t = cfg.get("sampling.T_s")
     nyq = 0.5 / t
     for key in ("disturbance.repetitive_f1_hz", "disturbance.repetitive_f2_hz", "disturbance.nonrepetitive_band_hz",
@@ -244,6 +246,7 @@ def run_settings(cfg: Config) -> RunSettings:
     ConfigError
         Naming the key, e.g. a duration that is not a multiple of T_s.
     """
+    _check_cross(cfg)
     try:
         controller = _controller(cfg)
         trajectory = _trajectory(cfg)

@@ -89,7 +89,7 @@ def claim(folder: str | os.PathLike[str], *, flag: str = "--out") -> Path:
     if str(folder).strip() == "":
         raise InvalidParameter(f"{flag}: expected a folder path, got the empty string {str(folder)!r}")
     if path.exists() and not path.is_dir():
-        raise InvalidParameter(f"{flag}: expected a folder, got the existing file {str(path)!r}")
+        raise InvalidParameter(f"{flag}: expected a usable path (a folder), got the existing file {str(path)!r}")
     if path.is_dir():
         if (path / MANIFEST_NAME).is_file():
             moved = _move_aside(path)
