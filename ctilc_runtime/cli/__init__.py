@@ -14,9 +14,15 @@ import argparse
 import importlib
 import re
 import sys
-from typing import IO, Sequence
+import warnings
+from pathlib import Path
+from typing import IO, Any, Sequence
+
+import numpy as np
 
 from ilc_analysis.exceptions import CtilcError, InvalidParameter, InvalidType
+
+from ctilc_runtime.cli import _common
 
 __all__ = ["main", "COMMANDS"]
 
@@ -49,23 +55,102 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Numeric failures inside the toolkit: the inputs are outside what the computation can evaluate (exit 2).
+_NUMERIC_ERRORS: tuple[type[BaseException], ...] = (ArithmeticError, MemoryError, ValueError, np.linalg.LinAlgError)
+
+
+def _numeric_errors() -> tuple[type[BaseException], ...]:
+    extra: list[type[BaseException]] = []
+    if "mujoco" in sys.modules:
+        extra += [sys.modules["mujoco"].FatalError]
+    return _NUMERIC_ERRORS + tuple(extra)
+
+
+def _first_line(exc: BaseException, limit: int = 160) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _inputs(argv: Sequence[str]) -> str:
+    """The user's flags and values after the subcommand, for messages that cannot name one key."""
+    text = " ".join(repr(a) if (not a or " " in a) else a for a in argv[1:]) or "(the defaults)"
+    return text if len(text) <= 200 else text[:197] + "..."
+
+
+def _refuse_empty_out(argv: Sequence[str]) -> str | None:
+    """``--out ""`` (or ``--out=``) would write into the current folder: refuse it."""
+    for i, a in enumerate(argv):
+        value = a[len("--out="):] if a.startswith("--out=") else (argv[i + 1] if a == "--out" and i + 1 < len(argv)
+                                                                    else None)
+        if value is not None and not value.strip():
+            return f"--out: expected a folder path, got the empty string {value!r}"
+    return None
+
+
 def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> int:
-    """Entry point of the console script; returns the exit status."""
+    """Entry point of the console script; returns the exit status.
+
+    0: every verdict holds; 1: a verdict fails; 2: bad input, including
+    inputs the computation cannot evaluate (overflow, singular matrices,
+    MuJoCo errors), reported in one line naming the flags; 128 + signal
+    number after SIGINT (130) or SIGTERM (143).
+    """
     out = out or sys.stdout
+    argv = list(argv) if argv is not None else sys.argv[1:]
     parser = build_parser()
-    args = parser.parse_args(list(argv) if argv is not None else None)
-    try:
-        return int(args.func(args, out))
-    except (InvalidParameter, InvalidType) as exc:
-        sys.stderr.write(f"ctilc {args.command}: error: {exc}\n")
+    problem = _refuse_empty_out(argv)
+    if problem:
+        command = argv[0] if argv and argv[0] in COMMANDS else "ctilc"
+        sys.stderr.write(f"ctilc {command}: error: {problem}\n" if command != "ctilc" else f"ctilc: error: {problem}\n")
         return 2
+    args = parser.parse_args(argv)
+    from ctilc_runtime.output import manifest
+
+    if "ctilc_runtime.sim.mj_warnings" in sys.modules:
+        sys.modules["ctilc_runtime.sim.mj_warnings"].reset()
+    with warnings.catch_warnings(record=True) as caught, _common.new_interrupt():
+        warnings.simplefilter("default")           # once per location: a flood is one record
+        try:
+            code, message = _call(args, argv, out)
+        finally:
+            manifest.release()
+    if message:
+        sys.stderr.write(message + "\n")
+    elif caught:
+        sys.stderr.write(_warning_summary(args.command, caught) + "\n")
+    mj = sys.modules.get("ctilc_runtime.sim.mj_warnings")      # only when the simulator was used
+    if code in (0, 1) and mj is not None and mj.summary():
+        sys.stderr.write(f"ctilc {args.command}: note: {mj.summary()}\n")
+    return code
+
+
+def _warning_summary(command: str, caught: list[warnings.WarningMessage]) -> str:
+    first = caught[0]
+    return (f"ctilc {command}: note: {len(caught)} numeric warning{'s' if len(caught) != 1 else ''} "
+            f"(first: {first.category.__name__}: {_first_line(first.message)} at "
+            f"{Path(first.filename).name}:{first.lineno})")
+
+
+def _call(args: argparse.Namespace, argv: Sequence[str], out: IO[str]) -> tuple[int, str]:
+    """Run the subcommand; map every failure to (exit code, one-line message)."""
+    from ctilc_runtime.output import manifest
+
+    cmd = f"ctilc {args.command}"
+    try:
+        if getattr(args, "out", None) is not None:
+            manifest.claim(args.out)             # clears what ctilc wrote there before, refuses foreign folders
+        return int(args.func(args, out)), ""
+    except (InvalidParameter, InvalidType) as exc:
+        return 2, f"{cmd}: error: {_first_line(exc, 400)}"
     except OSError as exc:                       # --out on a file, unreadable --config/--spec, ...
         where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
-        sys.stderr.write(f"ctilc {args.command}: error: expected a usable path, got{where}: {exc.strerror or exc}\n")
-        return 2
+        return 2, f"{cmd}: error: expected a usable path, got{where}: {exc.strerror or _first_line(exc)}"
     except CtilcError as exc:
-        sys.stderr.write(f"ctilc {args.command}: {type(exc).__name__}: {exc}\n")
-        return 1
+        return 1, f"{cmd}: {type(exc).__name__}: {_first_line(exc, 400)}"
     except KeyboardInterrupt:
-        sys.stderr.write(f"ctilc {args.command}: interrupted\n")
-        return 130
+        return _common.INTERRUPT.exit_code, f"{cmd}: interrupted"
+    except RecursionError:
+        raise
+    except _numeric_errors() as exc:
+        return 2, (f"{cmd}: error: the inputs {_inputs(argv)}: expected values the computation can evaluate "
+                   f"(see the bounds in the README), got {type(exc).__name__}: {_first_line(exc)}")
