@@ -17,8 +17,11 @@ $(STAMP): $(BIN)/python pyproject.toml
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# Exit 1 means "a verdict fails" (a finding the report states, e.g. the coupled ILC condition of
+# the paper's arm): the report is complete and make succeeds; exit 2 (bad input) or a crash fails.
 reproduce: $(STAMP)
-	$(BIN)/ctilc reproduce --out reports/ra605_paper
+	$(BIN)/ctilc reproduce --out reports/ra605_paper; status=$$?; \
+	if [ $$status -gt 1 ]; then exit $$status; fi
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py

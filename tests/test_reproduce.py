@@ -19,10 +19,17 @@ def two_runs(tmp_path_factory):
 @pytest.mark.slow
 def test_report_keys_and_verdicts(two_runs):
     codes, a, _ = two_runs
-    assert codes == [0, 0]
+    # Exit 1: the coupled ILC condition of the paper's arm fails (tests/test_analyze_cli.py); every
+    # other section passes and the runs are validated.
+    assert codes == [1, 1]
     d = json.loads((a / "report.json").read_text())
     assert {"lemma", "audit", "analysis", "runs", "config"} <= set(d)
-    assert d["summary"]["complete"] and d["summary"]["all_pass"] and d["missing"] == []
+    s = d["summary"]
+    assert s["complete"] and not s["all_pass"] and d["missing"] == []
+    assert s["sections"] == {"lemma": True, "dob": True, "audit": True, "analysis": False, "runs": True}
+    assert s["stability"]["coupled"]["control"]["holds"] is False
+    assert all(j["holds"] for j in s["stability"]["joints"])
+    assert any(line.startswith("Coupled control-based ILC condition") and "FAILS" in line for line in s["headline"])
     assert d["lemma"]["proven"] is True
     assert len(d["analysis"]["joints"]) == 6
     assert set(d["runs"]["configurations"]) == {"CT", "CT+DOB", "CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC"}

@@ -8,7 +8,10 @@ and perturbed plants, gain pairs failing the lemma's properties), and which
 runs were validated, refuted or inconclusive per joint (read from
 ``configurations.<name>.validation.verdict`` when present, else from
 ``passed``).  The headline says "all verdicts hold" only when the report is
-complete, every section passes and there is no finding at all.
+complete, every section passes and there is no finding at all.  The
+stability line says which plant the verdicts refer to (the sampled loop,
+worst case over each joint's inertia-ratio range) and gives the coupled
+multi-joint condition beside them.
 """
 
 from __future__ import annotations
@@ -56,6 +59,40 @@ def _ilc_margins(data: Mapping[str, Any]) -> list[str]:
     return out
 
 
+def _stability(data: Mapping[str, Any]) -> dict[str, Any] | None:
+    """Per-joint verdicts with the plant they refer to, and the coupled condition."""
+    joints = data.get("joints")
+    if not joints:
+        return None
+    per = []
+    for j in joints:
+        rng = (j.get("plant") or {}).get("inertia_ratio_range")
+        per.append({"joint": j["joint"], "holds": bool(j.get("holds")), "inertia_ratio_range": rng})
+    coupled = {k: {"hinf_lower": v.get("hinf_lower"), "hinf_upper": v.get("hinf_upper"), "holds": v.get("holds"),
+                   "n_samples": v.get("n_samples")} for k, v in (data.get("coupled") or {}).items()}
+    return {"joints": per, "coupled": coupled, "plant_source": data.get("plant_source")}
+
+
+def _stability_lines(st: Mapping[str, Any] | None) -> list[str]:
+    if st is None:
+        return ["Stability: not analysed"]
+    ok = [j["joint"] for j in st["joints"] if j["holds"]]
+    bad = [j["joint"] for j in st["joints"] if not j["holds"]]
+    rng = "; ".join(f"J{j['joint']} [{j['inertia_ratio_range'][0]:.3g}, {j['inertia_ratio_range'][1]:.3g}]"
+                    for j in st["joints"] if j.get("inertia_ratio_range"))
+    line = (f"Stability per joint (sampled PD + DOB loop, worst case over each joint's inertia ratio"
+            + (f": {rng}" if rng else "") + f"): hold on {_joints(ok, len(st['joints'])) if ok else 'no joint'}"
+            + (f"; FAIL on {_joints(bad, len(st['joints']))}" if bad else ""))
+    out = [line]
+    for kind, c in st["coupled"].items():
+        lo, hi = c.get("hinf_lower"), c.get("hinf_upper")
+        verdict = "holds" if c.get("holds") else "FAILS: monotone convergence of the coupled arm is not certified"
+        figure = "unbounded" if hi is None else f"in [{lo:.4g}, {hi:.4g}]"
+        out.append(f"Coupled {kind}-based ILC condition (all joints, W = M^-1 M0 frozen at {c.get('n_samples')} "
+                   f"trajectory samples): ||Q(I - zLP_W)||_inf {figure}, {verdict}")
+    return out
+
+
 def _lemma_margins(data: Mapping[str, Any]) -> list[str]:
     return [f"lemma joint {c['joint']}: gain pair kp {c.get('kp', c.get('gains', {}).get('kp', '?'))} fails "
             "the minimum-phase / relative-degree properties" for c in data.get("gain_checks", [])
@@ -100,8 +137,11 @@ def summarize(sections: Mapping[str, Mapping[str, Any]], passed: Mapping[str, bo
     margins = (_lemma_margins(sections.get("lemma", {})) + _dob_margins(sections.get("dob", {}))
                + _ilc_margins(sections.get("analysis", {})))
     runs = _runs(sections["runs"]) if "runs" in sections else {}
+    stability = _stability(sections.get("analysis", {}))
     not_validated = any(v != "validated" for per in runs.values() for v in per)
-    findings = bool((audit and audit["disagree"]) or margins or not_validated)
+    unstable = stability is not None and (not all(j["holds"] for j in stability["joints"])
+                                          or not all(c.get("holds") for c in stability["coupled"].values()))
+    findings = bool((audit and audit["disagree"]) or margins or not_validated or unstable)
     complete = not missing
     all_pass = complete and all(passed.values())
     out: dict[str, Any] = {"complete": complete, "all_pass": all_pass,
@@ -109,6 +149,7 @@ def summarize(sections: Mapping[str, Mapping[str, Any]], passed: Mapping[str, bo
                            "sections": dict(passed)}
     out["audit"] = audit
     out["margins_below_threshold"] = margins
+    out["stability"] = stability
     out["runs"] = runs
     out["missing"] = list(missing)
     if error:
@@ -117,9 +158,10 @@ def summarize(sections: Mapping[str, Mapping[str, Any]], passed: Mapping[str, bo
     return out
 
 
-def _joints(js: Sequence[int]) -> str:
-    return "all joints" if list(js) == list(range(1, 7)) else "joint" + ("s " if len(js) > 1 else " ") + \
-        ", ".join(str(j) for j in js)
+def _joints(js: Sequence[int], n_joints: int | None = None) -> str:
+    if n_joints is not None and list(js) == list(range(1, n_joints + 1)):
+        return f"all {n_joints} joints"
+    return "joint" + ("s " if len(js) > 1 else " ") + ", ".join(str(j) for j in js)
 
 
 def headline_lines(s: Mapping[str, Any]) -> list[str]:
@@ -143,11 +185,13 @@ def headline_lines(s: Mapping[str, Any]) -> list[str]:
                      f"derivation ({', '.join(a['ids'])}); the toolkit uses the derived forms")
     else:
         lines.append(f"Equation audit: all {a['total']} printed equations agree with their derivation")
+    lines += _stability_lines(s.get("stability"))
     m = s.get("margins_below_threshold", [])
     lines.append(f"Margins below threshold: {len(m)}" + (": " + "; ".join(m) if m else " (none)"))
     if s.get("runs"):
         for name, per in s["runs"].items():
-            parts = [f"{verdict} on {_joints(js)}" for verdict, js in per.items()]
+            n = sum(len(js) for js in per.values())
+            parts = [f"{verdict} on {_joints(js, n)}" for verdict, js in per.items()]
             lines.append(f"Runs, {name}: {'; '.join(parts)}")
     else:
         lines.append("Runs: not run")
