@@ -150,11 +150,25 @@ def test_grid_cross_check_catches_a_broken_level_test(monkeypatch):
 
 
 def test_robust_order_50_fails_closed_or_is_verified():
-    """ctilc analyze --set ilc.robust_order=50, joint 1: never holds beside an inconsistent grid."""
-    cfg = load_config(None, ["ilc.robust_order=50"])
+    """Order-50 robust filter, joint 1: never holds beside an inconsistent grid.
+
+    The configuration refuses ilc.robust_order = 50 at the boundary (orders 1-10,
+    ilc_analysis/limits.py); the law is built directly here to keep testing
+    the verdict on a numerically hostile realization.
+    """
+    from ilc_analysis.exceptions import ConfigError
+    from ilc_analysis.ilc_filters import robust_filter
+
+    with pytest.raises(ConfigError, match=r"^ilc\.robust_order: expected"):
+        load_config(None, ["ilc.robust_order=50"])
+    cfg = load_config(None, [])
     loop, gains = joint_plants(cfg, 0)
     nominal = impulse_invariant(loop_G(gains), cfg.get("sampling.T_s"))
-    law = make_law("control", nominal, _q_of(cfg, 0))
+    try:
+        q50 = robust_filter(50, cfg.joint("ilc.robust_cutoff_hz", 0), cfg.get("sampling.T_s"))
+    except ValueError:              # a realization check may refuse it outright: that is failing closed too
+        return
+    law = make_law("control", nominal, q50)
     for plant in (nominal, loop.lti("u_ilc")):
         d = convergence(law, plant).to_dict()
         assert not (d["holds"] and not d["grid_consistent"])

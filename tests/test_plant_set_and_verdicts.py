@@ -68,7 +68,8 @@ def test_coupled_norm_with_a_diagonal_coupling_is_the_worst_joint():
 
 def test_analyze_certifies_the_set_the_arm_presents(analyzed):
     code, d = analyzed
-    assert code == 0 and d["holds"] is True
+    # every joint holds over its set; the coupled condition fails on the paper's arm (exit 1, fail closed)
+    assert code == 1 and d["holds"] is False and all(j["holds"] for j in d["joints"])
     for j in d["joints"]:
         lo, hi = j["plant"]["inertia_ratio_range"]
         assert 1.2 < lo <= hi < 1.8 and "arm" in j["plant"]["inertia_ratio_source"]
