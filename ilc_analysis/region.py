@@ -8,10 +8,25 @@ scaling time by T leaves wn*T).  The margin
 
     m(zeta, wn T) = max |finite zero| - 1
 
-is negative where the system is minimum phase.  For each zeta on a grid
-the sign changes of m along wn*T are bracketed on a log grid and then
-refined by Brent's method (a bracketing, bisection-safe root finder), so
-the boundary is located to ``xtol`` and not only to grid resolution.
+is negative where the system is minimum phase.  The map of m is computed
+on the grid from the closed forms of the zeros
+(:mod:`ilc_analysis.region_forms`), vectorized over the grid.
+
+The boundary is *not* located from sign changes of m between grid points
+(which misses an exit and re-entry inside one cell, as happens for small
+damping near wn*T ~ 9.4-9.7).  Method: every finite zero is real, so a
+zero crosses the unit circle only where a *crossing function* (the
+numerator at z = +1 or z = -1, up to a positive factor, in closed form)
+vanishes.  Along each row zeta the roots of every crossing function on
+the whole wn*T range are isolated by interval bisection
+(:mod:`ilc_analysis.interval_roots`, ``mpmath.iv``): a piece is accepted
+only when the rigorous enclosure of the function excludes 0 (no root) or
+the enclosure of its derivative excludes 0 (monotone: at most one root,
+decided by the certified end signs).  Two crossings can therefore never
+hide in one piece, whatever the grid; a piece that cannot be decided
+down to a relative width of 1e-12 is reported in ``unresolved`` instead of
+being dropped.  Each certified bracket is refined by Brent's method to
+``xtol`` on log(wn*T).
 """
 
 from __future__ import annotations
@@ -21,24 +36,27 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from .discretize import discretize
+from .interval_roots import isolate_roots, refine_root
 from .loops import PdGains, loop_G, loop_Gr
 from .properties import DEFAULT_TOL, cluster_centroids
+from .region_forms import crossing_functions, margin_grid
 from .validation import positive_int
 
-__all__ = ["RegionMap", "BoundaryPoint", "zero_margin", "minimum_phase_region", "SYSTEMS"]
+__all__ = ["RegionMap", "BoundaryPoint", "Unresolved", "zero_margin", "minimum_phase_region", "SYSTEMS"]
 
 SYSTEMS = ("G", "Gr")
 METHODS = ("impulse", "zoh", "tustin")
 
 
 def zero_margin(system: str, method: str, zeta: float, wn_t: float) -> float:
-    """max |finite zero| - 1 of the discretized ``system`` ("G" or "Gr").
+    """max |finite zero| - 1 of the discretized ``system`` ("G" or "Gr"), per point.
 
-    Roots of a repeated cluster are replaced by their centroid (see
-    :mod:`ilc_analysis.properties`); a system without finite zeros gets -1.
+    The state-space route (Rosenbrock pencil of the discretized loop), kept
+    as an independent evaluation of one point.  Roots of a repeated cluster
+    are replaced by their centroid (see :mod:`ilc_analysis.properties`); a
+    system without finite zeros gets -1.
     """
     gains = PdGains.from_wn_zeta(wn_t, zeta)       # T = 1: wn is wn*T
     loop = loop_G(gains) if system == "G" else loop_Gr(gains)
@@ -53,6 +71,17 @@ class BoundaryPoint:
     zeta: float
     wn_T: float
     direction: str   # "exits" when minimum phase is lost as wn*T grows, "enters" otherwise
+    function: str = ""   # the crossing function that vanishes there
+
+
+@dataclass(frozen=True)
+class Unresolved:
+    """A piece [wn_T_lo, wn_T_hi] of row zeta where a crossing could not be decided."""
+
+    zeta: float
+    wn_T_lo: float
+    wn_T_hi: float
+    function: str
 
 
 @dataclass(frozen=True)
@@ -68,10 +97,13 @@ class RegionMap:
     margin : ndarray, shape (len(zeta), len(wn_T))
         max |zero| - 1 on the grid.
     boundary : list of BoundaryPoint
-        Refined crossings.
+        Every crossing on the rows zeta (certified isolation, Brent-refined).
     verdict : str
         "minimum phase everywhere", "marginal everywhere", "never minimum
         phase" or "boundary" (then see ``boundary``).
+    unresolved : list of Unresolved
+        Pieces where the isolation could not decide (empty: the crossing
+        list is complete).
     """
 
     system: str
@@ -82,6 +114,12 @@ class RegionMap:
     boundary: list[BoundaryPoint] = field(default_factory=list)
     verdict: str = ""
     tolerance: float = DEFAULT_TOL
+    unresolved: list[Unresolved] = field(default_factory=list)
+
+    @property
+    def certified(self) -> bool:
+        """True when every crossing on the rows was isolated (nothing unresolved)."""
+        return not self.unresolved
 
     def to_dict(self, *, with_grid: bool = False) -> dict[str, Any]:
         """JSON-ready summary (grid values only on request)."""
@@ -90,7 +128,11 @@ class RegionMap:
             "zeta_range": [float(self.zeta[0]), float(self.zeta[-1])],
             "wn_T_range": [float(self.wn_T[0]), float(self.wn_T[-1])],
             "max_margin": float(np.max(self.margin)), "min_margin": float(np.min(self.margin)),
-            "boundary": [{"zeta": b.zeta, "wn_T": b.wn_T, "direction": b.direction} for b in self.boundary],
+            "boundary": [{"zeta": b.zeta, "wn_T": b.wn_T, "direction": b.direction, "function": b.function}
+                         for b in self.boundary],
+            "certified": self.certified,
+            "unresolved": [{"zeta": u.zeta, "wn_T": [u.wn_T_lo, u.wn_T_hi], "function": u.function}
+                           for u in self.unresolved],
         }
         if with_grid:
             out["zeta"] = self.zeta.tolist()
@@ -99,7 +141,9 @@ class RegionMap:
         return out
 
 
-def _classify(margin: np.ndarray, tol: float) -> str:
+def _classify(margin: np.ndarray, tol: float, crossings: bool) -> str:
+    if crossings:
+        return "boundary"
     if np.all(margin < -tol):
         return "minimum phase everywhere"
     if np.all(np.abs(margin) <= tol):
@@ -109,15 +153,20 @@ def _classify(margin: np.ndarray, tol: float) -> str:
     return "boundary"
 
 
-def _crossings(system: str, method: str, zeta: float, wn_t: np.ndarray, row: np.ndarray,
-               xtol: float) -> list[BoundaryPoint]:
-    out = []
-    sign = np.sign(row)
-    for i in np.nonzero(sign[:-1] * sign[1:] < 0)[0]:
-        lo, hi = np.log(wn_t[i]), np.log(wn_t[i + 1])
-        root = brentq(lambda u: zero_margin(system, method, zeta, float(np.exp(u))), lo, hi, xtol=xtol)
-        out.append(BoundaryPoint(float(zeta), float(np.exp(root)), "exits" if row[i] < 0 else "enters"))
-    return out
+def _row_crossings(system: str, method: str, zeta: float, lo: float, hi: float,
+                   xtol: float) -> tuple[list[BoundaryPoint], list[Unresolved]]:
+    """Certified crossings of one row zeta on [lo, hi] (all crossing functions)."""
+    points: list[BoundaryPoint] = []
+    unresolved: list[Unresolved] = []
+    for fn in crossing_functions(system, method, zeta):
+        iso = isolate_roots(fn, lo, hi)
+        for a, b, slope in iso.brackets:
+            root = refine_root(fn, a, b, xtol=xtol)
+            direction = "exits" if slope == fn.outside_sign else "enters"
+            points.append(BoundaryPoint(float(zeta), float(root), direction, fn.name))
+        unresolved += [Unresolved(float(zeta), a, b, fn.name) for a, b in iso.unresolved]
+    points.sort(key=lambda p: p.wn_T)
+    return points, unresolved
 
 
 def minimum_phase_region(system: str, method: str, *, zeta_range: tuple[float, float] = (0.05, 10.0),
@@ -134,7 +183,8 @@ def minimum_phase_region(system: str, method: str, *, zeta_range: tuple[float, f
     zeta_range, wn_t_range : (float, float), keyword-only
         Ranges of damping ratio and wn*T (log-spaced grids).
     n_zeta, n_wn_t : int, keyword-only
-        Grid sizes.
+        Grid sizes.  The crossings are searched on every row zeta over the
+        whole wn*T range, independently of ``n_wn_t``.
     xtol : float, keyword-only
         Absolute tolerance on log(wn*T) of the refined boundary.
     tol : float, keyword-only
@@ -150,9 +200,12 @@ def minimum_phase_region(system: str, method: str, *, zeta_range: tuple[float, f
         raise ValueError(f"method: expected one of {METHODS}, got {method!r}")
     zeta = np.geomspace(*zeta_range, positive_int("n_zeta", n_zeta))
     wn_t = np.geomspace(*wn_t_range, positive_int("n_wn_t", n_wn_t))
-    margin = np.array([[zero_margin(system, method, zt, w) for w in wn_t] for zt in zeta])
-    margin_c = np.where(np.abs(margin) <= tol, 0.0, margin)
+    margin = margin_grid(system, method, zeta, wn_t)
     boundary: list[BoundaryPoint] = []
-    for zt, row in zip(zeta, margin_c):
-        boundary += _crossings(system, method, float(zt), wn_t, row, xtol)
-    return RegionMap(system, method, zeta, wn_t, margin, boundary, _classify(margin, tol), tol)
+    unresolved: list[Unresolved] = []
+    for zt in zeta:
+        pts, unres = _row_crossings(system, method, float(zt), float(wn_t[0]), float(wn_t[-1]), xtol)
+        boundary += pts
+        unresolved += unres
+    verdict = _classify(margin, tol, bool(boundary))
+    return RegionMap(system, method, zeta, wn_t, margin, boundary, verdict, tol, unresolved)
