@@ -3,7 +3,7 @@
 A function is given by a float closed form and by rigorous enclosures of
 itself and (optionally) of its derivative over an interval, computed with
 ``mpmath.iv`` (interval arithmetic with outward rounding).  The interval
-[lo, hi] is bisected (at the geometric mean: the variable is wn*T, which
+[lo, hi] is bisected (near the geometric mean: the variable is wn*T, which
 spans decades) and each piece I is decided as follows:
 
 1. If the derivative enclosure F'(I) excludes 0, f is strictly monotone on
@@ -39,6 +39,11 @@ from scipy.optimize import brentq
 __all__ = ["ScalarFunction", "Isolation", "isolate_roots", "refine_root"]
 
 Enclosure = Callable[[Any], Any]
+
+# Split pieces slightly off their geometric mean, so that round numbers
+# (1, 10, ...) are not bisection points: a root exactly on a piece's end
+# can only be reported unresolved.
+_SPLIT = 0.5 - 1.0 / (2.0 * math.e ** 4)
 
 
 @dataclass(frozen=True)
@@ -149,7 +154,10 @@ def isolate_roots(fn: ScalarFunction, lo: float, hi: float, *, min_rel_width: fl
         if b / a - 1.0 <= min_rel_width:
             unresolved.append((a, b))
             continue
-        m = math.sqrt(a) * math.sqrt(b)
+        m = math.exp(_SPLIT * math.log(a) + (1.0 - _SPLIT) * math.log(b))
+        if not a < m < b:
+            unresolved.append((a, b))
+            continue
         stack += [(m, b), (a, m)]
     brackets.sort()
     unresolved.sort()
