@@ -26,7 +26,7 @@ import scipy.signal as sig
 from .exceptions import InvalidParameter
 from .operators import Advanced, inverse_zpk
 from .properties import system_properties
-from .systems import Lti, as_lti, from_zpk, series
+from .systems import Lti, as_lti, series
 from .validation import positive_float, positive_int
 
 __all__ = ["RobustFilter", "robust_filter", "learning_operator", "causality_requirement"]
@@ -104,9 +104,61 @@ def robust_filter(order: int, cutoff_hz: float, dt_s: float, *, zero_phase: bool
     if fc >= 0.5 / t:
         raise InvalidParameter(f"robust_cutoff_hz: expected below the Nyquist frequency {0.5 / t:g} Hz, got {fc:g}")
     sos = sig.butter(n, fc, btype="low", output="sos", fs=1.0 / t)
-    z, p, k = sig.butter(n, fc, btype="low", output="zpk", fs=1.0 / t)
-    causal = from_zpk(z, p, k, dt_s=t, label="Q", method="butter")
+    causal = _realize_sos(_balanced_sos(n, fc, t), t)
+    _check_butterworth(causal, n, fc, t)
     return RobustFilter(n, fc, t, bool(zero_phase), sos, causal)
+
+
+def _balanced_sos(order: int, cutoff_hz: float, dt_s: float) -> np.ndarray:
+    """Butterworth sections with the gain k spread evenly, |k|^(1/sections) each.
+
+    scipy puts the whole gain into the first section (k ~ 1e-70 at order
+    50, 20 Hz, 1 ms), whose numerator ``tf2ss`` then strips as "zero"
+    (BadCoefficients): the realization collapsed to |Q| ~ 1e-41.
+    """
+    z, p, k = sig.butter(order, cutoff_hz, btype="low", output="zpk", fs=1.0 / dt_s)
+    sos = sig.zpk2sos(z, p, 1.0, pairing="minimal")   # no added poles at 0
+    share = abs(k) ** (1.0 / sos.shape[0])
+    sos[:, :3] *= share
+    sos[0, :3] *= np.sign(k)
+    return sos
+
+
+def _realize_sos(sos: np.ndarray, dt_s: float) -> Lti:
+    """The cascade of second-order sections in state space (no high-degree polynomial)."""
+    out: Lti | None = None
+    for b, a in zip(sos[:, :3], sos[:, 3:]):
+        if a[0] == 0.0 and b[0] == 0.0:     # the first-order section of an odd order
+            b, a = b[1:], a[1:]
+        sec = Lti(*sig.tf2ss(b, a), dt_s, "", "sos")
+        out = sec if out is None else series(out, sec)
+    assert out is not None
+    return out.with_label("Q", method="butter")
+
+
+def _check_butterworth(q: Lti, order: int, cutoff_hz: float, dt_s: float) -> None:
+    """Refuse a realization whose magnitude is not the digital Butterworth's.
+
+    Reference: |Q(e^{jwT})| = 1/sqrt(1 + (tan(wT/2)/tan(wc T/2))^(2n)) (the
+    analog Butterworth after the prewarped bilinear map).  Checked at DC
+    (1 to 1e-9), at the cutoff (1/sqrt 2 to 1e-6) and at 0.25, 0.5, 2 and 4
+    times the cutoff below Nyquist (to 1e-6 absolute).  The tolerances are
+    far above the roundoff of a correct cascade (~1e-13 measured at order
+    50) and far below the error of a broken one (|Q| ~ 1e-41).
+    """
+    f_hz = np.array([0.0, cutoff_hz] + [r * cutoff_hz for r in (0.25, 0.5, 2.0, 4.0) if r * cutoff_hz < 0.5 / dt_s])
+    ratio = np.tan(np.pi * f_hz * dt_s) / np.tan(np.pi * cutoff_hz * dt_s)
+    with np.errstate(over="ignore"):        # ratio^(2n) -> inf: the expected |Q| is 0
+        expected = 1.0 / np.sqrt(1.0 + ratio ** (2 * order))
+    got = np.abs(q.freqresp(2.0 * np.pi * f_hz))
+    err = np.abs(got - expected)
+    tol = np.where(f_hz == 0.0, 1e-9, 1e-6)
+    if not np.all(np.isfinite(got)) or np.any(err > tol):
+        worst = int(np.argmax(err / tol))
+        raise InvalidParameter(
+            f"robust_order (ilc.robust_order): expected a Butterworth Q of order {order} realizable at "
+            f"{cutoff_hz:g} Hz, T = {dt_s:g} s, got |Q| = {got[worst]:.3g} at {f_hz[worst]:g} Hz instead of "
+            f"{expected[worst]:.6g} (error {err[worst]:.3g})")
 
 
 def learning_operator(plant_nominal: Any, *, variant: str = "derived") -> Advanced:

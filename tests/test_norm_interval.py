@@ -158,7 +158,8 @@ def test_robust_order_50_fails_closed_or_is_verified():
     for plant in (nominal, loop.lti("u_ilc")):
         d = convergence(law, plant).to_dict()
         assert not (d["holds"] and not d["grid_consistent"])
-        assert d["holds"] is False and d["reason"]
+        # Q of order 50 is realized correctly now (tests/test_robust_filter.py): verified, with a consistent grid
+        assert d["holds"] and d["grid_consistent"] and d["hinf_upper"] < 1.0
         assert d["hinf_upper"] is None or d["hinf_upper"] >= d["grid_hinf"] - 1e-9
 
 
