@@ -205,3 +205,26 @@ def test_isolation_reports_a_tangency_instead_of_dropping_it():
     iso = isolate_roots(quadratic(2.0, 2.0), 1e-3, 10.0)
     assert not iso.brackets and iso.unresolved
     assert all(a <= 2.0 <= b for a, b in iso.unresolved[:1]) or any(a <= 2.0 <= b for a, b in iso.unresolved)
+
+
+# ------------------------------------------------------------------- CLI
+
+def test_cli_region_json_contract_small_grid_keeps_the_in_cell_crossings(tmp_path):
+    import io
+    import json
+
+    from ctilc_runtime.cli import main
+
+    out = io.StringIO()
+    code = main(["region", "--json", "--n-zeta", "2", "--n-wnT", "3", "--out", str(tmp_path)], out=out)
+    assert code == 0                           # a map, not a verdict
+    d = json.loads(out.getvalue())
+    for m in d["maps"]:
+        assert set(m) >= {"system", "method", "verdict", "boundary", "certified", "unresolved"}
+        assert m["certified"] is True and m["unresolved"] == []
+    gr = next(m for m in d["maps"] if (m["system"], m["method"]) == ("Gr", "impulse"))
+    # zeta = 0.05 row, 3 grid points (1e-3, 0.1, 10): the crossings in (9, 10) are still there
+    near = [b for b in gr["boundary"] if b["zeta"] == 0.05 and 9.0 < b["wn_T"] < 10.0]
+    assert [b["direction"] for b in near] == ["enters", "exits"]
+    saved = json.loads((tmp_path / "region.json").read_text())
+    assert len(saved["maps"][3]["margin"]) == 2 and len(saved["maps"][3]["margin"][0]) == 3

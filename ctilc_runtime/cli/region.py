@@ -1,4 +1,6 @@
-"""``ctilc region [--json] [--out DIR]``: where the sampled loops stay minimum phase."""
+"""``ctilc region [--json] [--out DIR]``: where the sampled loops stay minimum phase.
+
+A map, not a verdict: exit 0 whenever the map was computed."""
 
 from __future__ import annotations
 
@@ -42,6 +44,8 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
             if m.boundary:
                 pts = ", ".join(f"(zeta={b.zeta:.3g}, wnT={b.wn_T:.6g} {b.direction})" for b in m.boundary[:4])
                 line += f": {len(m.boundary)} crossings, e.g. {pts}"
+            if m.unresolved:
+                line += f"; {len(m.unresolved)} pieces unresolved (crossing list not certified complete)"
             out.write(line + "\n")
         if args.out is not None:
             out.write(f"wrote {args.out / 'region.png'} and {args.out / 'region.json'}\n")
