@@ -104,19 +104,19 @@ def robust_filter(order: int, cutoff_hz: float, dt_s: float, *, zero_phase: bool
     if fc >= 0.5 / t:
         raise InvalidParameter(f"robust_cutoff_hz: expected below the Nyquist frequency {0.5 / t:g} Hz, got {fc:g}")
     sos = sig.butter(n, fc, btype="low", output="sos", fs=1.0 / t)
-    causal = _realize_sos(_balanced_sos(n, fc, t), t)
+    z, p, k = sig.butter(n, fc, btype="low", output="zpk", fs=1.0 / t)
+    causal = _realize_sos(_balanced_sos(z, p, k), t)
     _check_butterworth(causal, n, fc, t)
     return RobustFilter(n, fc, t, bool(zero_phase), sos, causal)
 
 
-def _balanced_sos(order: int, cutoff_hz: float, dt_s: float) -> np.ndarray:
+def _balanced_sos(z: np.ndarray, p: np.ndarray, k: float) -> np.ndarray:
     """Butterworth sections with the gain k spread evenly, |k|^(1/sections) each.
 
     scipy puts the whole gain into the first section (k ~ 1e-70 at order
     50, 20 Hz, 1 ms), whose numerator ``tf2ss`` then strips as "zero"
     (BadCoefficients): the realization collapsed to |Q| ~ 1e-41.
     """
-    z, p, k = sig.butter(order, cutoff_hz, btype="low", output="zpk", fs=1.0 / dt_s)
     sos = sig.zpk2sos(z, p, 1.0, pairing="minimal")   # no added poles at 0
     share = abs(k) ** (1.0 / sos.shape[0])
     sos[:, :3] *= share
@@ -143,8 +143,8 @@ def _check_butterworth(q: Lti, order: int, cutoff_hz: float, dt_s: float) -> Non
     analog Butterworth after the prewarped bilinear map).  Checked at DC
     (1 to 1e-9), at the cutoff (1/sqrt 2 to 1e-6) and at 0.25, 0.5, 2 and 4
     times the cutoff below Nyquist (to 1e-6 absolute).  The tolerances are
-    far above the roundoff of a correct cascade (~1e-13 measured at order
-    50) and far below the error of a broken one (|Q| ~ 1e-41).
+    far above the roundoff of a correct cascade (~3e-11 measured at order
+    50, against scipy's sosfreqz) and far below the error of a broken one (|Q| ~ 1e-41).
     """
     f_hz = np.array([0.0, cutoff_hz] + [r * cutoff_hz for r in (0.25, 0.5, 2.0, 4.0) if r * cutoff_hz < 0.5 / dt_s])
     ratio = np.tan(np.pi * f_hz * dt_s) / np.tan(np.pi * cutoff_hz * dt_s)

@@ -31,10 +31,12 @@ def region_figure(maps: Sequence[RegionMap]) -> Figure:
         if m.boundary:
             ax.plot([b.wn_T for b in m.boundary], [b.zeta for b in m.boundary], "k.", ms=3, label="boundary")
             ax.legend(loc="lower left", fontsize=7)
+        for u in m.unresolved:         # undecided pieces of a row: shown, not hidden
+            ax.plot([u.wn_T_lo, u.wn_T_hi], [u.zeta, u.zeta], "r-", lw=2)
         ax.axhline(1.0, color="k", lw=0.6, ls="--")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_title(f"{m.system}, {m.method}: {m.verdict}", fontsize=8)
+        ax.set_title(f"{m.system}, {m.method}: {m.verdict}" + ("" if m.certified else " (unresolved pieces in red)"), fontsize=8)
         ax.set_xlabel(r"$\omega_n T$")
         ax.set_ylabel(r"$\zeta$")
         fig.colorbar(mesh, ax=ax, label="max|zero| - 1")
