@@ -204,7 +204,9 @@ def test_isolation_separates_roots_1e9_apart():
 def test_isolation_reports_a_tangency_instead_of_dropping_it():
     iso = isolate_roots(quadratic(2.0, 2.0), 1e-3, 10.0)
     assert not iso.brackets and iso.unresolved
-    assert all(a <= 2.0 <= b for a, b in iso.unresolved[:1]) or any(a <= 2.0 <= b for a, b in iso.unresolved)
+    # the double root is inside a reported piece, and every reported piece is at the root
+    assert any(a <= 2.0 <= b for a, b in iso.unresolved)
+    assert all(abs(a / 2.0 - 1) < 1e-6 and abs(b / 2.0 - 1) < 1e-6 for a, b in iso.unresolved)
 
 
 # ------------------------------------------------------------------- CLI
