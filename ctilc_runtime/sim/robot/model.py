@@ -1,14 +1,25 @@
-"""Load the RA605-class arm into MuJoCo (true plant) and Pinocchio (nominal model).
+"""Load an arm into MuJoCo (true plant) and Pinocchio (nominal model) from one file.
 
-Both engines read the SAME MJCF file (``ra605.xml``).  The gear-ratio choice
-is applied to both: MuJoCo through :class:`mujoco.MjSpec` before compiling
-(joint ``armature`` and actuator ``gear``), Pinocchio by setting
-``model.armature`` to the same values.  Rotor inertias are recovered from the
-file as ``J_m = armature / gear^2`` so that the file stays the only source.
+Both engines read the SAME model text (:mod:`ctilc_runtime.sim.robot.sources`:
+the packaged RA605 MJCF ``ra605.xml``, the example-robot-data UR5/UR10/Panda
+URDFs, or any URDF/MJCF of a serial revolute arm).  The drive data (gear
+ratios, armature, friction, torque limits) is applied to both: MuJoCo through
+:class:`mujoco.MjSpec` before compiling (joint ``armature``, ``damping``,
+``frictionloss`` and a motor actuator per joint with ``gear``, added when the
+file has none), Pinocchio by setting ``armature``, ``damping``, ``friction``
+and ``effortLimit`` to the same values.  Rotor inertias are recovered from
+the file as ``J_m = armature / gear^2`` so that the file stays the only
+source; a file without actuators has gear 1 unless ``[robot] gear_ratios``
+says otherwise.
+
+The payload of the mismatch is carried by the body ``flange`` when the file
+has one (RA605), else by a massless body ``ctilc_payload`` added to the end
+of the chain in MuJoCo (a massless welded body changes no dynamics, so the
+engines still agree).
 
 After loading, :func:`check_engine_agreement` compares joint names, order,
-joint types/axes (through the tool position at a test pose) and armature, and
-raises if the engines disagree.
+joint types/axes (through the tool position at a test pose), armature, the
+mass matrix and gravity at that pose, and raises if the engines disagree.
 """
 
 from __future__ import annotations
@@ -24,17 +35,25 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
-from ilc_analysis.paper import GEAR_RATIOS, N_JOINTS
 from ilc_analysis.validation import as_float_array, nonneg_int, positive_float
 
+from ctilc_runtime.sim.robot.sources import RobotSource, check_serial_chain, robot_source
+
 __all__ = [
-    "DEFAULT_XML_PATH", "JOINT_NAMES", "ACTUATOR_NAMES", "FLANGE_BODY", "TOOL_FRAME",
-    "RobotModel", "load_robot", "substeps_for", "check_engine_agreement",
+    "DEFAULT_XML_PATH", "JOINT_NAMES", "ACTUATOR_NAMES", "FLANGE_BODY", "TOOL_FRAME", "PAYLOAD_BODY",
+    "MAX_JOINTS", "DriveOverrides", "RobotModel", "load_robot", "substeps_for", "check_engine_agreement",
 ]
 
 DEFAULT_XML_PATH = Path(__file__).with_name("ra605.xml")
-JOINT_NAMES: tuple[str, ...] = tuple(f"joint_{i}" for i in range(1, N_JOINTS + 1))
-ACTUATOR_NAMES: tuple[str, ...] = tuple(f"motor_{i}" for i in range(1, N_JOINTS + 1))
+#: Joint and actuator names of the packaged RA605 (other arms keep their files' names).
+JOINT_NAMES: tuple[str, ...] = tuple(f"joint_{i}" for i in range(1, 7))
+ACTUATOR_NAMES: tuple[str, ...] = tuple(f"motor_{i}" for i in range(1, 7))
+#: Largest number of joints accepted (a bound on every per-joint allocation).
+MAX_JOINTS = 12
+#: Massless payload carrier added to arms whose file has no ``flange`` body.
+PAYLOAD_BODY = "ctilc_payload"
+#: Physics step given to files without simulator options (URDF): the RA605's.
+DEFAULT_TIMESTEP_S = 0.00025
 #: Leaf body carrying the run-time payload (MuJoCo body / Pinocchio frame).
 FLANGE_BODY = "flange"
 #: Tool frame at the flange (MuJoCo site / Pinocchio frame).
@@ -59,21 +78,21 @@ class RobotModel:
         Nominal model built from the same file (armature included).
     joint_names : tuple of str
         Joint names, in the (shared) order of ``qpos`` / ``q``.
-    gear_ratios : ndarray, shape (6,)
+    gear_ratios : ndarray, shape (n,)
         Gear ratios N (motor rev per joint rev).
-    rotor_inertia_kgm2 : ndarray, shape (6,)
+    rotor_inertia_kgm2 : ndarray, shape (n,)
         Motor rotor inertia J_m (kg m^2), motor side.
-    armature_kgm2 : ndarray, shape (6,)
+    armature_kgm2 : ndarray, shape (n,)
         Reflected rotor inertia J_m N^2 (kg m^2), joint side.
-    motor_torque_limit_nm : ndarray, shape (6,)
+    motor_torque_limit_nm : ndarray, shape (n,)
         Peak motor torque (N m): the actuator ctrlrange.
-    joint_torque_limit_nm : ndarray, shape (6,)
+    joint_torque_limit_nm : ndarray, shape (n,)
         Peak joint torque N * motor limit (N m).
-    coulomb_friction_nm : ndarray, shape (6,)
+    coulomb_friction_nm : ndarray, shape (n,)
         True Coulomb friction level (MJCF frictionloss), N m at the joint.
-    viscous_friction_nm_s_rad : ndarray, shape (6,)
+    viscous_friction_nm_s_rad : ndarray, shape (n,)
         True viscous coefficient (MJCF damping), N m s/rad at the joint.
-    position_limits_rad : ndarray, shape (6, 2)
+    position_limits_rad : ndarray, shape (n, 2)
         Lower and upper joint limits (rad).
     timestep_s : float
         MuJoCo physics step (s).
@@ -83,6 +102,10 @@ class RobotModel:
         Pinocchio frame id of the tool frame.
     xml_path : pathlib.Path
         The file both engines were built from.
+    source : str
+        ``ra605``, ``ur5``, ``ur10``, ``panda`` or the path given.
+    tool_name : str
+        MuJoCo site or body at the tool end (same name as the Pinocchio frame).
     """
 
     mj_model: mujoco.MjModel
@@ -100,10 +123,12 @@ class RobotModel:
     flange_body_id: int
     tool_frame_id: int
     xml_path: Path
+    source: str = "ra605"
+    tool_name: str = TOOL_FRAME
 
     @property
     def n_joints(self) -> int:
-        """Number of actuated joints (6)."""
+        """Number of actuated joints (6 for the RA605)."""
         return len(self.joint_names)
 
     @property
@@ -113,7 +138,7 @@ class RobotModel:
 
     @property
     def moving_mass_kg(self) -> float:
-        """Mass carried by the joints (kg): links 1-6 plus flange body, MuJoCo side."""
+        """Mass carried by the joints (kg): the moving links plus the payload carrier, MuJoCo side."""
         m = self.mj_model
         moving = [b for b in range(1, m.nbody) if _has_joint_ancestor(m, b)]
         return float(np.sum(m.body_mass[moving]))
@@ -168,33 +193,151 @@ def _has_joint_ancestor(m: mujoco.MjModel, body: int) -> bool:
     return False
 
 
-def _validated_gears(gear_ratios: Sequence[float]) -> NDArray[np.float64]:
-    if isinstance(gear_ratios, (str, bytes)) or not hasattr(gear_ratios, "__len__"):
-        raise InvalidType(f"gear_ratios: expected a sequence of {N_JOINTS} numbers, "
-                          f"got {type(gear_ratios).__name__}")
-    gears = as_float_array("gear_ratios", gear_ratios, positive=True)
-    if gears.shape != (N_JOINTS,):
-        raise InvalidParameter(f"gear_ratios: expected {N_JOINTS} values, got shape {gears.shape}")
-    return gears
+def _per_joint_or_none(name: str, value: Sequence[float] | None, n: int, *, positive: bool = False,
+                       nonneg: bool = False) -> NDArray[np.float64] | None:
+    if value is None:
+        return None
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise InvalidType(f"{name}: expected a sequence of {n} numbers, got {type(value).__name__}")
+    arr = as_float_array(name, value, positive=positive)
+    if arr.shape != (n,):
+        raise InvalidParameter(f"{name}: expected {n} values (one per joint of the arm), got shape {arr.shape}")
+    if nonneg and np.any(arr < 0.0):
+        raise InvalidParameter(f"{name}: expected values >= 0, got {arr}")
+    return arr
 
 
-def _compile_mujoco(xml_path: Path, gears: NDArray[np.float64], *, timestep_s: float | None,
-                    noslip_iterations: int | None) -> tuple[mujoco.MjModel, NDArray[np.float64]]:
-    """Compile the file with armature J_m N^2 and actuator gear N; return (model, J_m)."""
-    spec = mujoco.MjSpec.from_file(str(xml_path))
-    rotor = np.empty(N_JOINTS)
-    for i, (jname, aname) in enumerate(zip(JOINT_NAMES, ACTUATOR_NAMES)):
-        joint, act = spec.joint(jname), spec.actuator(aname)
-        if joint is None or act is None:
-            raise InvalidParameter(f"xml_path: {xml_path} lacks joint {jname!r} or actuator {aname!r}")
-        rotor[i] = joint.armature / act.gear[0] ** 2
-        joint.armature = rotor[i] * gears[i] ** 2
-        act.gear[0] = gears[i]
+@dataclass(frozen=True)
+class DriveOverrides:
+    """Per-joint drive data given by the user (``[robot]`` lists); ``None`` keeps the file's values.
+
+    Attributes
+    ----------
+    gear_ratios : sequence of float or None
+        Gear ratios N (motor rev per joint rev).  With an actuator in the file
+        the rotor inertia J_m = armature / N_file^2 is kept and the armature
+        follows as J_m N^2; without one, N defaults to 1.
+    armature_kgm2 : sequence of float or None
+        Reflected rotor inertia at the joint (kg m^2); default: the file's
+        joint armature (0 for URDF).
+    coulomb_friction_nm, viscous_friction_nm_s_rad : sequence of float or None
+        True joint friction; default: the file's (MJCF frictionloss/damping,
+        URDF <dynamics friction/damping>), 0 if absent.
+    joint_torque_limit_nm : sequence of float or None
+        Peak joint torque; default: the file's actuator range times N, or the
+        URDF effort limit, or unlimited (inf) when the file gives none.
+    """
+
+    gear_ratios: Sequence[float] | None = None
+    armature_kgm2: Sequence[float] | None = None
+    coulomb_friction_nm: Sequence[float] | None = None
+    viscous_friction_nm_s_rad: Sequence[float] | None = None
+    joint_torque_limit_nm: Sequence[float] | None = None
+
+
+def _actuator_of(spec: mujoco.MjSpec, joint_name: str):
+    for act in spec.actuators:
+        if act.target == joint_name and act.trntype == mujoco.mjtTrn.mjTRN_JOINT:
+            return act
+    return None
+
+
+def _set_default_options(spec: mujoco.MjSpec, source: RobotSource) -> None:
+    """URDF has no simulator options: the RA605's (0.25 ms step, implicitfast, noslip 10)."""
+    if source.format == "urdf":
+        spec.option.timestep = DEFAULT_TIMESTEP_S
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        spec.option.noslip_iterations = 10
+
+
+def _drive_data(spec: mujoco.MjSpec, names: list[str], drive: DriveOverrides, where: str,
+                efforts: dict[str, float]) -> dict[str, NDArray[np.float64]]:
+    """Gear, rotor inertia, torque limits and friction per joint; writes them into ``spec``."""
+    n = len(names)
+    gears = _per_joint_or_none("gear_ratios", drive.gear_ratios, n, positive=True)
+    arm = _per_joint_or_none("armature_kgm2", drive.armature_kgm2, n, nonneg=True)
+    coul = _per_joint_or_none("coulomb_friction_nm", drive.coulomb_friction_nm, n, nonneg=True)
+    visc = _per_joint_or_none("viscous_friction_nm_s_rad", drive.viscous_friction_nm_s_rad, n, nonneg=True)
+    tlim = _per_joint_or_none("joint_torque_limit_nm", drive.joint_torque_limit_nm, n, positive=True)
+    out = {k: np.empty(n) for k in ("gear", "rotor", "motor_limit")}
+    for i, name in enumerate(names):
+        joint, act = spec.joint(name), _actuator_of(spec, name)
+        file_gear = float(act.gear[0]) if act is not None else 1.0
+        if file_gear <= 0.0:
+            raise InvalidParameter(f"{where}: actuator of joint {name!r} has gear {file_gear:g}, expected > 0")
+        gear = file_gear if gears is None else float(gears[i])
+        armature = (joint.armature / file_gear ** 2) * gear ** 2 if arm is None else float(arm[i])
+        if act is None:
+            act = spec.add_actuator()
+            act.name, act.target, act.trntype = f"ctilc_motor_{i + 1}", name, mujoco.mjtTrn.mjTRN_JOINT
+            effort = float(joint.actfrcrange[1]) if joint.actfrclimited == mujoco.mjtLimited.mjLIMITED_TRUE \
+                else efforts.get(name, math.inf)
+            act.ctrlrange = [-effort / gear, effort / gear] if math.isfinite(effort) else [0.0, 0.0]
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE if math.isfinite(effort) \
+                else mujoco.mjtLimited.mjLIMITED_FALSE
+        motor_limit = float(act.ctrlrange[1]) * file_gear / gear if act.ctrllimited != \
+            mujoco.mjtLimited.mjLIMITED_FALSE else math.inf
+        if tlim is not None:
+            motor_limit = float(tlim[i]) / gear
+            act.ctrlrange = [-motor_limit, motor_limit]
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        elif math.isfinite(motor_limit):
+            act.ctrlrange = [-motor_limit, motor_limit]
+        act.gear[0] = gear
+        joint.armature = armature
+        if coul is not None:
+            joint.frictionloss = float(coul[i])
+        if visc is not None:
+            joint.damping = np.array([float(visc[i]), 0.0, 0.0])   # MuJoCo 4: linear + 2 higher-order terms
+        out["gear"][i], out["rotor"][i], out["motor_limit"][i] = gear, armature / gear ** 2, motor_limit
+    return out
+
+
+def _compile_mujoco(source: RobotSource, drive: DriveOverrides, *, timestep_s: float | None,
+                    noslip_iterations: int | None) -> tuple[mujoco.MjModel, dict[str, NDArray[np.float64]]]:
+    """Compile the source with the drive data in MuJoCo; return (model, drive arrays)."""
+    where = f"robot.model: {source.name}"
+    try:
+        spec = (mujoco.MjSpec.from_file(str(source.path)) if source.format == "mjcf"
+                else mujoco.MjSpec.from_string(source.text))
+        probe = spec.compile()
+    except ValueError as exc:
+        raise InvalidParameter(f"{where}: MuJoCo cannot compile the file: {str(exc).splitlines()[0]}") from None
+    check_serial_chain(probe, where=where)
+    names = [probe.joint(i).name for i in range(probe.njnt)]
+    if len(names) > MAX_JOINTS:
+        raise InvalidParameter(f"{where}: expected at most {MAX_JOINTS} joints, got {len(names)}")
+    _set_default_options(spec, source)
+    data = _drive_data(spec, names, drive, where, source.effort_limits_nm)
+    if _payload_carrier(probe, source) is None:
+        leaf = spec.body(probe.body(_leaf_body(probe)).name)
+        carrier = leaf.add_body()
+        carrier.name = PAYLOAD_BODY
     if timestep_s is not None:
         spec.option.timestep = positive_float("timestep_s", timestep_s)
     if noslip_iterations is not None:
         spec.option.noslip_iterations = nonneg_int("noslip_iterations", noslip_iterations)
-    return spec.compile(), rotor
+    return spec.compile(), data
+
+
+def _leaf_body(m: mujoco.MjModel) -> int:
+    """The deepest body below the last joint (the tool end of the chain)."""
+    last = int(m.jnt_bodyid[m.njnt - 1])
+    best, depth_best = last, 0
+    for b in range(1, m.nbody):
+        d, x = 0, b
+        while x > 0 and x != last:
+            x, d = int(m.body_parentid[x]), d + 1
+        if x == last and d > depth_best:
+            best, depth_best = b, d
+    return best
+
+
+def _payload_carrier(m: mujoco.MjModel, source: RobotSource) -> str | None:
+    for name in (FLANGE_BODY, PAYLOAD_BODY):
+        if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name) >= 0:
+            return name
+    return None
 
 
 def _readonly(arr: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -203,24 +346,44 @@ def _readonly(arr: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-def load_robot(*, gear_ratios: Sequence[float] = GEAR_RATIOS,
+def _pinocchio(source: RobotSource) -> pin.Model:
+    try:
+        if source.format == "mjcf":
+            return pin.buildModelFromMJCF(str(source.path))
+        return pin.buildModelFromXML(source.text)
+    except (RuntimeError, ValueError) as exc:
+        raise InvalidParameter(f"robot.model: {source.name}: Pinocchio cannot read the file: "
+                               f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+
+
+def load_robot(*, model: str | Path = "ra605", gear_ratios: Sequence[float] | None = None,
                xml_path: str | Path | None = None, timestep_s: float | None = None,
-               noslip_iterations: int | None = None) -> RobotModel:
-    """Build the true plant and the nominal model from one MJCF file.
+               noslip_iterations: int | None = None, drive: DriveOverrides | None = None,
+               lock_joints: Sequence[str] = ()) -> RobotModel:
+    """Build the true plant and the nominal model from one model file.
 
     Parameters
     ----------
-    gear_ratios : sequence of 6 float, keyword-only
-        Gear ratios N; the paper's (80, 100, 80, 81, 80, 50) by default,
-        ``ilc_analysis.paper.GEAR_RATIOS_VENDOR`` for the HIWIN J4 = 108.
+    model : str or Path, keyword-only
+        ``ra605`` (default, the packaged MJCF), ``ur5``, ``ur10``, ``panda``
+        (example-robot-data URDFs; Panda's fingers locked) or a path to a
+        URDF or MJCF file of a serial manipulator with revolute joints.
+    gear_ratios : sequence of float, keyword-only, optional
+        Gear ratios N (shortcut for ``drive.gear_ratios``); the file's by
+        default (the paper's (80, 100, 80, 81, 80, 50) for the RA605;
+        ``ilc_analysis.paper.GEAR_RATIOS_VENDOR`` for the HIWIN J4 = 108).
         Armature (J_m N^2) and actuator gear follow in both engines.
     xml_path : str or Path, keyword-only, optional
-        MJCF file; the packaged ``ra605.xml`` by default.
+        A model file (same as ``model=xml_path``; kept for compatibility).
     timestep_s : float, keyword-only, optional
         Override of the file's physics step (s).
     noslip_iterations : int, keyword-only, optional
         Override of the file's noslip iterations (0 gives the soft,
         creeping frictionloss of plain MuJoCo).
+    drive : DriveOverrides, keyword-only, optional
+        Per-joint armature, friction and torque limits (``[robot]`` lists).
+    lock_joints : sequence of str, keyword-only
+        URDF joints to make fixed (e.g. gripper fingers).
 
     Returns
     -------
@@ -230,38 +393,57 @@ def load_robot(*, gear_ratios: Sequence[float] = GEAR_RATIOS,
     Raises
     ------
     InvalidParameter
-        Bad gear ratios or timestep, missing file, or engines that disagree.
+        Bad drive data or timestep, missing or non-serial file, or engines that disagree.
 
     Examples
     --------
     >>> robot = load_robot()
     >>> robot.joint_names[0], float(robot.gear_ratios[3]), robot.substeps(1e-3)
     ('joint_1', 81.0, 4)
+    >>> load_robot(model="panda").n_joints
+    7
     """
-    gears = _validated_gears(gear_ratios)
-    path = Path(DEFAULT_XML_PATH if xml_path is None else xml_path)
-    if not path.is_file():
-        raise InvalidParameter(f"xml_path: expected an existing MJCF file, got {str(path)!r}")
-    mj_model, rotor = _compile_mujoco(path, gears, timestep_s=timestep_s,
-                                      noslip_iterations=noslip_iterations)
-    pin_model = pin.buildModelFromMJCF(str(path))
-    pin_model.armature = rotor * gears ** 2
-    motor_limit = np.array([mj_model.actuator_ctrlrange[mj_model.actuator(a).id, 1]
-                            for a in ACTUATOR_NAMES])
-    pin_model.effortLimit = motor_limit * gears
-    robot = _assemble(mj_model, pin_model, gears=gears, rotor=rotor, motor_limit=motor_limit,
-                      path=path)
+    source = robot_source(model if xml_path is None else xml_path, lock=tuple(lock_joints),
+                          key="robot.model" if xml_path is None else "xml_path")
+    drive = drive or DriveOverrides()
+    if gear_ratios is not None:
+        drive = DriveOverrides(gear_ratios, drive.armature_kgm2, drive.coulomb_friction_nm,
+                               drive.viscous_friction_nm_s_rad, drive.joint_torque_limit_nm)
+    mj_model, data = _compile_mujoco(source, drive, timestep_s=timestep_s, noslip_iterations=noslip_iterations)
+    pin_model = _pinocchio(source)
+    gears = data["gear"]
+    pin_model.armature = data["rotor"] * gears ** 2
+    dofs = [int(mj_model.jnt_dofadr[j]) for j in range(mj_model.njnt)]
+    pin_model.damping = np.array(mj_model.dof_damping[dofs])
+    pin_model.friction = np.array(mj_model.dof_frictionloss[dofs])
+    pin_model.effortLimit = np.where(np.isfinite(data["motor_limit"]), data["motor_limit"] * gears, 0.0)
+    robot = _assemble(mj_model, pin_model, data, source)
     check_engine_agreement(robot)
     return robot
 
 
-def _assemble(mj_model: mujoco.MjModel, pin_model: pin.Model, *, gears: NDArray[np.float64],
-              rotor: NDArray[np.float64], motor_limit: NDArray[np.float64],
-              path: Path) -> RobotModel:
-    jnt = [mj_model.joint(j).id for j in JOINT_NAMES]
+def _tool_frame(mj_model: mujoco.MjModel, pin_model: pin.Model) -> tuple[str, int]:
+    """(MuJoCo site or body name, Pinocchio frame id) of the tool end."""
+    for kind in (mujoco.mjtObj.mjOBJ_SITE, mujoco.mjtObj.mjOBJ_BODY):
+        if mujoco.mj_name2id(mj_model, kind, TOOL_FRAME) >= 0 and pin_model.existFrame(TOOL_FRAME):
+            return TOOL_FRAME, int(pin_model.getFrameId(TOOL_FRAME))
+    body = _leaf_body(mj_model)
+    name = mj_model.body(body).name
+    while body > 0 and not pin_model.existFrame(name):
+        body = int(mj_model.body_parentid[body])
+        name = mj_model.body(body).name
+    return name, int(pin_model.getFrameId(name))
+
+
+def _assemble(mj_model: mujoco.MjModel, pin_model: pin.Model, data: dict[str, NDArray[np.float64]],
+              source: RobotSource) -> RobotModel:
+    jnt = list(range(mj_model.njnt))
     dofs = [int(mj_model.jnt_dofadr[j]) for j in jnt]
+    gears, rotor, motor_limit = data["gear"], data["rotor"], data["motor_limit"]
+    tool_name, tool_id = _tool_frame(mj_model, pin_model)
+    carrier = _payload_carrier(mj_model, source)
     return RobotModel(
-        mj_model=mj_model, pin_model=pin_model, joint_names=JOINT_NAMES,
+        mj_model=mj_model, pin_model=pin_model, joint_names=tuple(mj_model.joint(j).name for j in jnt),
         gear_ratios=_readonly(gears), rotor_inertia_kgm2=_readonly(rotor),
         armature_kgm2=_readonly(rotor * gears ** 2), motor_torque_limit_nm=_readonly(motor_limit),
         joint_torque_limit_nm=_readonly(motor_limit * gears),
@@ -269,29 +451,68 @@ def _assemble(mj_model: mujoco.MjModel, pin_model: pin.Model, *, gears: NDArray[
         viscous_friction_nm_s_rad=_readonly(mj_model.dof_damping[dofs]),
         position_limits_rad=_readonly(mj_model.jnt_range[jnt]),
         timestep_s=float(mj_model.opt.timestep),
-        flange_body_id=int(mj_model.body(FLANGE_BODY).id),
-        tool_frame_id=int(pin_model.getFrameId(TOOL_FRAME)),
-        xml_path=path,
+        flange_body_id=int(mj_model.body(carrier).id),
+        tool_frame_id=tool_id,
+        xml_path=source.path,
+        source=source.name,
+        tool_name=tool_name,
     )
 
 
+def check_pose(robot: RobotModel) -> NDArray[np.float64]:
+    """Deterministic test pose (rad): every joint away from zero and inside its limits.
+
+    The RA605 keeps its historical pose (0.3, -0.4, ..., -0.8); other arms
+    get +-(0.3 + 0.1 i) clipped to the inner 80 % of each range.
+    """
+    n = robot.n_joints
+    q = np.array([(0.3 + 0.1 * i) * (-1) ** i for i in range(n)])
+    lo, hi = robot.position_limits_rad[:, 0], robot.position_limits_rad[:, 1]
+    bounded = hi > lo
+    span = np.where(bounded, hi - lo, 0.0)
+    return np.where(bounded, np.clip(q, lo + 0.1 * span, hi - 0.1 * span), q)
+
+
+def _dynamics_gap(robot: RobotModel, q: NDArray[np.float64]) -> tuple[float, float]:
+    """Relative differences of the mass matrix and gravity torque between the engines at ``q``."""
+    mj, pm = robot.mj_model, robot.pin_model
+    data = mujoco.MjData(mj)
+    data.qpos[:] = q
+    mujoco.mj_forward(mj, data)
+    m_mj = np.zeros((mj.nv, mj.nv))
+    mujoco.mj_fullM(mj, data, m_mj)
+    pdata = pm.createData()
+    m_pin = pin.crba(pm, pdata, q)
+    m_pin = np.triu(m_pin) + np.triu(m_pin, 1).T
+    g_pin = pin.computeGeneralizedGravity(pm, pdata, q)
+    g_mj = data.qfrc_bias                                 # qvel = 0: the bias force is gravity alone
+    m_gap = float(np.max(np.abs(m_mj - m_pin)) / max(np.max(np.abs(m_pin)), 1e-300))
+    g_gap = float(np.max(np.abs(g_mj - g_pin)) / max(np.max(np.abs(g_pin)), 1e-12))
+    return m_gap, g_gap
+
+
 def check_engine_agreement(robot: RobotModel, *, q_rad: Sequence[float] | None = None,
-                           tol_m: float = 1e-9) -> None:
+                           tol_m: float = 1e-9, tol_rel: float = 1e-9) -> None:
     """Raise unless MuJoCo and Pinocchio describe the same chain.
 
     Checks joint names and order (MuJoCo joint i has qpos address i and is
-    Pinocchio joint i + 1), armature, position limits, and the tool position
-    at a test pose (a flipped axis, a swapped joint or a wrong offset moves it).
+    Pinocchio joint i + 1), armature, position limits, the tool position at a
+    test pose (a flipped axis, a swapped joint or a wrong offset moves it),
+    and the mass matrix M(q) and gravity torque G(q) at that pose.
 
     Parameters
     ----------
     robot : RobotModel
         Loaded models.
-    q_rad : sequence of 6 float, keyword-only, optional
-        Test pose (rad); a fixed non-symmetric pose by default.
+    q_rad : sequence of float, keyword-only, optional
+        Test pose (rad); :func:`check_pose` by default.
     tol_m : float, keyword-only
         Allowed tool position difference (m).  1e-9 m: both engines compute
         the same products of rotations in double precision (~1e-16 m apart).
+    tol_rel : float, keyword-only
+        Allowed relative difference of M and G (max-norm relative to the
+        Pinocchio value).  1e-9: both are sums of a few dozen products of
+        the same inertials in double precision (~1e-16 relative observed).
 
     Raises
     ------
@@ -299,26 +520,33 @@ def check_engine_agreement(robot: RobotModel, *, q_rad: Sequence[float] | None =
         Naming ``xml_path`` and what differs.
     """
     mj, pm = robot.mj_model, robot.pin_model
+    n = robot.n_joints
     where = f"xml_path: {robot.xml_path.name}"
     pin_names = tuple(pm.names[1:])
     mj_names = tuple(mj.joint(i).name for i in range(mj.njnt))
     if pin_names != robot.joint_names or mj_names != robot.joint_names:
         raise InvalidParameter(f"{where} joint order differs: MuJoCo {mj_names}, Pinocchio {pin_names}")
-    if list(mj.jnt_qposadr) != list(range(N_JOINTS)) or pm.nq != N_JOINTS:
-        raise InvalidParameter(f"{where} expected {N_JOINTS} hinge joints with qpos addresses 0..5")
+    if list(mj.jnt_qposadr) != list(range(n)) or pm.nq != n or pm.nv != n:
+        raise InvalidParameter(f"{where} expected {n} hinge joints with qpos addresses 0..{n - 1}")
     if not np.allclose(mj.dof_armature, pm.armature, rtol=1e-12, atol=0.0):
         raise InvalidParameter(f"{where} armature differs: {mj.dof_armature} vs {pm.armature}")
     if not (np.allclose(mj.jnt_range[:, 0], pm.lowerPositionLimit)
             and np.allclose(mj.jnt_range[:, 1], pm.upperPositionLimit)):
         raise InvalidParameter(f"{where} position limits differ between the engines")
-    q = np.asarray(_CHECK_POSE_RAD if q_rad is None else q_rad, dtype=np.float64)
+    q = np.asarray(_CHECK_POSE_RAD if q_rad is None and robot.source == "ra605"
+                   else check_pose(robot) if q_rad is None else q_rad, dtype=np.float64)
     data = mujoco.MjData(mj)
     data.qpos[:] = q
     mujoco.mj_kinematics(mj, data)
-    p_mj = data.site(TOOL_FRAME).xpos
+    site = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, robot.tool_name)
+    p_mj = data.site(site).xpos if site >= 0 else data.body(robot.tool_name).xpos
     pdata = pm.createData()
     pin.framesForwardKinematics(pm, pdata, q)
     p_pin = pdata.oMf[robot.tool_frame_id].translation
     gap = float(np.max(np.abs(p_mj - p_pin)))
     if not math.isfinite(gap) or gap > tol_m:
         raise InvalidParameter(f"{where} tool position differs by {gap:.3g} m at q = {q.round(3)}")
+    m_gap, g_gap = _dynamics_gap(robot, q)
+    if not (m_gap <= tol_rel and g_gap <= tol_rel):
+        raise InvalidParameter(f"{where} dynamics differ between the engines at q = {q.round(3)}: "
+                               f"mass matrix by {m_gap:.3g}, gravity by {g_gap:.3g} (relative)")

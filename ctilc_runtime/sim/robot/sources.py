@@ -1,0 +1,230 @@
+"""Where an arm comes from: the packaged RA605, example-robot-data arms, or any URDF/MJCF file.
+
+:func:`robot_source` turns the user's ``[robot] model`` (``ra605``, ``ur5``,
+``ur10``, ``panda`` or a path) into a :class:`RobotSource`: the model text
+that BOTH engines read (MuJoCo as the true plant, Pinocchio as the nominal
+model), so that they cannot describe different arms.
+
+URDF files are prepared before either engine sees them:
+
+* ``<visual>`` and ``<collision>`` elements are removed: the arm runs
+  without contacts, and MuJoCo cannot resolve ``package://`` mesh paths;
+* ``continuous`` joints become ``revolute`` with limits +-2 pi (Pinocchio
+  would otherwise give them two position coordinates, cos and sin);
+* joints listed in ``lock`` (and, for a builtin arm, its gripper joints)
+  become ``fixed``: their links stay, with their masses, rigidly attached;
+* a ``<mujoco><compiler>`` element keeps every body (``fusestatic`` off),
+  takes the inertials as written (``balanceinertia`` off) and drops visuals.
+
+The serial-chain check (revolute joints only, one chain from the base to
+the tool) is :func:`check_serial_chain`, run on the compiled MuJoCo model.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from importlib import metadata, resources
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from ilc_analysis.exceptions import InvalidParameter
+
+__all__ = ["BUILTIN_ROBOTS", "RobotSource", "robot_source", "prepare_urdf", "check_serial_chain",
+           "example_robot_data_dir"]
+
+#: Builtin arms: name -> (package-relative file, joints locked because they are not arm joints).
+BUILTIN_ROBOTS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "ra605": ("ra605.xml", ()),
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", ()),
+    "ur10": ("ur_description/urdf/ur10_robot.urdf", ()),
+    "panda": ("panda_description/urdf/panda.urdf", ("panda_finger_joint1", "panda_finger_joint2")),
+}
+_MAX_FILE_BYTES = 16 * 2 ** 20
+
+
+@dataclass(frozen=True)
+class RobotSource:
+    """The model text both engines read.
+
+    Attributes
+    ----------
+    name : str
+        ``ra605``, ``ur5``, ``ur10``, ``panda`` or the file path given.
+    path : pathlib.Path
+        The file the text was read from.
+    format : str
+        ``"mjcf"`` or ``"urdf"``.
+    text : str
+        The (prepared, for URDF) model text.
+    locked_joints : tuple of str
+        Joints made fixed before compiling.
+    effort_limits_nm : dict
+        URDF ``<limit effort>`` per joint name (N m; MuJoCo's URDF import
+        does not carry it), empty for MJCF.
+    """
+
+    name: str
+    path: Path
+    format: str
+    text: str
+    locked_joints: tuple[str, ...] = ()
+    effort_limits_nm: dict = field(default_factory=dict)
+
+    @property
+    def builtin(self) -> bool:
+        """True for the arms shipped with ctilc or example-robot-data."""
+        return self.name in BUILTIN_ROBOTS
+
+
+def example_robot_data_dir() -> Path:
+    """The ``robots`` folder installed by the ``example-robot-data`` wheel (files only, no network)."""
+    try:
+        dist = metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        raise InvalidParameter("robot.model: the example-robot-data package is not installed "
+                               "(pip install example-robot-data)") from None
+    path = Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
+    if not path.is_dir():
+        raise InvalidParameter(f"robot.model: example-robot-data has no robots folder at {str(path)!r}")
+    return path
+
+
+def _read(path: Path, key: str) -> str:
+    if not path.is_file():
+        raise InvalidParameter(f"{key}: expected an existing MJCF file or URDF file, got {str(path)!r}")
+    size = path.stat().st_size
+    if size > _MAX_FILE_BYTES:
+        raise InvalidParameter(f"{key}: expected a model file of at most {_MAX_FILE_BYTES} bytes, "
+                               f"got {size} bytes in {str(path)!r}")
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise InvalidParameter(f"{key}: expected a UTF-8 text file, got undecodable bytes in {str(path)!r} "
+                               f"at byte {exc.start}") from None
+
+
+def _format_of(text: str, path: Path, key: str) -> str:
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise InvalidParameter(f"{key}: expected well-formed XML in {str(path)!r}, got {exc}") from None
+    if root.tag == "robot":
+        return "urdf"
+    if root.tag == "mujoco":
+        return "mjcf"
+    raise InvalidParameter(f"{key}: expected a URDF (<robot>) or MJCF (<mujoco>) file, got <{root.tag}> "
+                           f"in {str(path)!r}")
+
+
+def robot_source(model: str | Path = "ra605", *, lock: tuple[str, ...] = (), key: str = "robot.model") -> RobotSource:
+    """Resolve ``model`` (a builtin name or a file path) into the text both engines read.
+
+    Parameters
+    ----------
+    model : str or Path
+        ``ra605`` (default), ``ur5``, ``ur10``, ``panda`` or a path to a URDF
+        or MJCF file of a serial manipulator with revolute joints.
+    lock : tuple of str, keyword-only
+        Further joints to make fixed (URDF only), e.g. gripper fingers.
+    key : str, keyword-only
+        Name of the setting, for error messages.
+
+    Examples
+    --------
+    >>> robot_source("ur5").format, robot_source("ra605").format
+    ('urdf', 'mjcf')
+    """
+    name = str(model)
+    if name in BUILTIN_ROBOTS:
+        rel, builtin_lock = BUILTIN_ROBOTS[name]
+        if name == "ra605":
+            path = Path(str(resources.files("ctilc_runtime.sim.robot").joinpath(rel)))
+        else:
+            path = example_robot_data_dir() / rel
+        lock = tuple(builtin_lock) + tuple(lock)
+    else:
+        if not name.strip():
+            raise InvalidParameter(f"{key}: expected one of {sorted(BUILTIN_ROBOTS)} or a file path, got ''")
+        path = Path(name).expanduser()
+    text = _read(path, key)
+    fmt = _format_of(text, path, key)
+    efforts: dict[str, float] = {}
+    if fmt == "urdf":
+        text = prepare_urdf(text, lock=lock, key=key)
+        efforts = _effort_limits(text)
+    elif lock:
+        raise InvalidParameter(f"{key}: locking joints is supported for URDF files only, got {list(lock)}")
+    return RobotSource(name, path, fmt, text, tuple(lock), efforts)
+
+
+def _effort_limits(urdf_text: str) -> dict[str, float]:
+    """``<limit effort>`` of every non-fixed joint (positive values only)."""
+    out = {}
+    for joint in ET.fromstring(urdf_text).findall("joint"):
+        limit = joint.find("limit")
+        if joint.get("type") != "fixed" and limit is not None:
+            try:
+                effort = float(limit.get("effort", "0"))
+            except ValueError:
+                continue
+            if np.isfinite(effort) and effort > 0.0:
+                out[joint.get("name")] = effort
+    return out
+
+
+def prepare_urdf(text: str, *, lock: tuple[str, ...] = (), key: str = "robot.model") -> str:
+    """URDF text without geometry, with ``lock`` joints fixed and continuous joints revolute."""
+    root = ET.fromstring(text)
+    for link in root.findall("link"):
+        for tag in ("visual", "collision"):
+            for element in link.findall(tag):
+                link.remove(element)
+    joints = {j.get("name"): j for j in root.findall("joint")}
+    missing = [name for name in lock if name not in joints]
+    if missing:
+        raise InvalidParameter(f"{key}: joints to lock {missing} are not in the file (joints: {sorted(joints)})")
+    for name, joint in joints.items():
+        if name in lock:
+            joint.set("type", "fixed")
+            for tag in ("limit", "dynamics", "mimic", "safety_controller"):
+                for element in joint.findall(tag):
+                    joint.remove(element)
+        elif joint.get("type") == "continuous":
+            joint.set("type", "revolute")
+            limit = joint.find("limit")
+            if limit is None:
+                limit = ET.SubElement(joint, "limit", effort="0", velocity="0")
+            limit.set("lower", repr(-2 * np.pi))
+            limit.set("upper", repr(2 * np.pi))
+    for element in list(root):
+        if element.tag not in ("link", "joint"):
+            root.remove(element)
+    mj = ET.SubElement(root, "mujoco")
+    ET.SubElement(mj, "compiler", discardvisual="true", fusestatic="false", balanceinertia="false",
+                  angle="radian", inertiafromgeom="false")
+    return ET.tostring(root, encoding="unicode")
+
+
+def check_serial_chain(mj_model: mujoco.MjModel, *, where: str) -> None:
+    """Raise unless every joint is a hinge and each joint's body descends from the previous one's."""
+    m = mj_model
+    if m.njnt == 0:
+        raise InvalidParameter(f"{where}: expected at least one revolute joint, got none")
+    names = [m.joint(i).name for i in range(m.njnt)]
+    for i in range(m.njnt):
+        if m.jnt_type[i] != mujoco.mjtJoint.mjJNT_HINGE:
+            kind = mujoco.mjtJoint(int(m.jnt_type[i])).name.removeprefix("mjJNT_").lower()
+            raise InvalidParameter(f"{where}: expected revolute joints only, got {kind} joint {names[i]!r}")
+    bodies = [int(m.jnt_bodyid[i]) for i in range(m.njnt)]
+    if len(set(bodies)) != len(bodies):
+        raise InvalidParameter(f"{where}: expected one joint per body (a serial chain), got several on one body")
+    for prev, body, name in zip(bodies, bodies[1:], names[1:]):
+        b = body
+        while b > 0 and b != prev:
+            b = int(m.body_parentid[b])
+        if b != prev:
+            raise InvalidParameter(f"{where}: expected a serial chain, but joint {name!r} does not follow "
+                                   f"the previous joint (branching or non-serial model)")
