@@ -26,7 +26,7 @@ from ilc_analysis.validation import as_float_array, positive_float
 
 __all__ = [
     "TrajectoryConfig", "Trajectory", "multisine_trajectory", "evaluate",
-    "smoothstep_window", "amplitude_bound_rad", "check_within_limits",
+    "smoothstep_window", "amplitude_bound_rad", "check_within_limits", "multisine_phases",
 ]
 
 #: Nominal pose (deg): upper arm tilted 20 deg forward, forearm horizontal,
@@ -45,12 +45,13 @@ _AMPLITUDES_DEG = (
     (4.0, 3.0, 2.0, 1.0),
     (4.0, 3.0, 2.0, 1.0),
 )
-#: Fixed, distinct phases (rad): golden-ratio sequence, reproducible.
-_PHASES_RAD = tuple(
-    tuple(round(2.0 * math.pi * ((1 + 4 * i + k) * 0.6180339887498949 % 1.0), 6)
-          for k in range(4))
-    for i in range(N_JOINTS)
-)
+def multisine_phases(n_joints: int, n_components: int = 4) -> tuple[tuple[float, ...], ...]:
+    """Fixed, distinct phases (rad): golden-ratio sequence, reproducible, for any number of joints."""
+    return tuple(tuple(round(2.0 * math.pi * ((1 + 4 * i + k) * 0.6180339887498949 % 1.0), 6)
+                       for k in range(n_components)) for i in range(n_joints))
+
+
+_PHASES_RAD = multisine_phases(N_JOINTS)
 
 
 @dataclass(frozen=True)
@@ -68,8 +69,9 @@ class TrajectoryConfig:
         (``0 < ramp_s <= duration_s / 2``).
     q0_deg : tuple of float
         Nominal pose in degrees, one value per joint.
-    frequencies_hz : tuple of float
-        The four component frequencies in Hz (shared by all joints).
+    frequencies_hz : tuple of float, or tuple of tuple of float
+        The component frequencies in Hz: shared by all joints (1-D), or one
+        row per joint (2-D, shape (n_joints, K)).
     amplitudes_deg : tuple of tuple of float
         Per joint, the amplitude of each component in degrees.
     phases_rad : tuple of tuple of float
@@ -99,15 +101,23 @@ class TrajectoryConfig:
         freqs = as_float_array("frequencies_hz", self.frequencies_hz, positive=True)
         amps = as_float_array("amplitudes_deg", self.amplitudes_deg)
         phases = as_float_array("phases_rad", self.phases_rad)
-        n_comp = freqs.shape[0] if freqs.ndim == 1 else -1
-        if q0.shape != (N_JOINTS,):
-            raise InvalidParameter(f"q0_deg: expected {N_JOINTS} values, got shape {q0.shape}")
-        if freqs.ndim != 1 or n_comp < 1:
-            raise InvalidParameter(f"frequencies_hz: expected a 1-D sequence, got shape {freqs.shape}")
+        n = amps.shape[0] if amps.ndim == 2 else q0.size
+        if q0.shape != (n,) or n < 1:
+            raise InvalidParameter(f"q0_deg: expected {n} values (one per joint, as the rows of amplitudes_deg), "
+                                   f"got shape {q0.shape}")
+        n_comp = freqs.shape[-1] if freqs.ndim in (1, 2) else -1
+        if n_comp < 1 or (freqs.ndim == 2 and freqs.shape[0] != n):
+            raise InvalidParameter(f"frequencies_hz: expected a 1-D sequence or one row per joint "
+                                   f"(shape ({n}, K)), got shape {freqs.shape}")
         for name, arr in (("amplitudes_deg", amps), ("phases_rad", phases)):
-            if arr.shape != (N_JOINTS, n_comp):
+            if arr.shape != (n, n_comp):
                 raise InvalidParameter(
-                    f"{name}: expected shape ({N_JOINTS}, {n_comp}), got {arr.shape}")
+                    f"{name}: expected shape ({n}, {n_comp}), got {arr.shape}")
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints (the length of ``q0_deg``)."""
+        return len(self.q0_deg)
 
     @property
     def n_samples(self) -> int:
@@ -191,10 +201,10 @@ def evaluate(config: TrajectoryConfig, time_s: NDArray[np.float64]
         Position (rad), velocity (rad/s), acceleration (rad/s^2).
     """
     t = np.atleast_1d(np.asarray(time_s, dtype=np.float64))
-    omega = 2.0 * np.pi * np.asarray(config.frequencies_hz)            # (K,)
-    amp = np.radians(np.asarray(config.amplitudes_deg))                # (6, K)
-    phase = np.asarray(config.phases_rad)                              # (6, K)
-    arg = t[:, None, None] * omega[None, None, :] + phase[None, :, :]  # (n, 6, K)
+    amp = np.radians(np.asarray(config.amplitudes_deg))                # (n_joints, K)
+    omega = np.broadcast_to(2.0 * np.pi * np.asarray(config.frequencies_hz), amp.shape)  # (n_joints, K)
+    phase = np.asarray(config.phases_rad)                              # (n_joints, K)
+    arg = t[:, None, None] * omega[None, :, :] + phase[None, :, :]     # (n, n_joints, K)
     sin, cos = np.sin(arg), np.cos(arg)
     s = np.einsum("jk,njk->nj", amp, sin)
     s_dot = np.einsum("jk,njk->nj", amp * omega, cos)
@@ -231,13 +241,14 @@ def check_within_limits(config: TrajectoryConfig, position_limits_rad: NDArray[n
         Naming the first joint whose range would be left.
     """
     limits = as_float_array("position_limits_rad", position_limits_rad)
-    if limits.shape != (N_JOINTS, 2):
+    n = config.n_joints
+    if limits.shape != (n, 2):
         raise InvalidParameter(
-            f"position_limits_rad: expected shape ({N_JOINTS}, 2), got {limits.shape}")
+            f"position_limits_rad: expected shape ({n}, 2), got {limits.shape}")
     q0 = np.radians(np.asarray(config.q0_deg))
     bound = amplitude_bound_rad(config)
     low, high = q0 - bound, q0 + bound
-    for j in range(N_JOINTS):
+    for j in range(n):
         if low[j] < limits[j, 0] + margin_rad or high[j] > limits[j, 1] - margin_rad:
             raise InvalidParameter(
                 f"config: joint {j + 1} spans [{low[j]:.4f}, {high[j]:.4f}] rad, outside "

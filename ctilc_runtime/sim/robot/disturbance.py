@@ -23,9 +23,15 @@ from ilc_analysis.exceptions import InvalidParameter, InvalidType
 from ilc_analysis.paper import N_JOINTS
 from ilc_analysis.validation import as_float_array, nonneg_int, positive_float, positive_int
 
-__all__ = ["DisturbanceConfig", "DisturbanceTrial", "disturbance_trial"]
+__all__ = ["DisturbanceConfig", "DisturbanceTrial", "disturbance_trial", "default_phases_rad"]
 
 _PHASES_RAD = ((0.3, 1.9), (2.2, 0.7), (4.1, 2.9), (1.1, 5.0), (5.5, 3.6), (3.3, 0.2))
+
+
+def default_phases_rad(n_joints: int) -> tuple[tuple[float, float], ...]:
+    """Phases of the repetitive sinusoids: the RA605's six, continued deterministically for more joints."""
+    extra = tuple(((2.399963 * k) % (2 * np.pi), (3.883222 * k) % (2 * np.pi)) for k in range(6, n_joints))
+    return (_PHASES_RAD + extra)[:n_joints]
 
 
 @dataclass(frozen=True)
@@ -64,29 +70,36 @@ class DisturbanceConfig:
     nonrepetitive_band_hz: float = 10.0
     seed: int = 0
 
+    @property
+    def n_joints(self) -> int:
+        """Joints of the arm (the rows of the phases; every per-joint list has this length)."""
+        return len(self.repetitive_phases_rad)
+
     def __post_init__(self) -> None:
+        phases = as_float_array("repetitive_phases_rad", self.repetitive_phases_rad)
+        n = phases.shape[0] if phases.ndim == 2 else 0       # one row of phases per joint
         for name in ("repetitive_amplitude_nm", "nonrepetitive_rms_nm"):
             arr = as_float_array(name, getattr(self, name))
-            if arr.shape != (N_JOINTS,) or np.any(arr < 0.0):
-                raise InvalidParameter(f"{name}: expected {N_JOINTS} values >= 0, got {arr}")
+            if arr.shape != (n,) or np.any(arr < 0.0):
+                raise InvalidParameter(f"{name}: expected {n} values >= 0, got {arr}")
         freqs = as_float_array("repetitive_frequencies_hz", self.repetitive_frequencies_hz,
                                positive=True)
         if freqs.shape != (2,):
             raise InvalidParameter(
                 f"repetitive_frequencies_hz: expected 2 values, got shape {freqs.shape}")
-        phases = as_float_array("repetitive_phases_rad", self.repetitive_phases_rad)
-        if phases.shape != (N_JOINTS, 2):
+        if phases.shape != (n, 2) or n < 1:
             raise InvalidParameter(
-                f"repetitive_phases_rad: expected shape ({N_JOINTS}, 2), got {phases.shape}")
+                f"repetitive_phases_rad: expected shape ({n}, 2), got {phases.shape}")
         as_float_array("second_harmonic_ratio", self.second_harmonic_ratio)
         positive_float("nonrepetitive_band_hz", self.nonrepetitive_band_hz)
         nonneg_int("seed", self.seed)
 
     @classmethod
-    def none(cls) -> "DisturbanceConfig":
+    def none(cls, n_joints: int = N_JOINTS) -> "DisturbanceConfig":
         """A configuration with tau_d = 0."""
-        zeros = (0.0,) * N_JOINTS
-        return cls(repetitive_amplitude_nm=zeros, nonrepetitive_rms_nm=zeros)
+        zeros = (0.0,) * n_joints
+        return cls(repetitive_amplitude_nm=zeros, nonrepetitive_rms_nm=zeros,
+                   repetitive_phases_rad=default_phases_rad(n_joints))
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,9 +145,10 @@ def _band_limited_noise(config: DisturbanceConfig, n_samples: int, dt_s: float,
         raise InvalidParameter(
             f"nonrepetitive_band_hz: band (0, {config.nonrepetitive_band_hz:g}] Hz holds no "
             f"frequency bin of a {n_samples * dt_s:g} s record")
-    spectrum = np.zeros((freqs.size, N_JOINTS), dtype=np.complex128)
+    nj = config.n_joints
+    spectrum = np.zeros((freqs.size, nj), dtype=np.complex128)
     n_band = int(band.sum())
-    spectrum[band] = rng.standard_normal((n_band, N_JOINTS)) + 1j * rng.standard_normal((n_band, N_JOINTS))
+    spectrum[band] = rng.standard_normal((n_band, nj)) + 1j * rng.standard_normal((n_band, nj))
     noise = np.fft.irfft(spectrum, n=n_samples, axis=0)
     rms = np.sqrt(np.mean(noise ** 2, axis=0))
     return noise * (np.asarray(config.nonrepetitive_rms_nm) / rms)
@@ -178,7 +192,7 @@ def disturbance_trial(config: DisturbanceConfig | None = None, *, n_samples: int
     if np.any(np.asarray(config.nonrepetitive_rms_nm) > 0.0):
         nonrep = _band_limited_noise(config, n, dt, index)
     else:
-        nonrep = np.zeros((n, N_JOINTS))
+        nonrep = np.zeros((n, config.n_joints))
     total = rep + nonrep
     for arr in (time_s, rep, nonrep, total):
         arr.setflags(write=False)

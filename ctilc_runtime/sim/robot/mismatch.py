@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
 from ilc_analysis.paper import N_JOINTS
-from ilc_analysis.validation import as_float, as_float_array
+from ilc_analysis.validation import as_float, as_float_array, positive_int
 
 from ctilc_runtime.sim.robot.model import RobotModel
 
@@ -41,12 +41,12 @@ PLACEHOLDER_MASS_KG = 1e-6
 PLACEHOLDER_INERTIA_KGM2 = 1e-12
 
 
-def _per_joint(name: str, value: float | Sequence[float]) -> tuple[float, ...]:
+def _per_joint(name: str, value: float | Sequence[float], n: int) -> tuple[float, ...]:
     arr = as_float_array(name, value, positive=True)
     if arr.ndim == 0:
-        arr = np.full(N_JOINTS, float(arr))
-    if arr.shape != (N_JOINTS,):
-        raise InvalidParameter(f"{name}: expected a number or {N_JOINTS} values, got shape {arr.shape}")
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise InvalidParameter(f"{name}: expected a number or {n} values, got shape {arr.shape}")
     return tuple(float(x) for x in arr)
 
 
@@ -99,6 +99,8 @@ class Mismatch:
         Nominal / true armature.
     coulomb_scale, viscous_scale : float or 6 floats
         Nominal / true Coulomb level and viscous coefficient.
+    n_joints : int
+        Joints of the arm (6 for the RA605); per-joint lists have this length.
     """
 
     payload_mass_kg: float = 2.0
@@ -109,8 +111,10 @@ class Mismatch:
     armature_scale: float | tuple[float, ...] = 0.93
     coulomb_scale: float | tuple[float, ...] = 0.75
     viscous_scale: float | tuple[float, ...] = 0.75
+    n_joints: int = N_JOINTS
 
     def __post_init__(self) -> None:
+        n = positive_int("n_joints", self.n_joints)
         mass = as_float("payload_mass_kg", self.payload_mass_kg)
         if mass < 0.0:
             raise InvalidParameter(f"payload_mass_kg: expected a value >= 0, got {mass:g}")
@@ -123,14 +127,14 @@ class Mismatch:
                            _principal_inertia("payload_inertia_kgm2", self.payload_inertia_kgm2))
         for name in ("link_mass_scale", "link_inertia_scale", "armature_scale",
                      "coulomb_scale", "viscous_scale"):
-            object.__setattr__(self, name, _per_joint(name, getattr(self, name)))
+            object.__setattr__(self, name, _per_joint(name, getattr(self, name), n))
 
     @classmethod
-    def exact(cls) -> "Mismatch":
+    def exact(cls, n_joints: int = N_JOINTS) -> "Mismatch":
         """No payload and all scales 1: plant and nominal model coincide."""
         return cls(payload_mass_kg=0.0, payload_inertia_kgm2=(0.0, 0.0, 0.0),
                    link_mass_scale=1.0, link_inertia_scale=1.0, armature_scale=1.0,
-                   coulomb_scale=1.0, viscous_scale=1.0)
+                   coulomb_scale=1.0, viscous_scale=1.0, n_joints=n_joints)
 
 
 def set_payload(mj_model: mujoco.MjModel, *, body_id: int, mass_kg: float,
@@ -191,6 +195,9 @@ def _check_types(robot: RobotModel, mismatch: Mismatch) -> None:
         raise InvalidType(f"robot: expected RobotModel, got {type(robot).__name__}")
     if not isinstance(mismatch, Mismatch):
         raise InvalidType(f"mismatch: expected Mismatch, got {type(mismatch).__name__}")
+    if mismatch.n_joints != robot.n_joints:
+        raise InvalidParameter(f"mismatch: expected per-joint scales for the {robot.n_joints} joints of "
+                               f"{robot.source}, got {mismatch.n_joints}")
 
 
 def nominal_pin_model(robot: RobotModel, mismatch: Mismatch) -> pin.Model:
