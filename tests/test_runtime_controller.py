@@ -118,8 +118,10 @@ def test_law_without_dob_has_no_dob_states():
 
 
 def test_controller_settings_reject_bad_input():
-    with pytest.raises(InvalidType, match="gains: expected 6 PdGains"):
-        ControllerSettings(T, paper_gains()[:5], None)
+    with pytest.raises(InvalidType, match="gains: expected one PdGains per joint"):
+        ControllerSettings(T, (), None)
+    with pytest.raises(InvalidType, match=r"dob: expected None or 5 DiscreteDob \(one per joint\)"):
+        ControllerSettings(T, paper_gains()[:5], _dobs())          # five joints, six DOBs
     with pytest.raises(InvalidParameter, match=r"dob\[0\]: expected dt_s = 0.001"):
         ControllerSettings(T, paper_gains(), _dobs(dt_s=5e-4))
     with pytest.raises(InvalidParameter, match="velocity_filter_hz: expected below the Nyquist"):

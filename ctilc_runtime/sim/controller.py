@@ -55,14 +55,21 @@ from ilc_analysis.paper import N_JOINTS
 from ilc_analysis.sampled import DiscreteDob
 from ilc_analysis.validation import nonneg_int, positive_float
 
-__all__ = ["ControllerSettings", "LinearLaw", "linear_law", "EXOGENOUS", "W_SLICES"]
+__all__ = ["ControllerSettings", "LinearLaw", "linear_law", "EXOGENOUS", "W_SLICES", "w_slices"]
 
 FloatArray = NDArray[np.float64]
 
-#: Blocks of the exogenous vector w[k], in order (each 6 wide).
+#: Blocks of the exogenous vector w[k], in order (each n_joints wide).
 EXOGENOUS: tuple[str, ...] = ("q_d", "r", "u_ilc", "qdd_d")
-#: Column slices of each block in w.
-W_SLICES: dict[str, slice] = {name: slice(N_JOINTS * i, N_JOINTS * (i + 1)) for i, name in enumerate(EXOGENOUS)}
+
+
+def w_slices(n_joints: int) -> dict[str, slice]:
+    """Column slices of each block of w for an arm of ``n_joints`` joints."""
+    return {name: slice(n_joints * i, n_joints * (i + 1)) for i, name in enumerate(EXOGENOUS)}
+
+
+#: Column slices of each block in w (the RA605's six joints; see :func:`w_slices`).
+W_SLICES: dict[str, slice] = w_slices(N_JOINTS)
 
 
 @dataclass(frozen=True)
@@ -95,13 +102,14 @@ class ControllerSettings:
     def __post_init__(self) -> None:
         object.__setattr__(self, "dt_s", positive_float("dt_s", self.dt_s))
         gains = tuple(self.gains)
-        if len(gains) != N_JOINTS or not all(isinstance(g, PdGains) for g in gains):
-            raise InvalidType(f"gains: expected {N_JOINTS} PdGains, got {gains!r:.80}")
+        if not gains or not all(isinstance(g, PdGains) for g in gains):
+            raise InvalidType(f"gains: expected one PdGains per joint, got {gains!r:.80}")
         object.__setattr__(self, "gains", gains)
+        n = len(gains)
         if self.dob is not None:
             dob = tuple(self.dob)
-            if len(dob) != N_JOINTS or not all(isinstance(x, DiscreteDob) for x in dob):
-                raise InvalidType(f"dob: expected None or {N_JOINTS} DiscreteDob, got {dob!r:.80}")
+            if len(dob) != n or not all(isinstance(x, DiscreteDob) for x in dob):
+                raise InvalidType(f"dob: expected None or {n} DiscreteDob (one per joint), got {dob!r:.80}")
             orders = {x.a.shape[0] for x in dob}
             if len(orders) != 1:
                 raise InvalidParameter(f"dob: expected the same state dimension on every joint, got {sorted(orders)}")
@@ -118,13 +126,18 @@ class ControllerSettings:
             object.__setattr__(self, "velocity_filter_hz", fc)
 
     @property
+    def n_joints(self) -> int:
+        """Number of joints (the length of ``gains``)."""
+        return len(self.gains)
+
+    @property
     def kp(self) -> FloatArray:
-        """Proportional gains (1/s^2), shape (6,)."""
+        """Proportional gains (1/s^2), shape (n_joints,)."""
         return np.array([g.kp for g in self.gains])
 
     @property
     def kd(self) -> FloatArray:
-        """Derivative gains (1/s), shape (6,)."""
+        """Derivative gains (1/s), shape (n_joints,)."""
         return np.array([g.kd for g in self.gains])
 
     def without_dob(self) -> "ControllerSettings":
@@ -163,40 +176,51 @@ class LinearLaw:
     settings: ControllerSettings
 
     @property
+    def n_joints(self) -> int:
+        """Number of joints."""
+        return self.settings.n_joints
+
+    @property
+    def w_slices(self) -> dict[str, slice]:
+        """Column slices of the blocks of w (see :func:`w_slices`)."""
+        return w_slices(self.n_joints)
+
+    @property
     def n_z(self) -> int:
-        """Length of z (state plus the six measured positions)."""
-        return self.n_state + N_JOINTS
+        """Length of z (state plus the measured positions)."""
+        return self.n_state + self.n_joints
 
     @property
     def n_y(self) -> int:
         """Length of y (next state, acc, qd_est)."""
-        return self.n_state + 2 * N_JOINTS
+        return self.n_state + 2 * self.n_joints
 
     @property
     def acc_slice(self) -> slice:
         """Where acc (rad/s^2) sits in y."""
-        return slice(self.n_state, self.n_state + N_JOINTS)
+        return slice(self.n_state, self.n_state + self.n_joints)
 
     @property
     def qd_slice(self) -> slice:
         """Where qd_est (rad/s) sits in y."""
-        return slice(self.n_state + N_JOINTS, self.n_state + 2 * N_JOINTS)
+        return slice(self.n_state + self.n_joints, self.n_state + 2 * self.n_joints)
 
     @property
     def qm_slice(self) -> slice:
         """Where q_m (rad) sits in z."""
-        return slice(self.n_state, self.n_state + N_JOINTS)
+        return slice(self.n_state, self.n_state + self.n_joints)
 
     def initial_state(self, q_d0_rad: FloatArray, q_m0_rad: FloatArray) -> FloatArray:
         """State at rest: e_prev = q_d0 - q_m0, x_dob = 0, q_prev = q_m0, filter 0."""
         s = np.zeros(self.n_state)
-        s[:N_JOINTS] = np.asarray(q_d0_rad) - np.asarray(q_m0_rad)
+        n = self.n_joints
+        s[:n] = np.asarray(q_d0_rad) - np.asarray(q_m0_rad)
         i = self.state_names.index("q_prev_1")
-        s[i:i + N_JOINTS] = q_m0_rad
+        s[i:i + n] = q_m0_rad
         return s
 
     def feedforward(self, w: FloatArray, *, out: FloatArray | None = None) -> FloatArray:
-        """``G w[k]`` for every k of a trial: (n, 24) -> (n, n_y), into ``out`` when given.
+        """``G w[k]`` for every k of a trial: (n, 4 n_joints) -> (n, n_y), into ``out`` when given.
 
         Deliberately not BLAS: a threaded dgemm leaves OpenBLAS worker
         threads spinning for a while afterwards, and on a 2-core machine they
@@ -225,7 +249,7 @@ def linear_law(settings: ControllerSettings) -> LinearLaw:
     """
     if not isinstance(settings, ControllerSettings):
         raise InvalidType(f"settings: expected ControllerSettings, got {type(settings).__name__}")
-    n, dt = N_JOINTS, settings.dt_s
+    n, dt = settings.n_joints, settings.dt_s
     nd = 0 if settings.dob is None else settings.dob[0].a.shape[0]
     filtered = settings.velocity_filter_hz is not None
     pole = math.exp(-2.0 * math.pi * settings.velocity_filter_hz * dt) if filtered else 0.0

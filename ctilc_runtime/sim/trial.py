@@ -33,7 +33,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter, InvalidType, SimulationDiverged
-from ilc_analysis.paper import ENCODER_BITS, N_JOINTS
+from ilc_analysis.paper import ENCODER_BITS
 from ilc_analysis.validation import positive_int
 
 from ctilc_runtime.sim.controller import LinearLaw
@@ -111,6 +111,9 @@ class ClosedLoop:
             raise InvalidType(f"law: expected LinearLaw, got {type(law).__name__}")
         if not isinstance(friction, NominalFriction):
             raise InvalidType(f"friction: expected NominalFriction, got {type(friction).__name__}")
+        if law.n_joints != robot.n_joints:
+            raise InvalidParameter(f"law: expected a controller for the {robot.n_joints} joints of {robot.source}, "
+                                   f"got {law.n_joints} joints")
         self.robot, self.law, self.friction = robot, law, friction
         self.dt_s = law.settings.dt_s
         self.substeps = substeps_for(self.dt_s, robot.timestep_s)
@@ -128,16 +131,17 @@ class ClosedLoop:
         self._z = np.zeros(law.n_z)
         self._y = np.zeros(law.n_y)
         self._ff = np.zeros((n, law.n_y))
-        self._f0 = np.zeros((n, N_JOINTS))
-        self._q_log = np.zeros((n, N_JOINTS))
-        self._cmd = np.zeros((self.delay + n, N_JOINTS))
+        nj = law.n_joints
+        self._f0 = np.zeros((n, nj))
+        self._q_log = np.zeros((n, nj))
+        self._cmd = np.zeros((self.delay + n, nj))
 
     # ----------------------------------------------------------- state
     def reset(self, q0_rad: FloatArray) -> None:
         """Arm at rest at ``q0_rad`` (rad); controller at rest; pending commands = gravity compensation."""
         q0 = np.asarray(q0_rad, dtype=np.float64)
-        if q0.shape != (N_JOINTS,):
-            raise InvalidParameter(f"q0_rad: expected {N_JOINTS} values, got shape {q0.shape}")
+        if q0.shape != (self.law.n_joints,):
+            raise InvalidParameter(f"q0_rad: expected {self.law.n_joints} values, got shape {q0.shape}")
         d = self.mj_data
         mujoco.mj_resetData(self.robot.mj_model, d)
         d.qpos[:] = q0
@@ -145,7 +149,7 @@ class ClosedLoop:
         mujoco.mj_forward(self.robot.mj_model, d)
         q_m = quantize(q0, self.resolution_rad)
         self._z[:self.law.n_state] = self.law.initial_state(q0, q_m)
-        zeros = np.zeros(N_JOINTS)
+        zeros = np.zeros(self.law.n_joints)
         gravity = pin.rnea(self.pin_nominal, self._pin_data, q_m, zeros, zeros)
         self._cmd[:self.delay] = gravity * self._inv_gear
 
@@ -212,8 +216,8 @@ class ClosedLoop:
         n = int(np.shape(w)[0])
         if not 1 <= n <= self.max_samples:
             raise InvalidParameter(f"w: expected 1 to {self.max_samples} periods, got {n}")
-        for name, arr, width in (("w", w, self.law.g.shape[1]), ("qd_d_rad_s", qd, N_JOINTS),
-                                 ("tau_d_nm", tau_d, N_JOINTS)):
+        for name, arr, width in (("w", w, self.law.g.shape[1]), ("qd_d_rad_s", qd, self.law.n_joints),
+                                 ("tau_d_nm", tau_d, self.law.n_joints)):
             if np.shape(arr) != (n, width):
                 raise InvalidParameter(f"{name}: expected shape ({n}, {width}), got {np.shape(arr)}")
         return n

@@ -1,0 +1,228 @@
+"""A desired trajectory from a file: CSV, ``.npy`` or ``.npz``, resampled to the control period.
+
+Formats
+-------
+* CSV with a header ``t_s,<joint names...>`` (the arm's joint names, in
+  any order) or ``t_s,q_1,...,q_n`` (joint order), positions in rad;
+* ``.npy``: an array of shape (N, n + 1), columns ``t_s, q_1 .. q_n``;
+* ``.npz``: arrays ``t_s`` (N,) and ``q_rad`` (N, n).
+
+Times must start at 0 and increase strictly; at most :data:`MAX_SAMPLES`
+rows.
+
+Resampling and derivatives
+--------------------------
+q(t) is a quintic spline through the samples
+(:func:`scipy.interpolate.make_interp_spline`, ``k = 5``, not-a-knot ends):
+with the default ``smoothing = 0`` it interpolates, so a file sampled at
+the control period is followed exactly (q_d equals the file's samples to
+rounding), and velocity and acceleration are the spline's derivatives
+(C4, so the acceleration the computed torque feeds forward is smooth).
+With ``smoothing = lam > 0`` the cubic smoothing spline of
+:func:`scipy.interpolate.make_smoothing_spline` with penalty ``lam`` is
+used instead (for noisy recorded trajectories).
+
+Rest at both ends
+-----------------
+The arm starts and ends at rest: over the first and the last ``ramp_s``
+seconds the trajectory is blended from the file's end positions with the
+quintic smoothstep of :func:`~ctilc_runtime.sim.trajectory.smoothstep_window`,
+q = q_file(0) + p(t / ramp) (q_file(t) - q_file(0)) at the start and
+likewise at the end, so q, q' and q'' are continuous and q' = q'' = 0 at
+t = 0 and t = T.  Outside the ramps q_d is the spline itself.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+import scipy.interpolate as si
+from numpy.typing import NDArray
+
+from ilc_analysis.exceptions import InvalidParameter
+from ilc_analysis.validation import positive_float
+
+from ctilc_runtime.sim.trajectory import Trajectory
+
+__all__ = ["FileTrajectoryConfig", "read_trajectory_file", "file_trajectory", "MAX_SAMPLES"]
+
+#: Largest number of rows read from a trajectory file.
+MAX_SAMPLES = 2_000_000
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class FileTrajectoryConfig:
+    """Where the trajectory comes from and how it is resampled.
+
+    Parameters
+    ----------
+    path : str
+        The file (CSV, ``.npy`` or ``.npz``).
+    dt_s : float
+        Control period (s) it is resampled to.
+    ramp_s : float
+        Length of the blend to rest at each end (s), 0 < ramp_s <= T/2.
+    smoothing : float
+        0: interpolating quintic spline; > 0: penalty of the cubic smoothing spline.
+    """
+
+    path: str
+    dt_s: float = 1e-3
+    ramp_s: float = 0.5
+    smoothing: float = 0.0
+
+    @property
+    def duration_s(self) -> float:
+        """Trial length (s): the last time in the file, rounded down to the period."""
+        t, _ = read_trajectory_file(self.path, joint_names=None)
+        return float(np.floor(t[-1] / self.dt_s + 1e-9) * self.dt_s)
+
+
+def _fail(path: Path, what: str) -> InvalidParameter:
+    return InvalidParameter(f"trajectory.path: {path.name}: {what}")
+
+
+def _read_csv(path: Path, joint_names: Sequence[str] | None) -> tuple[FloatArray, FloatArray]:
+    with path.open(newline="", encoding="utf-8") as f:
+        reader = csv.reader(f)
+        try:
+            header = [h.strip() for h in next(reader)]
+        except StopIteration:
+            raise _fail(path, "expected a header line t_s,<joints...>, got an empty file") from None
+        except UnicodeDecodeError as exc:
+            raise _fail(path, f"expected UTF-8 text, got undecodable bytes at byte {exc.start}") from None
+        if not header or header[0] != "t_s" or len(header) < 2:
+            raise _fail(path, f"expected the header to start with t_s and name the joints, got {header[:4]}")
+        names = header[1:]
+        order = _column_order(path, names, joint_names)
+        rows = []
+        try:
+            for i, row in enumerate(reader, start=2):
+                if len(rows) >= MAX_SAMPLES:
+                    raise _fail(path, f"expected at most {MAX_SAMPLES} rows")
+                if len(row) != len(header):
+                    raise _fail(path, f"row {i}: expected {len(header)} columns, got {len(row)}")
+                try:
+                    rows.append([float(x) for x in row])
+                except ValueError:
+                    bad = next(j for j, x in enumerate(row) if not _is_float(x))
+                    raise _fail(path, f"row {i}, column {header[bad]}: expected a number, got {row[bad]!r}") from None
+        except UnicodeDecodeError as exc:
+            raise _fail(path, f"expected UTF-8 text, got undecodable bytes at byte {exc.start}") from None
+    if len(rows) < 2:
+        raise _fail(path, f"expected at least 2 rows of samples, got {len(rows)}")
+    data = np.asarray(rows)
+    return data[:, 0], data[:, 1:][:, order]
+
+
+def _is_float(x: str) -> bool:
+    try:
+        float(x)
+    except ValueError:
+        return False
+    return True
+
+
+def _column_order(path: Path, names: list[str], joint_names: Sequence[str] | None) -> list[int]:
+    """Column index of each joint (file columns named after the joints, or q_1..q_n in joint order)."""
+    generic = [f"q_{i}" for i in range(1, len(names) + 1)]
+    if names == generic or joint_names is None:
+        if joint_names is not None and len(names) != len(joint_names):
+            raise _fail(path, f"expected {len(joint_names)} joint columns, got {len(names)}")
+        return list(range(len(names)))
+    missing = [j for j in joint_names if j not in names]
+    extra = [n for n in names if n not in joint_names]
+    if missing or extra:
+        raise _fail(path, f"expected columns t_s,{','.join(joint_names)} (or q_1..q_{len(joint_names)}), "
+                          f"missing {missing}, unknown {extra}")
+    return [names.index(j) for j in joint_names]
+
+
+def _read_numpy(path: Path) -> tuple[FloatArray, FloatArray]:
+    try:
+        if path.suffix == ".npz":
+            with np.load(path, allow_pickle=False) as z:
+                if "t_s" not in z or "q_rad" not in z:
+                    raise _fail(path, f"expected arrays t_s and q_rad, got {sorted(z.files)}")
+                t, q = np.asarray(z["t_s"], float), np.asarray(z["q_rad"], float)
+        else:
+            a = np.asarray(np.load(path, allow_pickle=False), float)
+            if a.ndim != 2 or a.shape[1] < 2:
+                raise _fail(path, f"expected an array of shape (N, n + 1) (t_s, q_1..q_n), got {a.shape}")
+            t, q = a[:, 0], a[:, 1:]
+    except (ValueError, OSError) as exc:
+        raise _fail(path, f"expected a numpy file, got: {str(exc).splitlines()[0]}") from None
+    if t.ndim != 1 or q.ndim != 2 or q.shape[0] != t.size:
+        raise _fail(path, f"expected t_s of shape (N,) and q_rad of shape (N, n), got {t.shape} and {q.shape}")
+    if t.size > MAX_SAMPLES:
+        raise _fail(path, f"expected at most {MAX_SAMPLES} rows, got {t.size}")
+    return t, q
+
+
+def read_trajectory_file(path: str | Path, *, joint_names: Sequence[str] | None) -> tuple[FloatArray, FloatArray]:
+    """(t_s, q_rad) of a trajectory file, checked (columns, finite values, strictly increasing time from 0)."""
+    p = Path(path)
+    if not p.is_file():
+        raise InvalidParameter(f"trajectory.path: expected an existing CSV, .npy or .npz file, got {str(p)!r}")
+    t, q = _read_numpy(p) if p.suffix in (".npy", ".npz") else _read_csv(p, joint_names)
+    if joint_names is not None and q.shape[1] != len(joint_names):
+        raise _fail(p, f"expected {len(joint_names)} joint columns, got {q.shape[1]}")
+    bad = np.argwhere(~np.isfinite(np.column_stack([t, q])))
+    if bad.size:
+        row, col = bad[0]
+        raise _fail(p, f"row {row + 1}, column {'t_s' if col == 0 else col}: expected a finite number")
+    if t[0] != 0.0:
+        raise _fail(p, f"expected the first time to be 0, got {t[0]:g} s")
+    steps = np.diff(t)
+    if np.any(steps <= 0.0):
+        row = int(np.argmax(steps <= 0.0)) + 2
+        raise _fail(p, f"row {row}: expected strictly increasing t_s, got {t[row - 2]:g} then {t[row - 1]:g}")
+    return t, q
+
+
+def _spline(t: FloatArray, q: FloatArray, smoothing: float) -> si.BSpline:
+    if smoothing > 0.0:
+        return si.make_smoothing_spline(t, q, lam=smoothing, axis=0)
+    k = min(5, t.size - 1 - (1 - t.size % 2) if t.size < 6 else 5)
+    return si.make_interp_spline(t, q, k=max(1, k), axis=0)
+
+
+def file_trajectory(config: FileTrajectoryConfig, *, joint_names: Sequence[str] | None = None) -> Trajectory:
+    """Sample the file's trajectory at ``config.dt_s`` with rest at both ends (module docstring).
+
+    Returns
+    -------
+    Trajectory
+        ``q_rad``, ``qd_rad_s``, ``qdd_rad_s2`` of shape (T/dt + 1, n).
+    """
+    from ctilc_runtime.sim.trajectory import smoothstep_window
+
+    t_file, q_file = read_trajectory_file(config.path, joint_names=joint_names)
+    dt = positive_float("trajectory.dt_s", config.dt_s)
+    ramp = positive_float("trajectory.ramp_s", config.ramp_s)
+    duration = float(np.floor(t_file[-1] / dt + 1e-9) * dt)
+    if ramp > duration / 2.0:
+        raise InvalidParameter(f"trajectory.ramp_s: expected <= half the file's duration {duration / 2:g} s, "
+                               f"got {ramp:g}")
+    spline = _spline(t_file, q_file, float(config.smoothing))
+    time_s = np.linspace(0.0, duration, int(round(duration / dt)) + 1)
+    s, s1, s2 = spline(time_s), spline(time_s, 1), spline(time_s, 2)
+    q0, q_end = spline(0.0), spline(duration)
+    rise, rise1, rise2 = smoothstep_window(time_s, duration_s=2 * duration, ramp_s=ramp)   # rising edge only
+    fall, fall1, fall2 = smoothstep_window(duration - time_s, duration_s=2 * duration, ramp_s=ramp)
+    fall1 = -fall1                                                          # d/dt of p((T - t) / ramp)
+    w, w1, w2 = (x[:, None] for x in (rise * fall, rise1 * fall + rise * fall1,
+                                      rise2 * fall + 2 * rise1 * fall1 + rise * fall2))
+    # Anchor: q0 during the first ramp, q_end during the last; the edges never overlap (ramp <= T/2).
+    anchor = np.where((time_s < duration / 2)[:, None], q0, q_end)
+    q = anchor + w * (s - anchor)
+    qd = w1 * (s - anchor) + w * s1
+    qdd = w2 * (s - anchor) + 2 * w1 * s1 + w * s2
+    for arr in (time_s, q, qd, qdd):
+        arr.setflags(write=False)
+    return Trajectory(time_s=time_s, q_rad=q, qd_rad_s=qd, qdd_rad_s2=qdd, config=config)
