@@ -62,7 +62,8 @@ def test_out_directory_holds_trials_results_and_figures(json_run):
 
 
 def test_text_output_shows_table_1_beside_the_paper():
-    code, text = run(["--iterations", "3", "--duration-s", "1"])
+    # 2 s: on a 1 s trial (mostly the 0.5 s ramps) joints 5-6 come out refuted/inconclusive at the 0.01 + 0.3 c band.
+    code, text = run(["--iterations", "3", "--duration-s", "2"])
     assert code == 0
     assert "Table 1 at iteration 2" in text and "paper" in text
     assert f"{paper.TABLE1['CT']['rms_deg'][2]:8.4f}" in text           # the paper's CT RMS of joint 3
@@ -93,7 +94,7 @@ def test_printed_law_diverges_exit_1_naming_joint_and_iteration(capsys, tmp_path
     (["--iterations", "many"], "iterations: expected an integer"),
     (["--duration-s", "0"], "duration_s: expected a finite number > 0"),
     (["--duration-s", "0.0005"], "ramp_s: expected <= duration_s / 2"),
-    (["--set", "pd.kp=-1"], "pd.kp[0]: expected a value > 0"),
+    (["--set", "pd.kp=-1"], "pd.kp[0]: expected a value in [1e-06, 1e+10], got -1"),
     (["--set", "nosuch.key=1"], "nosuch: unknown section"),
     (["--config", "/nonexistent/run.toml"], "--config: expected an existing TOML file"),
 ])

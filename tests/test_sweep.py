@@ -114,7 +114,7 @@ def test_random_draws_are_seeded_bounded_and_log_uniform_where_asked() -> None:
     (grid(zeta={"min": 2.0, "max": 1.0, "n": 3}), r"sweep\.grid\.zeta: expected min < max"),
     (grid(zeta=[1.0, 1.0]), r"sweep\.grid\.zeta: expected distinct values"),
     (grid(zeta={"min": 0.1, "max": 1.0, "n": 1001}, wn_T={"min": 0.1, "max": 1.0, "n": 1001}),
-     r"sweep\.grid: expected at most 1000000 points, got 1002001"),
+     r"sweep\.grid: expected at most 100000 points .*, got 1002001 \(an estimated 100 min\)"),
     ({"sweep": {"kind": "random", "ranges": {"zeta": [0.5, 1.0]}}}, r"sweep\.samples: missing"),
     ({"sweep": {"kind": "random", "samples": 5, "ranges": {"zeta": [1.0, 0.5]}}}, r"sweep\.ranges\.zeta: expected min <= max"),
     ({"sweep": {"kind": "random", "samples": 5, "log": ["dob_order"], "ranges": {"dob_order": [1, 3]}}},
@@ -168,7 +168,7 @@ def test_text_output_names_the_counterexample(tmp_path: Path) -> None:
     ("[sweep]\nkind = \"grid\"\n[sweep.grid]\nzeta = [0]\n", (), "sweep.grid.zeta[0]: expected a finite number > 0"),
     ("[sweep\n", (), "--spec: expected valid TOML"),
     (PASSING_SPEC, ("--scheduler", "tcp://127.0.0.1:1"), "scheduler: expected only with --executor dask"),
-    (PASSING_SPEC, ("--workers", "-1"), "workers: expected an integer >= 0, got -1"),
+    (PASSING_SPEC, ("--workers", "-1"), "workers: expected an integer in [0, 64], got -1"),
 ])
 def test_bad_input_exits_2_with_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str,
                                          extra: tuple[str, ...], fragment: str) -> None:
