@@ -54,6 +54,11 @@ class Field:
         Allowed values for strings.
     doc : str
         What the key means, with its unit.
+    or_choices : tuple or None
+        For a per-joint or vector key: words accepted instead of the list
+        (e.g. ``"file"``: take the value from the robot's model file).
+    vector : bool
+        A list of any length >= 1 (not per joint), e.g. shared frequencies.
     """
 
     kind: str
@@ -61,6 +66,8 @@ class Field:
     check: Callable[[Any], str | None] | None = None
     choices: tuple[str, ...] | None = None
     doc: str = ""
+    or_choices: tuple[str, ...] | None = None
+    vector: bool = False
 
 
 def check_positive(v: Any) -> str | None:
@@ -145,15 +152,27 @@ def _coerce(where: str, field: Field, value: Any) -> Any:
     return value
 
 
-def _validate_value(section: str, key: str, field: Field, value: Any) -> Any:
+def _validate_value(section: str, key: str, field: Field, value: Any, n_joints: int = N_JOINTS,
+                    arm: str = "") -> Any:
     where = f"{section}.{key}"
+    if field.or_choices is not None and isinstance(value, str):
+        if value in field.or_choices:
+            return value
+        raise ConfigError(f"{where}: expected one of {list(field.or_choices)} or a list of numbers, got {value!r}")
+    if field.vector:
+        values = value if isinstance(value, list) else [value]
+        if not 1 <= len(values) <= 64:
+            raise ConfigError(f"{where}: expected a list of 1 to 64 values, got {len(values)}")
+        return tuple(_coerce(f"{where}[{i}]", field, v) for i, v in enumerate(values))
     if not field.per_joint:
         if isinstance(value, list):
             raise ConfigError(f"{where}: expected a single {field.kind}, got a list")
         return _coerce(where, field, value)
-    values = value if isinstance(value, list) else [value] * N_JOINTS
-    if len(values) != N_JOINTS:
-        raise ConfigError(f"{where}: expected {N_JOINTS} values (one per joint) or one scalar, got {len(values)}")
+    values = value if isinstance(value, list) else [value] * n_joints
+    if len(values) != n_joints:
+        of = f" of {arm}" if arm else ""
+        raise ConfigError(f"{where}: expected {n_joints} values (one per joint{of}) or one scalar, "
+                          f"got {len(values)}")
     return tuple(_coerce(f"{where}[{i}]", field, v) for i, v in enumerate(values))
 
 
@@ -161,13 +180,15 @@ def _validate_value(section: str, key: str, field: Field, value: Any) -> Any:
 class Config:
     """A validated configuration: ``values[section][key]``.
 
-    Per-joint values are tuples of length ``N_JOINTS``.
+    Per-joint values are tuples of length ``n_joints`` (6 for the paper's RA605).
     """
 
     values: Mapping[str, Mapping[str, Any]]
     source: str = "paper default"
     #: Dotted keys given by the user's file or ``--set`` (not by the defaults).
     explicit: frozenset[str] = frozenset()
+    #: Number of joints every per-joint key has.
+    n_joints: int = N_JOINTS
 
     def __getitem__(self, section: str) -> Mapping[str, Any]:
         return self.values[section]
@@ -187,7 +208,7 @@ class Config:
 
 
 def _merge(schema: Mapping[str, Mapping[str, Field]], base: dict[str, dict[str, Any]],
-           layer: Mapping[str, Any], origin: str) -> None:
+           layer: Mapping[str, Any], origin: str, n_joints: int = N_JOINTS, arm: str = "") -> None:
     for section, content in layer.items():
         if section not in schema:
             raise ConfigError(f"{section}: unknown section in {origin}; expected one of {sorted(schema)}")
@@ -197,7 +218,8 @@ def _merge(schema: Mapping[str, Mapping[str, Field]], base: dict[str, dict[str, 
             if key not in schema[section]:
                 raise ConfigError(f"{section}.{key}: unknown key in {origin}; expected one of "
                                   f"{sorted(schema[section])}")
-            base.setdefault(section, {})[key] = _validate_value(section, key, schema[section][key], value)
+            base.setdefault(section, {})[key] = _validate_value(section, key, schema[section][key], value,
+                                                                n_joints, arm)
 
 
 def parse_override(text: str) -> tuple[str, str, Any]:
@@ -254,7 +276,8 @@ def read_toml(path: str | Path, *, flag: str) -> dict[str, Any]:
 
 def load_config(path: str | Path | None = None, overrides: Sequence[str] = (), *,
                 schema: Mapping[str, Mapping[str, Field]] = ANALYSIS_SCHEMA,
-                defaults: Sequence[str] | None = None) -> Config:
+                defaults: Sequence[str | Mapping[str, Any]] | None = None, n_joints: int = N_JOINTS,
+                arm: str = "") -> Config:
     """Load the default configuration, a user file and overrides.
 
     Parameters
@@ -265,30 +288,35 @@ def load_config(path: str | Path | None = None, overrides: Sequence[str] = (), *
         ``SECTION.KEY=VALUE`` strings applied last.
     schema : mapping, keyword-only
         Allowed sections and keys.
-    defaults : sequence of str, keyword-only
-        TOML texts of the defaults (default: the embedded paper setup).
+    defaults : sequence of str or mapping, keyword-only
+        TOML texts (or parsed tables) of the defaults (default: the embedded paper setup).
+    n_joints : int, keyword-only
+        Length of every per-joint list (6: the paper's arm).
+    arm : str, keyword-only
+        Name of the arm, for error messages.
     """
     values: dict[str, dict[str, Any]] = {}
-    for text in (defaults if defaults is not None else [default_toml()]):
-        _merge(schema, values, tomllib.loads(text), "defaults")
+    for layer_ in (defaults if defaults is not None else [default_toml()]):
+        _merge(schema, values, tomllib.loads(layer_) if isinstance(layer_, str) else layer_, "defaults",
+               n_joints, arm)
     source = "paper default"
     if path is not None:
         p = Path(path)
         layer = read_toml(p, flag="--config")
-        _merge(schema, values, layer, str(p))
+        _merge(schema, values, layer, str(p), n_joints, arm)
         source = str(p)
         explicit = {f"{sec}.{k}" for sec, kv in layer.items() if isinstance(kv, Mapping) for k in kv}
     else:
         explicit = set()
     for text in overrides:
         section, key, value = parse_override(text)
-        _merge(schema, values, {section: {key: value}}, "--set")
+        _merge(schema, values, {section: {key: value}}, "--set", n_joints, arm)
         explicit.add(f"{section}.{key}")
     missing = [f"{s}.{k}" for s, fields in schema.items() for k in fields if k not in values.get(s, {})]
     if missing:
         raise ConfigError(f"{missing[0]}: missing from the configuration (no default)")
     _check_nyquist(values)
-    return Config({s: dict(kv) for s, kv in values.items()}, source, frozenset(explicit))
+    return Config({s: dict(kv) for s, kv in values.items()}, source, frozenset(explicit), n_joints)
 
 
 def _check_nyquist(values: Mapping[str, Mapping[str, Any]]) -> None:

@@ -52,11 +52,33 @@ def _files(tmp: Path) -> dict[str, str]:
         "SWEEP_T": _spec(tmp, "s5.toml", "[sweep]\nkind = \"grid\"\n[sweep.grid]\nT_s = [1e-320]\n"),
         "SWEEP_WN": _spec(tmp, "s6.toml", "[sweep]\nkind = \"grid\"\n[sweep.grid]\n"
                           "wn_T = [0.1, 50.0]\nT_s = [1e-6, 1e-3]\n"),
+        # own-arm inputs (issue 12): a prismatic and a branching URDF, a malformed and an out-of-range trajectory
+        "PRISMATIC": _spec(tmp, "prism.urdf", _urdf([("j1", "base", "l1", "revolute"), ("s", "l1", "l2", "prismatic")])),
+        "TREE": _spec(tmp, "tree.urdf", _urdf([("j1", "base", "l1", "revolute"), ("j2", "base", "l2", "revolute")])),
+        "BAD_CSV": _spec(tmp, "bad.csv", "t_s,q_1,q_2,q_3,q_4,q_5,q_6\n0,0,0,0,0,0,0\n0.001,0,0,x,0,0,0\n"),
+        "FAR_CSV": _spec(tmp, "far.csv", "t_s,q_1,q_2,q_3,q_4,q_5,q_6\n"
+                         + "".join(f"{k / 1000:.3f},0,0,0,0,{k / 100.0:.4f},0\n" for k in range(2001))),
     }
+
+
+_LINK = '<link name="{0}"><inertial><origin xyz="0 0 0.1"/><mass value="1"/>' \
+        '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+
+
+def _urdf(joints: list[tuple[str, str, str, str]]) -> str:
+    links = {"base"} | {c for _, _, c, _ in joints}
+    js = "".join(f'<joint name="{n}" type="{k}"><parent link="{a}"/><child link="{c}"/><origin xyz="0 0 0.2"/>'
+                 f'<axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>'
+                 for n, a, c, k in joints)
+    return f'<robot name="t">{"".join(_LINK.format(n) for n in sorted(links))}{js}</robot>'
+
 
 
 #: (argv, text the single stderr line must contain).  Placeholders in CAPS are files of _files().
 CASES: list[tuple[list[str], str]] = [
+    # design
+    (["design", "--robot", "PRISMATIC"], "expected revolute joints only"),
+    (["design", "--robot", "ur5", "--set", "dob.cutoff_hz=[10, 10]"], "dob.cutoff_hz: expected 6 values"),
     # lemma
     (["lemma", "--out", ""], "--out: expected a folder path"),
     (["lemma", "--bogus"], "--bogus"),
@@ -122,6 +144,13 @@ CASES: list[tuple[list[str], str]] = [
      "workers: expected an integer in [0, 64]"),
     # run
     (["run", "--duration-s", "1e6"], "experiment.duration_s: expected a value in (0, 600] s"),
+    (["run", "--robot", "PRISMATIC"], "expected revolute joints only, got slide joint 's'"),
+    (["run", "--robot", "TREE"], "expected a serial chain"),
+    (["run", "--robot", "/nonexistent/arm.urdf"], "robot.model: expected an existing"),
+    (["run", "--robot", "panda", "--set", "pd.kp=[1, 2, 3, 4, 5, 6]"], "pd.kp: expected 7 values (one per joint of panda)"),
+    (["run", "--trajectory", "BAD_CSV"], "bad.csv: row 3, column q_3: expected a number, got 'x'"),
+    (["run", "--trajectory", "FAR_CSV"], "trajectory: joint 5 (joint_5) at t ="),
+    (["run", "--trajectory", ""], "--trajectory: expected a CSV"),
     (["run", "--duration-s", "1e308"], "experiment.duration_s"),
     (["run", "--set", "sensors.encoder_bits=100000"], "sensors.encoder_bits: expected a value in"),
     (["run", "--set", "robot.timestep_s=1e-9"], "robot.timestep_s: expected a value in"),

@@ -11,19 +11,38 @@ from typing import Any
 from ilc_analysis.config import Config
 
 
-def add_config_args(p: argparse.ArgumentParser) -> None:
-    """``--config FILE`` and repeatable ``--set SECTION.KEY=VALUE``."""
+def add_config_args(p: argparse.ArgumentParser, *, trajectory: bool = False) -> None:
+    """``--config FILE``, repeatable ``--set SECTION.KEY=VALUE``, ``--robot MODEL`` (and ``--trajectory FILE``)."""
     p.add_argument("--config", type=Path, default=None, help="TOML configuration (default: the paper's setup)")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", dest="overrides",
                    help="override one key (repeatable); a scalar for a per-joint key applies to all joints")
+    p.add_argument("--robot", default=None, metavar="MODEL",
+                   help="ra605 (default), ur5, ur10, panda, or a URDF/MJCF file (robot.model)")
+    if trajectory:
+        p.add_argument("--trajectory", default=None, metavar="FILE",
+                       help="desired trajectory from a CSV/.npy/.npz file (trajectory.kind = file)")
+
+
+def robot_overrides(args: argparse.Namespace) -> list[str]:
+    """``--set`` overrides plus those ``--trajectory`` stands for."""
+    extra = []
+    path = getattr(args, "trajectory", None)
+    if path is not None:
+        if not str(path).strip():
+            from ilc_analysis.exceptions import ConfigError
+
+            raise ConfigError("--trajectory: expected a CSV, .npy or .npz file, got ''")
+        quoted = '"' + str(path).replace("\\", "\\\\").replace('"', '\\"') + '"'
+        extra = ["trajectory.kind=file", f"trajectory.path={quoted}"]
+    return list(args.overrides) + extra
 
 
 def config_from_args(args: argparse.Namespace) -> Config:
-    """Load the configuration named by ``--config``/``--set`` with the full
+    """Load the configuration named by ``--config``/``--set``/``--robot`` with the full
     runtime schema, so that one file serves ``analyze``, ``run`` and ``reproduce``."""
-    from ctilc_runtime.experiment.config import load_runtime_config
+    from ctilc_runtime.experiment.arm_config import load_arm_config
 
-    return load_runtime_config(args.config, args.overrides)
+    return load_arm_config(args.config, robot_overrides(args), robot=getattr(args, "robot", None))
 
 
 class _Interrupted:

@@ -27,8 +27,9 @@ from ctilc_runtime.cli._common import add_config_args
 def register(subs: argparse._SubParsersAction) -> None:
     p = subs.add_parser("reproduce", help="write the full report for the paper's setup", description=__doc__,
                         formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_config_args(p)
-    p.add_argument("--out", type=Path, default=Path("reports/ra605_paper"), help="output directory")
+    add_config_args(p, trajectory=True)
+    p.add_argument("--out", type=Path, default=None, help="output directory (default reports/<robot>, "
+                                                          "reports/ra605_paper for the paper's arm)")
     p.add_argument("--quick", action="store_true", help="reduced experiment for CI and first looks (< 1 min)")
     p.add_argument("--json", action="store_true", help="print report.json on stdout")
     p.set_defaults(func=run)
@@ -50,10 +51,15 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ctilc_runtime.output.atomic import dumps_json
     from ctilc_runtime.report.build import QUICK_OVERRIDES, build_report, write_report
     from ctilc_runtime.experiment.budget import check_budget
-    from ctilc_runtime.experiment.config import load_runtime_config, run_settings
+    from ctilc_runtime.cli._common import robot_overrides
+    from ctilc_runtime.experiment.arm_config import load_arm_config
+    from ctilc_runtime.experiment.config import run_settings
 
-    overrides = (list(QUICK_OVERRIDES) if args.quick else []) + list(args.overrides)
-    config = load_runtime_config(args.config, overrides)
+    overrides = (list(QUICK_OVERRIDES) if args.quick else []) + robot_overrides(args)
+    config = load_arm_config(args.config, overrides, robot=args.robot)
+    if args.out is None:
+        model = config.get("robot.model")
+        args.out = Path("reports") / ("ra605_paper" if model == "ra605" else Path(model).stem)
     check_budget(run_settings(config))            # refuse an oversized experiment before any section runs
     quiet = args.json or not sys.stderr.isatty()
     state = {"progress": None}

@@ -21,13 +21,13 @@ import time
 from pathlib import Path
 from typing import IO, Any
 
+from ctilc_runtime.cli._common import add_config_args, robot_overrides
+
 
 def register(subs: argparse._SubParsersAction) -> None:
     p = subs.add_parser("run", help="run CT / CT+DOB / both ILCs on the simulated arm and validate",
                         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--config", type=Path, default=None, help="TOML file (analysis and runtime sections)")
-    p.add_argument("--set", action="append", default=[], dest="overrides", metavar="SECTION.KEY=VALUE",
-                   help="override one configuration key (repeatable)")
+    add_config_args(p, trajectory=True)
     p.add_argument("--iterations", default=None, help="trials per ILC configuration (>= 1; experiment.iterations)")
     p.add_argument("--duration-s", default=None, dest="duration_s", help="trial length in s (experiment.duration_s)")
     p.add_argument("--out", type=Path, default=None, help="output directory (trials, results.json, figures)")
@@ -49,16 +49,17 @@ def _overrides(args: argparse.Namespace) -> list[str]:
         extra.append(f"experiment.iterations={n}")
     if args.duration_s is not None:
         extra.append(f"experiment.duration_s={positive_float('duration_s', args.duration_s)!r}")
-    return list(args.overrides) + extra
+    return robot_overrides(args) + extra
 
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ctilc_runtime.output.atomic import dumps_json
     from ctilc_runtime.experiment.run import run_experiment
-    from ctilc_runtime.experiment.config import load_runtime_config, run_settings
+    from ctilc_runtime.experiment.arm_config import load_arm_config
+    from ctilc_runtime.experiment.config import run_settings
     from ctilc_runtime.report.plots_runs import write_run_figures
 
-    settings = run_settings(load_runtime_config(args.config, _overrides(args)))
+    settings = run_settings(load_arm_config(args.config, _overrides(args), robot=args.robot))
     from ctilc_runtime.experiment.budget import check_budget    # (issue 11.7) refuse an oversized run first
     check_budget(settings)
     quiet = args.json or not sys.stderr.isatty()

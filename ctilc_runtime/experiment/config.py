@@ -27,14 +27,15 @@ from ilc_analysis.config import ANALYSIS_SCHEMA, Config, Field, check_above, che
 from ilc_analysis.dob import design_q
 from ilc_analysis.exceptions import ConfigError, InvalidParameter
 from ilc_analysis.loops import PdGains
-from ilc_analysis.paper import GEAR_RATIOS, GEAR_RATIOS_VENDOR
+from ilc_analysis.paper import GEAR_RATIOS_VENDOR
 from ilc_analysis.sampled import discretize_dob
 
 from ctilc_runtime.sim.controller import ControllerSettings
-from ctilc_runtime.sim.robot.disturbance import DisturbanceConfig
+from ctilc_runtime.sim.robot.disturbance import DisturbanceConfig, default_phases_rad
 from ctilc_runtime.sim.robot.mismatch import Mismatch
-from ctilc_runtime.sim.robot.model import substeps_for
-from ctilc_runtime.sim.trajectory import TrajectoryConfig
+from ctilc_runtime.sim.robot.model import DriveOverrides, substeps_for
+from ctilc_runtime.sim.trajectory import TrajectoryConfig, multisine_phases
+from ctilc_runtime.sim.trajectory_file import FileTrajectoryConfig
 
 __all__ = ["RUNTIME_SECTIONS", "RUNTIME_SCHEMA", "runtime_toml", "load_runtime_config", "RunSettings",
            "run_settings"]
@@ -46,7 +47,18 @@ _FREQ = check_above(0.0, 0.5 / limits.T_S[0], "Hz")   # below Nyquist: checked a
 
 RUNTIME_SECTIONS: dict[str, dict[str, Field]] = {
     "robot": {
-        "gear_ratios": Field("str", choices=("paper", "vendor"), doc="gear-ratio set (vendor: J4 = 108)"),
+        "model": Field("str", doc="ra605 (default), ur5, ur10, panda, or a path to a URDF/MJCF file"),
+        "gear_ratios": Field("float", True, check_range(1e-3, 1e4), or_choices=("file", "paper", "vendor"),
+                             doc="gear ratios per joint, or 'file' (the model's; 1 without actuators); RA605 also "
+                                 "'paper' (= file) or 'vendor' (J4 = 108)"),
+        "armature_kgm2": Field("float", True, check_range(0.0, 1e3, "kg m^2"), or_choices=("file",),
+                               doc="reflected rotor inertia per joint (kg m^2), or 'file' (0 if absent)"),
+        "coulomb_friction_nm": Field("float", True, check_range(0.0, 1e4, "N m"), or_choices=("file",),
+                                     doc="true Coulomb friction per joint (N m), or 'file' (0 if absent)"),
+        "viscous_friction_nm_s_rad": Field("float", True, check_range(0.0, 1e4, "N m s/rad"), or_choices=("file",),
+                                           doc="true viscous friction per joint (N m s/rad), or 'file' (0 if absent)"),
+        "joint_torque_limit_nm": Field("float", True, check_range(1e-3, 1e6, "N m"), or_choices=("file",),
+                                       doc="peak joint torque per joint (N m), or 'file' (unlimited if absent)"),
         "timestep_s": Field("float", check=check_range(*limits.TIMESTEP_S, "s"),
                             doc="MuJoCo physics step (s); must divide T_s"),
         "noslip_iterations": Field("int", check=check_range(0, 1000), doc="MuJoCo noslip iterations"),
@@ -76,6 +88,11 @@ RUNTIME_SECTIONS: dict[str, dict[str, Field]] = {
         "nonrepetitive_band_hz": Field("float", check=_FREQ, doc="non-repetitive band edge (Hz)"),
     },
     "trajectory": {
+        "kind": Field("str", choices=("multisine", "file"), doc="multisine (default) or file"),
+        "path": Field("str", doc="CSV/.npy/.npz trajectory file when kind = file (rad)"),
+        "smoothing": Field("float", check=check_range(0.0, 1e6), doc="0: interpolating spline; > 0: smoothing penalty"),
+        "frequencies_hz": Field("float", check=check_above(0.0, 0.5 / limits.T_S[0], "Hz"), vector=True,
+                                doc="multi-sine component frequencies shared by the joints (Hz)"),
         "ramp_s": Field("float", check=check_above(0.0, limits.DURATION_S[1] / 2, "s"), doc="window edge length (s)"),
         "q0_deg": Field("float", True, check_range(-360.0, 360.0, "deg"), doc="nominal pose (deg)"),
         "amplitude_scale": Field("float", check=check_range(0.0, 10.0), doc="factor on the default amplitudes"),
@@ -156,7 +173,12 @@ class RunSettings:
     ilc_zero_phase : bool
     ilc_learning : str
         ``"derived"`` (the toolkit's law) or ``"printed"`` (diverges; for the demonstration only).
-    gear_ratios : tuple of 6 float
+    gear_ratios : tuple of float or None
+        None: the model file's.
+    robot_model : str
+        ``ra605``, ``ur5``, ``ur10``, ``panda`` or a model file path.
+    drive : DriveOverrides
+        Per-joint armature, friction and torque limits (``None`` entries: the file's).
     timestep_s : float
     noslip_iterations : int
     friction_scale : float
@@ -164,7 +186,7 @@ class RunSettings:
     mismatch : Mismatch
     disturbance : DisturbanceConfig
         With ``seed`` = the experiment seed.
-    trajectory : TrajectoryConfig
+    trajectory : TrajectoryConfig or FileTrajectoryConfig
     iterations : int
     settle_s : float
     workers : int
@@ -181,7 +203,7 @@ class RunSettings:
     ilc_robust_cutoff_hz: tuple[float, ...]
     ilc_zero_phase: bool
     ilc_learning: str
-    gear_ratios: tuple[float, ...]
+    gear_ratios: tuple[float, ...] | None
     timestep_s: float
     noslip_iterations: int
     friction_scale: float
@@ -198,6 +220,13 @@ class RunSettings:
     contraction_rel_tol: float
     converged_tol: float
     config: Config
+    robot_model: str = "ra605"
+    drive: DriveOverrides = DriveOverrides()
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints of the arm."""
+        return self.controller.n_joints
 
     @property
     def dt_s(self) -> float:
@@ -221,7 +250,7 @@ def _controller(cfg: Config) -> ControllerSettings:
 
 def _mismatch(cfg: Config) -> Mismatch:
     m = cfg["mismatch"]
-    return Mismatch(payload_mass_kg=m["payload_mass_kg"],
+    return Mismatch(n_joints=cfg.n_joints, payload_mass_kg=m["payload_mass_kg"],
                     payload_com_m=(m["payload_com_x_m"], m["payload_com_y_m"], m["payload_com_z_m"]),
                     payload_inertia_kgm2=(m["payload_inertia_kgm2"],) * 3,
                     link_mass_scale=m["link_mass_scale"], link_inertia_scale=m["link_inertia_scale"],
@@ -229,13 +258,49 @@ def _mismatch(cfg: Config) -> Mismatch:
                     viscous_scale=m["viscous_scale"])
 
 
-def _trajectory(cfg: Config) -> TrajectoryConfig:
+def _trajectory(cfg: Config) -> TrajectoryConfig | FileTrajectoryConfig:
+    """The multi-sine of the configuration, or the file trajectory (``trajectory.kind = "file"``).
+
+    Multi-sine amplitudes: the RA605's rows (8, 6, 8, 10, 10, 10 deg peak), joint i taking row i mod 6,
+    split equally over the components when their number is not four; times ``amplitude_scale``.
+    """
+    if cfg.get("trajectory.kind") == "file":
+        if not cfg.get("trajectory.path"):
+            raise ConfigError("trajectory.path: expected a CSV, .npy or .npz file when trajectory.kind = 'file', "
+                              "got ''")
+        return FileTrajectoryConfig(cfg.get("trajectory.path"), dt_s=cfg.get("sampling.T_s"),
+                                    ramp_s=cfg.get("trajectory.ramp_s"), smoothing=cfg.get("trajectory.smoothing"))
     base = TrajectoryConfig()
     scale = cfg.get("trajectory.amplitude_scale")
-    amps = tuple(tuple(scale * a for a in row) for row in base.amplitudes_deg)
+    freqs = tuple(cfg.get("trajectory.frequencies_hz"))
+    n, k = cfg.n_joints, len(freqs)
+    rows = [base.amplitudes_deg[i % len(base.amplitudes_deg)] for i in range(n)]
+    if k != len(base.frequencies_hz):
+        rows = [(sum(r) / k,) * k for r in rows]
+    amps = tuple(tuple(scale * a for a in row) for row in rows)
+    phases = base.phases_rad if (n, k) == (len(base.phases_rad), len(base.frequencies_hz)) else multisine_phases(n, k)
     return TrajectoryConfig(duration_s=cfg.get("experiment.duration_s"), dt_s=cfg.get("sampling.T_s"),
                             ramp_s=cfg.get("trajectory.ramp_s"), q0_deg=cfg.get("trajectory.q0_deg"),
-                            amplitudes_deg=amps)
+                            frequencies_hz=freqs, amplitudes_deg=amps, phases_rad=phases)
+
+
+def _drive(cfg: Config) -> tuple[tuple[float, ...] | None, DriveOverrides]:
+    """Gear ratios (None: the file's) and the per-joint drive overrides of ``[robot]``."""
+    def per_joint(key: str) -> tuple[float, ...] | None:
+        v = cfg.get(key)
+        return None if isinstance(v, str) else tuple(v)
+
+    g = cfg.get("robot.gear_ratios")
+    if g == "vendor":
+        if cfg.get("robot.model") != "ra605":
+            raise ConfigError(f"robot.gear_ratios: 'vendor' is the RA605's HIWIN set, got it for "
+                              f"robot.model = {cfg.get('robot.model')!r}")
+        gears = tuple(GEAR_RATIOS_VENDOR)
+    else:
+        gears = None if isinstance(g, str) else tuple(g)
+    drive = DriveOverrides(gears, per_joint("robot.armature_kgm2"), per_joint("robot.coulomb_friction_nm"),
+                           per_joint("robot.viscous_friction_nm_s_rad"), per_joint("robot.joint_torque_limit_nm"))
+    return gears, drive
 
 
 def run_settings(cfg: Config) -> RunSettings:
@@ -256,7 +321,8 @@ def run_settings(cfg: Config) -> RunSettings:
             repetitive_amplitude_nm=d["repetitive_amplitude_nm"],
             repetitive_frequencies_hz=(d["repetitive_f1_hz"], d["repetitive_f2_hz"]),
             second_harmonic_ratio=d["second_harmonic_ratio"], nonrepetitive_rms_nm=d["nonrepetitive_rms_nm"],
-            nonrepetitive_band_hz=d["nonrepetitive_band_hz"], seed=cfg.get("experiment.seed"))
+            nonrepetitive_band_hz=d["nonrepetitive_band_hz"], seed=cfg.get("experiment.seed"),
+            repetitive_phases_rad=default_phases_rad(cfg.n_joints))
     except ConfigError:
         raise
     except ValueError as exc:                       # InvalidParameter from a constructor: name the section
@@ -265,16 +331,17 @@ def run_settings(cfg: Config) -> RunSettings:
         substeps_for(cfg.get("sampling.T_s"), cfg.get("robot.timestep_s"))
     except InvalidParameter as exc:
         raise ConfigError(f"robot.timestep_s: {exc}") from None
-    gears = GEAR_RATIOS if cfg.get("robot.gear_ratios") == "paper" else GEAR_RATIOS_VENDOR
+    gears, drive = _drive(cfg)
     e, v = cfg["experiment"], cfg["validation"]
     settings = RunSettings(
         controller=controller, ilc_robust_order=cfg.get("ilc.robust_order"),
         ilc_robust_cutoff_hz=tuple(cfg.get("ilc.robust_cutoff_hz")), ilc_zero_phase=cfg.get("ilc.zero_phase"),
-        ilc_learning=cfg.get("ilc.learning"), gear_ratios=tuple(gears), timestep_s=cfg.get("robot.timestep_s"),
+        ilc_learning=cfg.get("ilc.learning"), gear_ratios=gears, timestep_s=cfg.get("robot.timestep_s"),
         noslip_iterations=cfg.get("robot.noslip_iterations"), friction_scale=cfg.get("robot.friction_scale"),
         mismatch=mismatch, disturbance=disturbance,
         trajectory=trajectory, iterations=e["iterations"], settle_s=e["settle_s"], workers=e["workers"],
         divergence_ratio=e["divergence_ratio"], table_iteration=e["table_iteration"],
         encoder_bits=cfg.get("sensors.encoder_bits"), contraction_abs_tol=v["contraction_abs_tol"],
-        contraction_rel_tol=v["contraction_rel_tol"], converged_tol=v["converged_tol"], config=cfg)
+        contraction_rel_tol=v["contraction_rel_tol"], converged_tol=v["converged_tol"], config=cfg,
+        robot_model=cfg.get("robot.model"), drive=drive)
     return settings

@@ -46,13 +46,14 @@ from ilc_analysis.ilc_filters import robust_filter
 from ilc_analysis.loops import loop_G, loop_Gr
 
 from ctilc_runtime.output.atomic import write_json
-from ctilc_runtime.sim.controller import W_SLICES, linear_law
+from ctilc_runtime.sim.controller import linear_law, w_slices
 from ctilc_runtime.output.records import write_npz
 from ctilc_runtime.sim.robot.disturbance import DisturbanceConfig, disturbance_trial
 from ctilc_runtime.sim.robot.mismatch import apply_payload, nominal_friction, nominal_pin_model
 from ctilc_runtime.sim.robot.model import RobotModel, load_robot
 from ctilc_runtime.experiment.config import RunSettings
 from ctilc_runtime.sim.trajectory import Trajectory, multisine_trajectory
+from ctilc_runtime.sim.trajectory_file import FileTrajectoryConfig, check_trajectory_limits, file_trajectory
 from ctilc_runtime.sim.trial import ClosedLoop, LoopState
 
 __all__ = ["ConfigurationSpec", "SPECS", "Job", "JobResult", "Arm", "learning_laws", "error_metrics_deg",
@@ -204,14 +205,21 @@ class Arm:
 
     def __init__(self, settings: RunSettings) -> None:
         self.settings = settings
-        self.robot = _scaled_friction(load_robot(gear_ratios=settings.gear_ratios, timestep_s=settings.timestep_s,
+        self.robot = _scaled_friction(load_robot(model=settings.robot_model, gear_ratios=settings.gear_ratios,
+                                                 drive=settings.drive, timestep_s=settings.timestep_s,
                                                  noslip_iterations=settings.noslip_iterations),
                                       settings.friction_scale)
+        if self.robot.n_joints != settings.n_joints:
+            raise InvalidParameter(f"robot.model: {settings.robot_model} has {self.robot.n_joints} joints, the "
+                                   f"configuration {settings.n_joints}")
         apply_payload(self.robot, settings.mismatch)
         self.pin_nominal = nominal_pin_model(self.robot, settings.mismatch)
         self.friction = nominal_friction(self.robot, settings.mismatch)
-        self.trajectory: Trajectory = multisine_trajectory(settings.trajectory,
-                                                           position_limits_rad=self.robot.position_limits_rad)
+        self.trajectory: Trajectory = (
+            file_trajectory(settings.trajectory, joint_names=self.robot.joint_names)
+            if isinstance(settings.trajectory, FileTrajectoryConfig)
+            else multisine_trajectory(settings.trajectory, position_limits_rad=self.robot.position_limits_rad))
+        check_trajectory_limits(self.trajectory, self.robot, self.pin_nominal)
         self.n_samples = self.trajectory.time_s.size
         self.n_settle = int(round(settings.settle_s / settings.dt_s))
 
@@ -230,19 +238,22 @@ class Arm:
             tau0 = disturbance_trial(disturbance, n_samples=self.n_samples, dt_s=self.settings.dt_s,
                                      trial=0).repetitive_nm[0]
             w = np.zeros((self.n_settle, loop.law.g.shape[1]))
-            w[:, W_SLICES["q_d"]] = traj.q_rad[0]
-            loop.run(w, qd_d_rad_s=np.zeros((self.n_settle, 6)), tau_d_nm=np.tile(tau0, (self.n_settle, 1)),
+            w[:, loop.law.w_slices["q_d"]] = traj.q_rad[0]
+            loop.run(w, qd_d_rad_s=np.zeros((self.n_settle, self.robot.n_joints)),
+                     tau_d_nm=np.tile(tau0, (self.n_settle, 1)),
                      t0_s=-self.settings.settle_s)
         return loop.snapshot()
 
     def exogenous(self, kind: str | None, v: FloatArray | None) -> FloatArray:
         """w = [q_d, r, u_ILC, q''_d] of a trial with ILC input ``v`` (zero past its end)."""
         traj = self.trajectory
-        w = np.zeros((self.n_samples, 24))
-        w[:, W_SLICES["q_d"]] = traj.q_rad
-        w[:, W_SLICES["qdd_d"]] = traj.qdd_rad_s2
+        n = self.robot.n_joints
+        sl = w_slices(n)
+        w = np.zeros((self.n_samples, 4 * n))
+        w[:, sl["q_d"]] = traj.q_rad
+        w[:, sl["qdd_d"]] = traj.qdd_rad_s2
         if kind is not None and v is not None:
-            col = W_SLICES["u_ilc" if kind == "control" else "r"]
+            col = sl["u_ilc" if kind == "control" else "r"]
             w[:v.shape[0], col] = v
         return w
 
@@ -250,7 +261,7 @@ class Arm:
 def _disturbance_for(job: Job, settings: RunSettings) -> DisturbanceConfig:
     if job.noise:
         return settings.disturbance
-    return dataclasses.replace(settings.disturbance, nonrepetitive_rms_nm=(0.0,) * 6)
+    return dataclasses.replace(settings.disturbance, nonrepetitive_rms_nm=(0.0,) * settings.n_joints)
 
 
 def _next_input(laws: Sequence[LearningLaw], v: FloatArray, e: FloatArray) -> FloatArray:
@@ -289,7 +300,7 @@ def _run_trials(arm: Arm, job: Job, out: Path | None, result: JobResult) -> None
     dist_cfg = _disturbance_for(job, s)
     snap = arm.settled(loop, dist_cfg)
     traj, n = arm.trajectory, arm.n_samples
-    v = np.zeros((n - laws[0].k.advance, 6)) if laws else None
+    v = np.zeros((n - laws[0].k.advance, len(laws))) if laws else None
     result.inputs = [] if laws else None
     for j in range(job.n_trials):
         dist = disturbance_trial(dist_cfg, n_samples=n, dt_s=s.dt_s, trial=j)

@@ -122,25 +122,29 @@ class ExperimentResult:
                 "figures": list(self.figures), "config": self.settings.to_dict()}
 
 
-def table1(configs: dict[str, ConfigurationResult], trial: int) -> dict[str, Any]:
-    """Our Table 1 at ``trial`` (ILC configurations; CT and CT+DOB have one trial) and the paper's."""
+def table1(configs: dict[str, ConfigurationResult], trial: int, *, paper_columns: bool = True) -> dict[str, Any]:
+    """Our Table 1 at ``trial`` (ILC configurations; CT and CT+DOB have one trial) and, for the RA605, the paper's."""
     ours = {}
     for name, c in configs.items():
         j = min(trial, len(c.rms_deg) - 1)
         ours[name] = {"max_deg": c.max_deg[j], "rms_deg": c.rms_deg[j], "iteration": j}
     used = max(v["iteration"] for v in ours.values())
     return {"iteration": used, "requested_iteration": trial, "ours": ours,
-            "paper": {k: {m: list(v) for m, v in d.items()} for k, d in paper.TABLE1.items()}}
+            "paper": {k: {m: list(v) for m, v in d.items()} for k, d in paper.TABLE1.items()} if paper_columns
+            else None}
 
 
 def table1_markdown(table: dict[str, Any]) -> str:
     """Table 1 as Markdown: ours beside the paper's, per configuration and joint (deg)."""
-    head = "| configuration | metric | " + " | ".join(f"J{i}" for i in range(1, 7)) + " |"
-    lines = [f"Table 1 at iteration {table['iteration']}: ours / paper (deg)", "", head,
-             "|" + "---|" * 8]
+    n = len(next(iter(table["ours"].values()))["rms_deg"])
+    head = "| configuration | metric | " + " | ".join(f"J{i}" for i in range(1, n + 1)) + " |"
+    with_paper = table.get("paper") is not None
+    title = "ours / paper (deg)" if with_paper else "(deg)"
+    lines = [f"Table 1 at iteration {table['iteration']}: {title}", "", head, "|" + "---|" * (n + 2)]
     for name, ours in table["ours"].items():
         for metric in ("max_deg", "rms_deg"):
-            cells = [f"{o:.4f} / {p:.3f}" for o, p in zip(ours[metric], table["paper"][name][metric])]
+            cells = ([f"{o:.4f} / {p:.3f}" for o, p in zip(ours[metric], table["paper"][name][metric])] if with_paper
+                     else [f"{o:.4f}" for o in ours[metric]])
             lines.append(f"| {name} | {metric.split('_')[0].upper()} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -212,7 +216,7 @@ def run_experiment(settings: RunSettings, *, out: str | Path | None = None, work
     coupling = coupling_matrix(arm.robot.mj_model, arm.pin_nominal, arm.trajectory.q_rad[0])
     say("validating against the sampled-loop analysis")
     configs = _configurations(results, _validations(settings, results, coupling))
-    table = table1(configs, settings.table_iteration)
+    table = table1(configs, settings.table_iteration, paper_columns=settings.robot_model == "ra605")
     by = {r.job.configuration: r for r in results if r.job.noise}
     errors = {n: by[n].errors_rad[v["iteration"]] for n, v in table["ours"].items()}
     result = ExperimentResult(configs, table, table["iteration"], coupling, settings, errors, arm.trajectory.time_s)

@@ -18,7 +18,7 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from ctilc_runtime.output.atomic import write_bytes  # noqa: E402
 
-__all__ = ["save_png", "png_bytes"]
+__all__ = ["save_png", "png_bytes", "joint_axes"]
 
 
 def png_bytes(fig: Figure, *, dpi: int = 110) -> bytes:
@@ -34,3 +34,13 @@ def save_png(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 110) -> by
     data = png_bytes(fig, dpi=dpi)
     write_bytes(path, data)
     return data
+
+
+def joint_axes(n_joints: int, *, cols: int = 3, panel_in: tuple[float, float] = (4.3, 3.2), **kw):
+    """(fig, axes list of length n_joints): one panel per joint on a grid of ``cols`` columns, extras hidden."""
+    rows = max(1, -(-n_joints // cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(panel_in[0] * cols, panel_in[1] * rows), squeeze=False, **kw)
+    flat = list(axes.flat)
+    for ax in flat[n_joints:]:
+        ax.set_visible(False)
+    return fig, flat[:n_joints]

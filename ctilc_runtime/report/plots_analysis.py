@@ -17,6 +17,8 @@ from ilc_analysis.ilc_filters import robust_filter  # noqa: E402
 from ilc_analysis.loops import loop_G, loop_Gr  # noqa: E402
 from ilc_analysis.plant_set import PlantSet  # noqa: E402
 
+from ctilc_runtime.report.figures import joint_axes  # noqa: E402
+
 __all__ = ["ilc_condition_figure", "robust_filter_figure", "pole_zero_figure"]
 
 
@@ -41,8 +43,8 @@ def ilc_condition_figure(config: Config, *, plant_set: PlantSet | None = None) -
     """
     f = _freqs(config)
     w = 2 * np.pi * f
-    fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True)
-    for j, ax in enumerate(axes.flat):
+    fig, axes = joint_axes(config.n_joints, sharex=True)
+    for j, ax in enumerate(axes):
         base = float(config.joint("plant.inertia_ratio", j))
         ends = (base,) if plant_set is None else (plant_set.alpha_max[j], plant_set.alpha_min[j])
         for kind, color in (("control", "C0"), ("command", "C3")):
@@ -58,7 +60,7 @@ def ilc_condition_figure(config: Config, *, plant_set: PlantSet | None = None) -
         ax.set_ylim(1e-6, 3)
         ax.set_title(f"joint {j + 1}", fontsize=9)
         ax.set_xlabel("Hz")
-    axes.flat[0].legend(fontsize=7)
+    axes[0].legend(fontsize=7)
     fig.suptitle(r"ILC condition $|Q(1 - zLP)|$ (must stay below 1)")
     fig.tight_layout()
     return fig
@@ -87,9 +89,9 @@ def robust_filter_figure(config: Config) -> Figure:
 
 def pole_zero_figure(config: Config) -> Figure:
     """Poles and zeros of the sampled loops u_ILC -> q~ (z-plane, zoomed near z = 1 inset-free)."""
-    fig, axes = plt.subplots(2, 3, figsize=(12, 7.5))
+    fig, axes = joint_axes(config.n_joints, panel_in=(4.0, 3.75))
     t = np.linspace(0, 2 * np.pi, 400)
-    for j, ax in enumerate(axes.flat):
+    for j, ax in enumerate(axes):
         loop, _ = joint_plants(config, j)
         sys = loop.lti("u_ilc")
         p, zz = sys.poles(), sys.zeros()
@@ -98,7 +100,7 @@ def pole_zero_figure(config: Config) -> Figure:
         ax.plot(zz.real, zz.imag, "o", mfc="none", color="C0", label="zeros")
         ax.set_aspect("equal")
         ax.set_title(f"joint {j + 1}: max|p| = {np.max(np.abs(p)):.4f}", fontsize=9)
-    axes.flat[0].legend(fontsize=7)
+    axes[0].legend(fontsize=7)
     fig.suptitle(r"Sampled PD + DOB loop $u_{ILC} \to \tilde q$: pole-zero maps")
     fig.tight_layout()
     return fig

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from ctilc_runtime.report.figures import save_png  # noqa: E402
+from ctilc_runtime.report.figures import joint_axes, save_png  # noqa: E402
 
 __all__ = ["rms_vs_iteration_figure", "error_vs_time_figure", "table1_figure", "write_run_figures"]
 
@@ -30,8 +30,9 @@ def rms_vs_iteration_figure(configurations: dict[str, Any]) -> Figure:
     ``configurations`` is the ``"configurations"`` entry of the run's JSON.
     CT and CT+DOB are horizontal lines, the non-repetitive floor a grey band edge.
     """
-    fig, axes = plt.subplots(2, 3, figsize=(11.0, 6.0), squeeze=False)
-    for j, ax in enumerate(axes.flat):
+    n = len(configurations["CT"]["rms_deg"][0])
+    fig, axes = joint_axes(n, panel_in=(3.7, 3.0))
+    for j, ax in enumerate(axes):
         for name in ("CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC"):
             c = configurations[name]
             meas = [row[j] for row in c["rms_deg"]]
@@ -48,7 +49,7 @@ def rms_vs_iteration_figure(configurations: dict[str, Any]) -> Figure:
         ax.set_xlabel("iteration")
         ax.set_ylabel("RMS error (deg)")
         ax.grid(True, which="both", lw=0.3)
-    axes.flat[0].legend(fontsize=6, loc="upper right")
+    axes[0].legend(fontsize=6, loc="upper right")
     fig.suptitle("RMS tracking error vs iteration (cf. the paper's Fig. 7)", fontsize=10)
     fig.tight_layout()
     return fig
@@ -56,7 +57,8 @@ def rms_vs_iteration_figure(configurations: dict[str, Any]) -> Figure:
 
 def error_vs_time_figure(time_s: np.ndarray, errors_rad: dict[str, np.ndarray], *, iteration: int) -> Figure:
     """Fig. 8: tracking error (deg) vs time of the four configurations, one panel per joint."""
-    fig, axes = plt.subplots(6, 1, figsize=(9.0, 11.0), sharex=True, squeeze=False)
+    n = next(iter(errors_rad.values())).shape[1]
+    fig, axes = plt.subplots(n, 1, figsize=(9.0, 1.85 * n), sharex=True, squeeze=False)
     for j, ax in enumerate(axes[:, 0]):
         for name, e in errors_rad.items():
             ax.plot(time_s, np.degrees(e[:, j]), lw=0.7, color=_COLORS.get(name), label=name)
@@ -77,11 +79,12 @@ def table1_figure(table: dict[str, Any]) -> Figure:
             tag = metric.split("_")[0].upper()
             rows.append([f"{x:.4f}" for x in ours[metric]])
             labels.append(f"{name} {tag} (ours)")
-            rows.append([f"{x:.3f}" for x in table["paper"][name][metric]])
-            labels.append(f"{name} {tag} (paper)")
+            if table.get("paper") is not None:
+                rows.append([f"{x:.3f}" for x in table["paper"][name][metric]])
+                labels.append(f"{name} {tag} (paper)")
     fig, ax = plt.subplots(figsize=(10.0, 0.2 * len(rows) + 0.5))
     ax.axis("off")
-    tab = ax.table(cellText=rows, rowLabels=labels, colLabels=[f"joint {i}" for i in range(1, 7)],
+    tab = ax.table(cellText=rows, rowLabels=labels, colLabels=[f"joint {i}" for i in range(1, len(rows[0]) + 1)],
                    bbox=[0.0, 0.0, 1.0, 1.0])
     tab.auto_set_font_size(False)
     tab.set_fontsize(7)

@@ -37,7 +37,7 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 import scipy.interpolate as si
@@ -48,7 +48,12 @@ from ilc_analysis.validation import positive_float
 
 from ctilc_runtime.sim.trajectory import Trajectory
 
-__all__ = ["FileTrajectoryConfig", "read_trajectory_file", "file_trajectory", "MAX_SAMPLES"]
+if TYPE_CHECKING:
+    import pinocchio as pin
+
+    from ctilc_runtime.sim.robot.model import RobotModel
+
+__all__ = ["FileTrajectoryConfig", "read_trajectory_file", "file_trajectory", "check_trajectory_limits", "MAX_SAMPLES"]
 
 #: Largest number of rows read from a trajectory file.
 MAX_SAMPLES = 2_000_000
@@ -226,3 +231,49 @@ def file_trajectory(config: FileTrajectoryConfig, *, joint_names: Sequence[str] 
     for arr in (time_s, q, qd, qdd):
         arr.setflags(write=False)
     return Trajectory(time_s=time_s, q_rad=q, qd_rad_s=qd, qdd_rad_s2=qdd, config=config)
+
+
+def check_trajectory_limits(trajectory: Trajectory, robot: "RobotModel", pin_model: "pin.Model | None" = None,
+                            *, stride: int = 10) -> None:
+    """Raise unless the trajectory stays inside the arm's position, velocity and torque limits.
+
+    Positions against the joint ranges; velocities against the model's
+    velocity limits where the file gives them (URDF ``<limit velocity>``);
+    torques ``rnea(q, qd, qdd) + friction`` of the model file's dynamics
+    (every ``stride``-th sample; the payload of the mismatch is not
+    included) against the joint torque limits.  The message names the joint
+    (1-based and by name) and the time.
+    """
+    import pinocchio as pin
+
+    model = robot.pin_model if pin_model is None else pin_model
+    names = robot.joint_names
+    lo, hi = robot.position_limits_rad[:, 0], robot.position_limits_rad[:, 1]
+    t = trajectory.time_s
+    bounded = hi > lo
+    for arr, what, low, high, unit in ((trajectory.q_rad, "position", lo, hi, "rad"),):
+        bad = bounded & ((arr < low - 1e-12) | (arr > high + 1e-12))
+        if bad.any():
+            k, j = np.argwhere(bad)[0]
+            raise InvalidParameter(f"trajectory: joint {j + 1} ({names[j]}) at t = {t[k]:.4g} s: {what} "
+                                   f"{arr[k, j]:.5g} {unit} outside the limits [{low[j]:.5g}, {high[j]:.5g}] {unit}")
+    vmax = np.asarray(model.velocityLimit, dtype=float)
+    if vmax.shape == (robot.n_joints,) and np.any(vmax > 0):
+        over = (vmax > 0) & (np.abs(trajectory.qd_rad_s) > vmax)
+        if over.any():
+            k, j = np.argwhere(over)[0]
+            raise InvalidParameter(f"trajectory: joint {j + 1} ({names[j]}) at t = {t[k]:.4g} s: velocity "
+                                   f"{trajectory.qd_rad_s[k, j]:.4g} rad/s above the limit {vmax[j]:.4g} rad/s")
+    limit = np.asarray(robot.joint_torque_limit_nm, dtype=float)
+    if not np.any(np.isfinite(limit)):
+        return
+    data = model.createData()
+    for k in range(0, t.size, max(1, int(stride))):
+        q, qd, qdd = trajectory.q_rad[k], trajectory.qd_rad_s[k], trajectory.qdd_rad_s2[k]
+        tau = pin.rnea(model, data, q, qd, qdd) + robot.coulomb_friction_nm * np.sign(qd) \
+            + robot.viscous_friction_nm_s_rad * qd
+        over = np.abs(tau) > limit
+        if over.any():
+            j = int(np.argmax(over))
+            raise InvalidParameter(f"trajectory: joint {j + 1} ({names[j]}) at t = {t[k]:.4g} s needs "
+                                   f"{abs(tau[j]):.4g} N m, above its torque limit {limit[j]:.4g} N m")
