@@ -56,10 +56,10 @@ import numpy as np
 from . import limits
 from .config import load_config, read_toml
 from .sampled import MAX_DELAY_SAMPLES
-from .exceptions import ConfigError
+from .exceptions import ConfigError, InvalidParameter
 from .verdicts import ILC_TYPES, PointParams
 
-__all__ = ["Knob", "KNOBS", "MAX_POINTS", "Defaults", "paper_defaults", "resolve", "SweepSpec", "parse_spec",
+__all__ = ["Knob", "KNOBS", "MAX_POINTS", "Defaults", "paper_defaults", "config_defaults", "resolve", "SweepSpec", "parse_spec",
            "load_spec"]
 
 #: Largest number of points a spec may describe (about 10 min at the benchmarked 1e4 points per minute).
@@ -140,7 +140,14 @@ class Defaults:
 
 def paper_defaults(joint: int = 1) -> Defaults:
     """Defaults of the paper's joint ``joint`` (1..6) from the embedded configuration."""
-    cfg = load_config()
+    return config_defaults(load_config(), joint)
+
+
+def config_defaults(cfg: Any, joint: int = 1) -> Defaults:
+    """Defaults of joint ``joint`` (1-based) of any configuration (e.g. another arm's, ``--robot``)."""
+    n = len(cfg.get("pd.kp"))
+    if not 1 <= joint <= n:
+        raise InvalidParameter(f"sweep.joint: expected 1..{n} (the arm's joints), got {joint}")
     j = joint - 1
     kp, kd = cfg.joint("pd.kp", j), cfg.joint("pd.kd", j)
     values = {"kp": kp, "zeta": kd / (2.0 * math.sqrt(kp)), "T_s": cfg.get("sampling.T_s"),

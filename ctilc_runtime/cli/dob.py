@@ -43,6 +43,8 @@ def register(subs: argparse._SubParsersAction) -> None:
     p.add_argument("--phase-margin-deg", default="30", dest="phase_margin_deg",
                    help="worst-case phase margin of the second bound (degrees, default 30)")
     p.add_argument("--out", type=Path, default=None, help="with --max-cutoff: directory for the figures")
+    p.add_argument("--robot", default=None, metavar="MODEL",
+                   help="with --max-cutoff and no --kp/--kd: this arm's gains and cutoffs (default: the paper's)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -166,10 +168,13 @@ def _run_max_cutoff(args: argparse.Namespace, out: IO[str]) -> int:
                   delay_samples=bounded_int("delay_samples", args.delay_samples, 0, MAX_DELAY_SAMPLES),
                   phase_margin_deg=as_float("phase_margin_deg", args.phase_margin_deg), method=args.method)
     if gains is None:
-        from ilc_analysis import paper
-        from ilc_analysis.loops import paper_gains
-        report = cutoff_report(gains=paper_gains(), cutoffs_hz=[cutoff] * 6 if cutoff else paper.DOB_CUTOFF_HZ,
-                               **common)
+        from ilc_analysis.loops import PdGains
+
+        from ctilc_runtime.experiment.arm_config import load_arm_config
+        cfg = load_arm_config(robot=args.robot)
+        arm_gains = [PdGains(kp, kd) for kp, kd in zip(cfg.get("pd.kp"), cfg.get("pd.kd"))]
+        report = cutoff_report(gains=arm_gains, cutoffs_hz=[cutoff] * len(arm_gains) if cutoff
+                               else list(cfg.get("dob.cutoff_hz")), **common)
     else:
         report = cutoff_report(gains=[gains], cutoffs_hz=[cutoff], **common)
     result = report.to_dict()

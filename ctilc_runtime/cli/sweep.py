@@ -33,6 +33,8 @@ def register(subs: argparse._SubParsersAction) -> None:
                    help="local processes (default) or a dask.distributed cluster")
     p.add_argument("--scheduler", default=None, help="dask scheduler address (default: start a LocalCluster)")
     p.add_argument("--workers", default=None, help="worker processes (default: CPU count; 0: in this process)")
+    p.add_argument("--robot", default=None, metavar="MODEL",
+                   help="take the unswept knobs from this arm's configuration (ra605 default, ur5, ur10, panda, a file)")
     p.add_argument("--json", action="store_true", help="print one JSON object {points, summary}")
     p.set_defaults(func=run)
 
@@ -47,6 +49,15 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ctilc_runtime.report.sweep import write_outputs
 
     spec = load_spec(args.spec)
+    if args.robot is not None:
+        import dataclasses
+
+        from ilc_analysis.sweep_spec import config_defaults
+
+        from ctilc_runtime.experiment.arm_config import load_arm_config
+
+        spec = dataclasses.replace(spec, defaults=config_defaults(load_arm_config(robot=args.robot),
+                                                                  spec.defaults.joint))
     workers = None if args.workers is None else bounded_int("workers", args.workers, 0, limits.WORKERS[1])
     t0 = time.perf_counter()
     result = run_sweep(spec, executor=args.executor, workers=workers, scheduler=args.scheduler)

@@ -505,7 +505,10 @@ def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSetti
     pred = predicted_trials(laws, plant, ref)
     rms_pred, rms_meas = np.degrees(rms(pred[-1])), np.degrees(rms(np.asarray(ilc_errors[n_cmp - 1])))
     learned = np.degrees(rms(pred[-1] - pred[0]))           # what the ILC changed, predicted
-    e_inf = np.degrees(rms(converged_error(laws, plant, e_rep)))
+    try:
+        e_inf = np.degrees(rms(converged_error(laws, plant, e_rep)))
+    except InvalidParameter:                 # the predicted recursion does not settle: no e_inf to report
+        e_inf = np.full(len(laws), np.nan)
     floor = np.degrees(rms(np.concatenate([r - e_rep for r in ref])))
     step1 = np.asarray(noise_free_errors[1]) - e_rep
     model_err = rms(step1 - plant.apply(v1, e_rep.shape[0])) / rms(step1)

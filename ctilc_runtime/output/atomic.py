@@ -41,7 +41,8 @@ def write_text(path: str | os.PathLike[str], text: str) -> Path:
 
 def _round_floats(obj: Any, digits: int) -> Any:
     if isinstance(obj, float):
-        return float(f"{obj:.{digits}g}") if obj == obj and abs(obj) != float("inf") else obj
+        # strict JSON (RFC 8259) has no NaN/Infinity: a non-finite figure is written as null
+        return float(f"{obj:.{digits}g}") if obj == obj and abs(obj) != float("inf") else None
     if isinstance(obj, dict):
         return {k: _round_floats(v, digits) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
@@ -50,8 +51,8 @@ def _round_floats(obj: Any, digits: int) -> Any:
 
 
 def dumps_json(obj: Any, *, digits: int = 12) -> str:
-    """Deterministic JSON: floats to ``digits`` significant digits, fixed indent."""
-    return json.dumps(_round_floats(obj, digits), indent=2, sort_keys=False, allow_nan=True) + "\n"
+    """Deterministic, strict JSON: floats to ``digits`` significant digits (non-finite: null), fixed indent."""
+    return json.dumps(_round_floats(obj, digits), indent=2, sort_keys=False, allow_nan=False) + "\n"
 
 
 def write_json(path: str | os.PathLike[str], obj: Any, *, digits: int = 12) -> Path:
