@@ -27,7 +27,7 @@ from ilc_analysis.config import ANALYSIS_SCHEMA, Config, Field, check_above, che
 from ilc_analysis.dob import design_q
 from ilc_analysis.exceptions import ConfigError, InvalidParameter
 from ilc_analysis.loops import PdGains
-from ilc_analysis.paper import GEAR_RATIOS_VENDOR
+from ilc_analysis.paper import GEAR_RATIOS, GEAR_RATIOS_VENDOR
 from ilc_analysis.sampled import discretize_dob
 
 from ctilc_runtime.sim.controller import ControllerSettings
@@ -291,11 +291,11 @@ def _drive(cfg: Config) -> tuple[tuple[float, ...] | None, DriveOverrides]:
         return None if isinstance(v, str) else tuple(v)
 
     g = cfg.get("robot.gear_ratios")
-    if g == "vendor":
+    if g in ("vendor", "paper"):
         if cfg.get("robot.model") != "ra605":
-            raise ConfigError(f"robot.gear_ratios: 'vendor' is the RA605's HIWIN set, got it for "
+            raise ConfigError(f"robot.gear_ratios: {g!r} is a set of the RA605, got it for "
                               f"robot.model = {cfg.get('robot.model')!r}")
-        gears = tuple(GEAR_RATIOS_VENDOR)
+        gears = tuple(GEAR_RATIOS_VENDOR if g == "vendor" else GEAR_RATIOS)
     else:
         gears = None if isinstance(g, str) else tuple(g)
     drive = DriveOverrides(gears, per_joint("robot.armature_kgm2"), per_joint("robot.coulomb_friction_nm"),
