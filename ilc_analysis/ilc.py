@@ -98,6 +98,30 @@ class LearningLaw:
     k: Advanced
     k_filter: LtiFilter
     sign: float = -1.0
+    name: str = "inversion"
+    params: tuple[tuple[str, Any], ...] = ()
+
+    @property
+    def advance(self) -> int:
+        """Samples the error is recorded past the last input (the advance of K)."""
+        return self.k.advance
+
+    @property
+    def has_state_weight(self) -> bool:
+        """False: the update is v + (a term in e only) before Q."""
+        return False
+
+    def learn(self, es: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The e -> v part before Q, ``sign K e`` on the error already advanced (``e[advance:]``)."""
+        return self.sign * self.k_filter.apply(np.asarray(es, float))
+
+    def learn_transpose(self, w: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Transpose of :meth:`learn` as a lifted N x N matrix."""
+        return self.sign * self.k_filter.apply_transpose(np.asarray(w, float))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The law and its robust filter, JSON-ready."""
+        return law_dict(self.name, dict(self.params), self.q, self.advance, self.kind)
 
     def learning_term(self, e: NDArray[np.float64], n: int | None = None) -> NDArray[np.float64]:
         """K e for the ``n`` input samples of a trial.
@@ -133,6 +157,20 @@ class LearningLaw:
         return qt, self.sign * de
 
 
+def law_dict(name: str, params: dict[str, Any], q: RobustFilter, advance: int, kind: str) -> dict[str, Any]:
+    """JSON-ready description of a law (shared by every law class)."""
+    fin = lambda x: float(x) if np.isfinite(x) else None  # noqa: E731
+    qd = ({"type": "none"} if q.order == 0 else
+          {"type": "butterworth", "order": q.order, "cutoff_hz": fin(q.cutoff_hz), "zero_phase": q.zero_phase,
+           "edges": ("forward-backward sosfilt with zero initial state at both ends (no padding): exactly the "
+                     "lifted F^T F" if q.zero_phase else "causal sosfilt, zero initial state")})
+    out: dict[str, Any] = {"name": name, "kind": kind, "advance": int(advance)}
+    out.update({k: (float(v) if isinstance(v, (int, float, np.floating)) and not isinstance(v, bool) else v)
+                for k, v in params.items()})
+    out["q"] = qd
+    return out
+
+
 def make_law(kind: str, plant_nominal: Any, q: RobustFilter, *, variant: str = "derived") -> LearningLaw:
     """The learning law of ``kind`` by plant inversion of ``plant_nominal``.
 
@@ -145,9 +183,16 @@ def make_law(kind: str, plant_nominal: Any, q: RobustFilter, *, variant: str = "
     return LearningLaw(kind, q, k, lti_filter(k.causal), -1.0 if variant == "derived" else 1.0)
 
 
-def error_operator(law: LearningLaw, plant: Any) -> Advanced:
+def error_operator(law: Any, plant: Any) -> Advanced:
     """E = Q (1 + sign K P) with Q replaced by a magnitude-equivalent causal
-    system for zero-phase filters (same |E| on the unit circle)."""
+    system for zero-phase filters (same |E| on the unit circle).
+
+    Laws that are not of the form K = z^m H (gradient, norm-optimal) provide
+    ``error_symbol(plant)``: a causal system with the magnitude of their
+    trial-to-trial symbol on the unit circle.
+    """
+    if hasattr(law, "error_symbol"):
+        return Advanced.of(law.error_symbol(plant))
     p = Advanced.of(plant)
     one = Advanced.of(delay(0, p.dt_s))
     kp = p.then(law.k)

@@ -29,7 +29,7 @@ from .properties import system_properties
 from .systems import Lti, as_lti, from_zpk, series
 from .validation import positive_float, positive_int
 
-__all__ = ["RobustFilter", "robust_filter", "learning_operator", "causality_requirement"]
+__all__ = ["RobustFilter", "robust_filter", "unit_filter", "learning_operator", "causality_requirement"]
 
 
 @dataclass(frozen=True)
@@ -107,6 +107,19 @@ def robust_filter(order: int, cutoff_hz: float, dt_s: float, *, zero_phase: bool
     z, p, k = sig.butter(n, fc, btype="low", output="zpk", fs=1.0 / t)
     causal = from_zpk(z, p, k, dt_s=t, label="Q", method="butter")
     return RobustFilter(n, fc, t, bool(zero_phase), sos, causal)
+
+
+def unit_filter(dt_s: float) -> RobustFilter:
+    """Q = 1 (no robust filter): ``order = 0``, ``cutoff_hz = inf``.
+
+    Parameters
+    ----------
+    dt_s : float
+        Sampling period in seconds.
+    """
+    t = positive_float("T_s", dt_s)
+    one = Lti(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]], t, "Q=1", "identity")
+    return RobustFilter(0, float("inf"), t, False, np.array([[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]]), one)
 
 
 def learning_operator(plant_nominal: Any, *, variant: str = "derived") -> Advanced:

@@ -56,12 +56,12 @@ __all__ = ["LiftedAnalysis", "lifted_operator", "toeplitz_operator", "lifted_ana
 def lifted_operator(law: LearningLaw, plant: Any, n: int) -> spla.LinearOperator:
     """M = Q (I + sign K P) as a matrix-free N x N LinearOperator.
 
-    The error is recorded ``law.k.advance`` samples past the last input
+    The error is recorded ``law.advance`` samples past the last input
     (P maps N inputs to N + advance errors), so K P is the exact Toeplitz
     truncation T_N(z^m H P) and, for a causal Q, M = T_N(E).
     """
     pf = lti_filter(plant)
-    m = law.k.advance
+    m = law.advance
 
     def matmat(x: NDArray[np.float64]) -> NDArray[np.float64]:
         v = np.asarray(x, float).reshape(n, -1).T                       # (k, n): filters run on axis -1
@@ -151,7 +151,7 @@ def _triangular_diagonal(law: LearningLaw, op: spla.LinearOperator) -> NDArray[n
     if law.q.zero_phase:
         return None
     n = op.shape[0]
-    cols = sorted({0, n // 2, *range(max(0, n - law.k.advance - 1), n)})
+    cols = sorted({0, n // 2, *range(max(0, n - law.advance - 1), n)})
     diag = []
     for j in cols:
         col = op.matvec(_unit(n, j))
@@ -239,7 +239,7 @@ def lifted_converged_error(law: LearningLaw, plant: Any, d: NDArray[np.float64],
     ``d`` is the error record without ILC (n + advance samples).
     """
     d = np.ravel(np.asarray(d, float))
-    m = law.k.advance
+    m = law.advance
     n = d.size - m
     op = lifted_operator(law, plant, n)
     rhs = law.q.apply(law.sign * law.learning_term(d, n))
