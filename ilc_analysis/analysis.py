@@ -42,6 +42,7 @@ from .dob import design_q, dob_filters
 from .gain_check import GainCheck, check_gain_pair
 from .ilc import Convergence, LearningLaw, convergence, make_law
 from .ilc_filters import causality_requirement, robust_filter
+from .laws import configured_law
 from .loops import PdGains, loop_G, loop_Gr
 from .properties import Verdict, system_properties
 from .plant_set import PlantSet
@@ -204,6 +205,9 @@ def _failed(kind: str, reason: str) -> IlcVerdicts:
 def _law_of(config: Config, joint: int, kind: str, gains: PdGains) -> tuple[LearningLaw | None, Lti, str]:
     """(law or None, nominal plant, reason when the law cannot be built)."""
     nominal = impulse_invariant((loop_G if kind == "control" else loop_Gr)(gains), config.get("sampling.T_s"))
+    if config["ilc"].get("law", "inversion") != "inversion":       # P/PD-type: no inversion needed
+        return configured_law(kind, nominal, _q_of(config, joint), config, joint,
+                              variant=config.get("ilc.learning")), nominal, ""
     mp = system_properties(nominal).minimum_phase
     if not mp.holds:
         return None, nominal, f"nominal plant not invertible by plant inversion: {mp.reason}"

@@ -61,6 +61,8 @@ class Field:
     check: Callable[[Any], str | None] | None = None
     choices: tuple[str, ...] | None = None
     doc: str = ""
+    #: May be absent (then the code's default applies and the configuration echo is unchanged).
+    optional: bool = False
 
 
 def check_positive(v: Any) -> str | None:
@@ -107,7 +109,18 @@ ANALYSIS_SCHEMA: dict[str, dict[str, Field]] = {
             "robust_cutoff_hz": Field("float", True, check_positive, doc="robust filter cutoff per joint (Hz)"),
             "zero_phase": Field("bool", doc="forward-backward (zero-phase) robust filter"),
             "learning": Field("str", choices=("derived", "printed"),
-                              doc="learning law: derived (sign-corrected, L = (zP)^-1) or as printed")},
+                              doc="learning law: derived (sign-corrected, L = (zP)^-1) or as printed"),
+            # Optional keys (absent from the paper's defaults, so its reports are unchanged): see ilc_analysis.laws.
+            "law": Field("str", choices=("inversion", "p", "pd"),
+                         doc="learning filter: plant inversion (the paper), P-type or PD-type", optional=True),
+            "gain": Field("float", True, check_range(*limits.ILC_GAIN), doc="P/PD-type gain gamma_p per joint", optional=True),
+            "gain_d": Field("float", True, check_range(*limits.ILC_GAIN), doc="PD-type gain gamma_d per joint", optional=True),
+            "gain_command": Field("float", True, check_range(*limits.ILC_GAIN), optional=True,
+                                  doc="command-based P/PD-type gain per joint (default ilc.gain)"),
+            "gain_d_command": Field("float", True, check_range(*limits.ILC_GAIN), optional=True,
+                                    doc="command-based PD-type gain gamma_d per joint (default ilc.gain_d)"),
+            "advance": Field("int", check=check_range(*limits.ILC_ADVANCE),
+                             doc="advance m of L (samples; default: the nominal plant's relative degree)", optional=True)},
     "plant": {"delay_samples": Field("int", check=lambda v: None if 0 <= v <= MAX_DELAY_SAMPLES else
                                      f"an integer in [0, {MAX_DELAY_SAMPLES}]",
                                      doc="computation delay (samples)"),
@@ -284,7 +297,8 @@ def load_config(path: str | Path | None = None, overrides: Sequence[str] = (), *
         section, key, value = parse_override(text)
         _merge(schema, values, {section: {key: value}}, "--set")
         explicit.add(f"{section}.{key}")
-    missing = [f"{s}.{k}" for s, fields in schema.items() for k in fields if k not in values.get(s, {})]
+    missing = [f"{s}.{k}" for s, fields in schema.items() for k, f in fields.items()
+               if k not in values.get(s, {}) and not f.optional]
     if missing:
         raise ConfigError(f"{missing[0]}: missing from the configuration (no default)")
     _check_nyquist(values)

@@ -39,11 +39,45 @@ from .operators import Advanced, delay, inverse_zpk
 from .systems import Lti, as_lti, from_zpk, series
 from .validation import as_float, as_float_array, nonneg_int, positive_float
 
-__all__ = ["LAW_NAMES", "relative_degree", "p_law", "pd_law", "lti_law", "LiftedNominal", "GradientLaw",
+__all__ = ["LAW_NAMES", "ARM_LAWS", "configured_law", "relative_degree", "p_law", "pd_law", "lti_law", "LiftedNominal", "GradientLaw",
            "gradient_law", "paraconjugate", "symbol_magnitude"]
 
 #: The laws the toolkit analyses (``ctilc ilc --law`` spells them with a hyphen).
 LAW_NAMES = ("inversion", "p", "pd", "lti", "norm_optimal", "gradient")
+
+
+#: Laws that run on the arm (``ilc.law``): the gradient and norm-optimal laws are not LTI filters, so the
+#: coupled six-joint condition and the sampled-loop validation (which need K = z^m H) do not apply to them.
+ARM_LAWS = ("inversion", "p", "pd")
+
+
+def configured_law(kind: str, nominal: Any, q: RobustFilter, config: Any, joint: int, *,
+                   variant: str = "derived") -> LearningLaw:
+    """The law of ``config``'s optional ``ilc.law`` (default: plant inversion, the paper) for one joint.
+
+    ``ilc.gain`` / ``ilc.gain_d`` are per-joint (``ilc.gain_command`` / ``ilc.gain_d_command`` for the
+    command-based law, default the same), ``ilc.advance`` defaults to the relative degree.
+    """
+    from .exceptions import ConfigError
+    from .ilc import make_law
+
+    ilc = config["ilc"]
+    name = ilc.get("law", "inversion")
+    if name == "inversion":
+        return make_law(kind, nominal, q, variant=variant)
+    if variant != "derived":
+        raise ConfigError(f"ilc.learning: expected 'derived' with ilc.law = {name!r}, got {variant!r}")
+    if "gain" not in ilc:
+        raise ConfigError(f"ilc.gain: expected a learning gain per joint for ilc.law = {name!r}, got none")
+    adv = ilc.get("advance")
+    suffix = "_command" if kind == "command" else ""          # command-based gains default to the control ones
+    gain = ilc.get("gain" + suffix, ilc["gain"])[joint]
+    if name == "p":
+        return p_law(nominal, q, gain=gain, advance=adv, kind=kind)
+    if "gain_d" not in ilc:
+        raise ConfigError("ilc.gain_d: expected a derivative gain per joint for ilc.law = 'pd', got none")
+    return pd_law(nominal, q, gain=gain, gain_d=ilc.get("gain_d" + suffix, ilc["gain_d"])[joint], advance=adv,
+                  kind=kind)
 
 
 def relative_degree(system: Any) -> int:

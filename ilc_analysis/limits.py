@@ -25,7 +25,7 @@ from __future__ import annotations
 
 __all__ = ["T_S", "KP", "KD", "MIN_CUTOFF_T", "FILTER_ORDER", "INERTIA_RATIO", "DURATION_S", "SETTLE_S",
            "TIMESTEP_S", "MAX_SUBSTEPS", "ENCODER_BITS", "ITERATIONS", "WORKERS", "MAX_PHYSICS_STEPS",
-           "GRID_POINTS", "MAX_SWEEP_POINTS"]
+           "GRID_POINTS", "MAX_SWEEP_POINTS", "ILC_GAIN", "ILC_ADVANCE"]
 
 #: Sampling period (s).
 T_S = (1e-6, 1.0)
@@ -61,3 +61,8 @@ MAX_PHYSICS_STEPS = 5_000_000
 GRID_POINTS = (2, 2000)
 #: Points of one sweep spec.
 MAX_SWEEP_POINTS = 100_000
+#: Learning gains of the P/PD-type laws and the gradient step (``ilc.gain``, ``ilc.gain_d``, ``ctilc ilc --gain``):
+#: |gain| <= 1e12 (a larger gain overflows a trial's update within a few trials).
+ILC_GAIN = (-1e12, 1e12)
+#: Advance m of a learning filter (samples; ``ilc.advance``, ``ctilc ilc --advance``).
+ILC_ADVANCE = (0, 50)

@@ -17,7 +17,7 @@ from .ilc import LearningLaw, lti_filter
 from .ilc_filters import RobustFilter, learning_operator, robust_filter, unit_filter
 from .law_verdicts import MAX_TRIAL_SAMPLES, LawVerdicts, law_verdicts
 from .laws import gradient_law, lti_law, p_law, pd_law, tf_to_lti
-from .limits import FILTER_ORDER, MIN_CUTOFF_T, T_S
+from .limits import FILTER_ORDER, ILC_ADVANCE, ILC_GAIN, MIN_CUTOFF_T, T_S
 from .norm_optimal import norm_optimal_law
 from .properties import stability_verdict
 from .validation import as_float, bounded_float, bounded_int
@@ -27,10 +27,10 @@ __all__ = ["MAX_COEFFICIENTS", "MAX_ADVANCE", "MAX_GAIN", "CLI_LAWS", "parse_coe
 
 #: Coefficients of one polynomial (degree <= 20: beyond that zpk from np.roots loses its meaning).
 MAX_COEFFICIENTS = 21
-#: Largest advance of L (samples).
-MAX_ADVANCE = 50
-#: Largest |gain| and weight (a learning gain of 1e12 already overflows a trial's update in a few trials).
-MAX_GAIN = 1e12
+#: Largest advance of L (samples), from :mod:`ilc_analysis.limits`.
+MAX_ADVANCE = ILC_ADVANCE[1]
+#: Largest |gain| and weight, from :mod:`ilc_analysis.limits`.
+MAX_GAIN = ILC_GAIN[1]
 #: ``--law`` spellings of the CLI and the library names they map to.
 CLI_LAWS = {"inversion": "inversion", "p": "p", "pd": "pd", "lti": "lti", "norm-optimal": "norm_optimal",
             "gradient": "gradient"}

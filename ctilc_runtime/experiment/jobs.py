@@ -41,7 +41,8 @@ from numpy.typing import NDArray
 from ilc_analysis import paper
 from ilc_analysis.discretize import impulse_invariant
 from ilc_analysis.exceptions import ILCDiverged, InvalidParameter, SimulationDiverged
-from ilc_analysis.ilc import LearningLaw, make_law
+from ilc_analysis.ilc import LearningLaw
+from ilc_analysis.laws import configured_law
 from ilc_analysis.ilc_filters import robust_filter
 from ilc_analysis.loops import loop_G, loop_Gr
 
@@ -177,7 +178,8 @@ def learning_laws(settings: RunSettings, kind: str, *, variant: str | None = Non
     out = []
     for g, fc in zip(settings.controller.gains, settings.ilc_robust_cutoff_hz):
         q = robust_filter(settings.ilc_robust_order, fc, dt, zero_phase=settings.ilc_zero_phase)
-        out.append(make_law(kind, impulse_invariant(loop(g), dt), q, variant=variant or settings.ilc_learning))
+        out.append(configured_law(kind, impulse_invariant(loop(g), dt), q, settings.config, len(out),
+                                  variant=variant or settings.ilc_learning))
     return tuple(out)
 
 
