@@ -151,10 +151,12 @@ def test_grid_cross_check_catches_a_broken_level_test(monkeypatch):
 
 def test_robust_order_50_fails_closed_or_is_verified():
     """ctilc analyze --set ilc.robust_order=50, joint 1: never holds beside an inconsistent grid."""
-    cfg = load_config(None, ["ilc.robust_order=50"])
+    # ilc.robust_order is now bounded to [1, 10] in the configuration (limits.FILTER_ORDER); the order-50
+    # filter is built directly so that the norm's fail-closed behaviour is still exercised.
+    cfg = load_config(None, [])
     loop, gains = joint_plants(cfg, 0)
     nominal = impulse_invariant(loop_G(gains), cfg.get("sampling.T_s"))
-    law = make_law("control", nominal, _q_of(cfg, 0))
+    law = make_law("control", nominal, robust_filter(50, cfg.joint("ilc.robust_cutoff_hz", 0), cfg.get("sampling.T_s")))
     for plant in (nominal, loop.lti("u_ilc")):
         d = convergence(law, plant).to_dict()
         assert not (d["holds"] and not d["grid_consistent"])
