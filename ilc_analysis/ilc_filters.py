@@ -29,7 +29,7 @@ from .properties import system_properties
 from .systems import Lti, as_lti, series
 from .validation import positive_float, positive_int
 
-__all__ = ["RobustFilter", "robust_filter", "learning_operator", "causality_requirement"]
+__all__ = ["RobustFilter", "robust_filter", "unit_filter", "learning_operator", "causality_requirement"]
 
 
 @dataclass(frozen=True)
@@ -159,6 +159,19 @@ def _check_butterworth(q: Lti, order: int, cutoff_hz: float, dt_s: float) -> Non
             f"robust_order (ilc.robust_order): expected a Butterworth Q of order {order} realizable at "
             f"{cutoff_hz:g} Hz, T = {dt_s:g} s, got |Q| = {got[worst]:.3g} at {f_hz[worst]:g} Hz instead of "
             f"{expected[worst]:.6g} (error {err[worst]:.3g})")
+
+
+def unit_filter(dt_s: float) -> RobustFilter:
+    """Q = 1 (no robust filter): ``order = 0``, ``cutoff_hz = inf``.
+
+    Parameters
+    ----------
+    dt_s : float
+        Sampling period in seconds.
+    """
+    t = positive_float("T_s", dt_s)
+    one = Lti(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]], t, "Q=1", "identity")
+    return RobustFilter(0, float("inf"), t, False, np.array([[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]]), one)
 
 
 def learning_operator(plant_nominal: Any, *, variant: str = "derived") -> Advanced:
