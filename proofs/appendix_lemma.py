@@ -21,6 +21,7 @@ import sympy as sp
 
 from ilc_analysis.symbolic import finite_zeros, impulse_invariant_symbolic, partial_fractions, relative_degree
 from proofs._cli import proof_main
+from proofs.mathml import Formula, formula, frac, math_map, raw
 
 __all__ = ["LemmaItem", "SystemClaim", "LemmaProof", "prove", "main"]
 
@@ -63,6 +64,8 @@ class LemmaProof:
     Gr: SystemClaim
     items: list[LemmaItem]
     derivation: list[tuple[str, str]]
+    #: ``{latex: presentation MathML}`` of every formula :meth:`to_markdown` prints (not part of the JSON).
+    mathml: dict[str, str] = field(default_factory=dict, compare=False, repr=False)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (the ``ctilc lemma --json`` contract)."""
@@ -78,7 +81,7 @@ class LemmaProof:
         """Readable derivation (Markdown with LaTeX)."""
         out = ["# Appendix lemma, proven by sympy", "",
                f"**Verdict: {'proven' if self.proven else 'NOT proven'}.** "
-               "Symbols: $k_p > 0$, $T > 0$, $k_d = 2\\sqrt{k_p}$, $x = \\sqrt{k_p}\\,T$.", ""]
+               "Symbols: " + ", ".join(f"${f.latex}$" for f in _symbol_formulas()) + ".", ""]
         for i, (text, tex) in enumerate(self.derivation, 1):
             out.append(f"{i}. {text}" + (f"  \n   $$ {tex} $$" if tex else ""))
         for name, claim in (("G_bar", self.G), ("Gr_bar", self.Gr)):
@@ -91,6 +94,25 @@ class LemmaProof:
             out.append(f"| {it.id} | ${it.printed_latex}$ | ${it.derived_latex}$ | "
                        f"{'yes' if it.agrees_with_paper else '**no**'} |")
         return "\n".join(out) + "\n"
+
+
+def _symbol_formulas() -> list[Formula]:
+    """The symbols line: k_p > 0, T > 0, k_d = 2 sqrt(k_p), x = sqrt(k_p) T."""
+    kd = sp.Symbol("k_d")
+    return [formula(kp, ">", 0), formula(T, ">", 0), formula(kd, "=", 2 * sp.sqrt(kp)),
+            formula(x, "=", sp.sqrt(kp) * T)]
+
+
+def _fn(name_latex: str, name_mathml: str, arg: str) -> Formula:
+    """A function-value left-hand side such as G_r(s)."""
+    return raw(f"{name_latex}({arg})", f"<mrow>{name_mathml}<mo>(</mo><mi>{arg}</mi><mo>)</mo></mrow>")
+
+
+_G = "<mi>G</mi>"
+_GR = "<msub><mi>G</mi><mi>r</mi></msub>"
+_BAR = "<mover accent='true'><mi>G</mi><mo>&#xAF;</mo></mover>"
+_BAR_R = "<msub><mover accent='true'><mi>G</mi><mo>&#xAF;</mo></mover><mi>r</mi></msub>"
+_Z0 = raw("z_0", "<msub><mi>z</mi><mn>0</mn></msub>")
 
 
 def _equal(a: sp.Expr, b: sp.Expr) -> bool:
@@ -181,6 +203,12 @@ def prove() -> LemmaProof:
         f"z0(x) = {z0x} depends on x = sqrt(kp) T only: {only_x}",
         f"z0(0) = {z0_at_0}", f"z0(x) > 0 for x > 0 (sympy assumptions): {z0_pos}",
         f"z0 strictly decreasing: {below_why}", f"hence 0 < z0(x) < z0(0) = 1 for all x > 0: {bound}"])
+    bound_printed = formula(0, "<", raw(r"z(\sqrt{k_p}T)", "<mrow><mi>z</mi><mo>(</mo><msqrt><msub><mi>k</mi>"
+                                                           "<mi>p</mi></msub></msqrt><mi>T</mi><mo>)</mo></mrow>"),
+                            "<", 1)
+    bound_derived = formula(0, "<", z0x, "<", 1)
+    item_exprs = [(p["G_bar"].subs(sub), d["G_bar"]), (p["Gr_bar"].subs(sub), d["Gr_bar"]), (p["A1"], A1),
+                  (p["A2"], A2), (p["eq10_first"].subs(sub), z0), (p["eq10"], z0), (sp.exp(r * T), pole_x)]
     items = [
         _item("G_bar", p["G_bar"].subs(sub), d["G_bar"]),
         _item("Gr_bar", p["Gr_bar"].subs(sub), d["Gr_bar"]),
@@ -189,24 +217,33 @@ def prove() -> LemmaProof:
         _item("eq10_first", p["eq10_first"].subs(sub), z0, "first printed form of (10): -e^{rT}(T A2 - A1)/A1"),
         _item("eq10", p["eq10"], z0),
         LemmaItem("eq10_bound", "0 < z(sqrt(kp) T) < z(0) = 1 for all kp > 0", f"0 < {z0x} < 1 for all x > 0: {bound}",
-                  bound, r"0 < z(\sqrt{k_p}T) < 1", f"0 < {sp.latex(z0x)} < 1",
+                  bound, bound_printed.latex, bound_derived.latex,
                   "established by z0(0) = 1, z0 > 0 and dz0/dx < 0"),
         LemmaItem("poles", "double pole at e^{rT}", f"double pole at {pole_x}, 0 < e^(-x) < 1: {poles_inside}",
-                  poles_inside, "e^{rT}", sp.latex(pole_x), pole_why),
+                  poles_inside, sp.latex(sp.exp(r * T)), sp.latex(pole_x), pole_why),
     ]
-    derivation = [
-        ("Critical damping: kd = 2 sqrt(kp); G(s) and Gr(s):", f"G(s) = {sp.latex(d['G'])},\\quad G_r(s) = {sp.latex(d['Gr'])}"),
+    s_r = raw("s - r", "<mrow><mi>s</mi><mo>-</mo><mi>r</mi></mrow>")
+    steps = [
+        ("Critical damping: kd = 2 sqrt(kp); G(s) and Gr(s):",
+         formula(_fn("G", _G, "s"), "=", d["G"], r",\quad", _fn("G_r", _GR, "s"), "=", d["Gr"])),
         (f"Double pole r = {r_val} (sympy roots of the denominator); partial fractions by the residue formula:",
-         f"G_r(s) = \\frac{{{sp.latex(A1)}}}{{s - r}} + \\frac{{{sp.latex(A2)}}}{{(s - r)^2}}"),
+         formula(_fn("G_r", _GR, "s"), "=", frac(A1, s_r), "+",
+                 frac(A2, raw("(s - r)^2", "<msup><mrow><mo>(</mo><mi>s</mi><mo>-</mo><mi>r</mi><mo>)</mo></mrow>"
+                                           "<mn>2</mn></msup>")))),
         ("Sampling h[n] = T g(nT) and the z-transform Z{n^j a^n} = (-z d/dz)^j z/(z-a):",
-         f"\\bar G(z) = {sp.latex(d['G_bar'])}"),
-        ("Likewise for Gr:", f"\\bar G_r(z) = {sp.latex(d['Gr_bar'])}"),
-        ("Finite zeros of Gr_bar (sympy roots of the numerator): z = 0 and", f"z_0 = {sp.latex(z0)}"),
-        ("In x = sqrt(kp) T, with z0(0) = 1, z0 > 0 and", f"\\frac{{dz_0}}{{dx}} = {sp.latex(sp.simplify(sp.diff(z0x, x)))} < 0"),
-        ("Hence, for all kp > 0 and T > 0:", "0 < z_0(x) < 1"),
+         formula(_fn("\\bar G", _BAR, "z"), "=", d["G_bar"])),
+        ("Likewise for Gr:", formula(_fn("\\bar G_r", _BAR_R, "z"), "=", d["Gr_bar"])),
+        ("Finite zeros of Gr_bar (sympy roots of the numerator): z = 0 and", formula(_Z0, "=", z0)),
+        ("In x = sqrt(kp) T, with z0(0) = 1, z0 > 0 and",
+         formula(frac(raw("dz_0", "<mrow><mi>d</mi><msub><mi>z</mi><mn>0</mn></msub></mrow>"), raw("dx", "<mrow><mi>d</mi><mi>x</mi></mrow>")),
+                 "=", sp.simplify(sp.diff(z0x, x)), "<", 0)),
+        ("Hence, for all kp > 0 and T > 0:", formula(0, "<", _fn("z_0", "<msub><mi>z</mi><mn>0</mn></msub>", "x"), "<", 1)),
     ]
+    derivation = [(text, f.latex) for text, f in steps]
+    shown = [f for _t, f in steps] + _symbol_formulas() + [bound_printed, bound_derived]
+    shown += [formula(e) for pair in item_exprs for e in pair]
     proven = G.proven and Gr.proven and poles_inside
-    return LemmaProof(proven, G, Gr, items, derivation)
+    return LemmaProof(proven, G, Gr, items, derivation, math_map(shown))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -29,7 +29,7 @@ from ilc_analysis.ilc import convergence, default_law, error_operator, simulate_
 from ilc_analysis.loops import PdGains, loop_G, loop_Gr
 from ilc_analysis.norms import linf_norm
 
-__all__ = ["AuditItem", "audit", "REQUIRED_IDS", "main"]
+__all__ = ["AuditItem", "audit", "REQUIRED_IDS", "main", "to_markdown", "math_of"]
 
 REQUIRED_IDS = ("eq3", "eq5", "eq6", "eq7", "eq9", "eq10", "lemma_G", "lemma_Gr", "dob_Q_reldeg",
                 "ilc_ctrl_update", "ilc_cmd_update", "ilc_ctrl_condition", "ilc_cmd_condition",
@@ -162,13 +162,33 @@ def audit() -> list[AuditItem]:
     return sorted(items, key=lambda i: (order.get(i.id, len(order)), ids.index(i.id)))
 
 
+def _formula(text: str):
+    from proofs.mathml import formula, parse_expression
+
+    expr = parse_expression(text)
+    return None if expr is None else formula(expr)
+
+
+def _expression_cell(text: str) -> str:
+    """A pure sympy expression as ``$LaTeX$``; anything else verbatim as a code span (never emphasis)."""
+    f = _formula(text)
+    if f is not None:
+        return f"${f.latex}$"
+    return "`" + text.replace("`", "'").replace("|", "\\|") + "`"
+
+
+def math_of(items: list[AuditItem]) -> dict[str, str]:
+    """``{latex: presentation MathML}`` of every formula :func:`to_markdown` prints."""
+    found = [f for i in items for f in (_formula(i.printed), _formula(i.derived)) if f is not None]
+    return {f.latex: f.mathml for f in found}
+
+
 def to_markdown(items: list[AuditItem]) -> str:
-    """The audit table as Markdown."""
+    """The audit table as Markdown: expressions as ``$LaTeX$``, other printed/derived text as code."""
     out = ["# Equation audit", "", "| id | printed | derived | agrees | consequence |", "|---|---|---|---|---|"]
     for i in items:
-        cell = lambda t: str(t).replace("|", "\\|")  # noqa: E731
-        out.append(f"| {i.id} | {cell(i.printed)} | {cell(i.derived)} | {'yes' if i.agrees_with_paper else '**no**'} "
-                   f"| {cell(i.consequence)} |")
+        out.append(f"| {i.id} | {_expression_cell(i.printed)} | {_expression_cell(i.derived)} | "
+                   f"{'yes' if i.agrees_with_paper else '**no**'} | {str(i.consequence).replace('|', chr(92) + '|')} |")
     return "\n".join(out) + "\n"
 
 

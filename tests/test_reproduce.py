@@ -53,11 +53,15 @@ def test_html_is_self_contained(two_runs):
 @pytest.mark.slow
 def test_regeneration_is_identical_apart_from_timing(two_runs):
     _, a, b = two_runs
-    ja, jb = (json.loads((d / "report.json").read_text()) for d in (a, b))
-    ja.pop("timing")
-    jb.pop("timing")
-    assert ja == jb
+    # Wall times live in timing.json (git-ignored for the reference report), not in report.json.
+    assert "timing" not in json.loads((a / "report.json").read_text())
+    t = json.loads((a / "timing.json").read_text())
+    assert set(t) == {"started_utc", "sections_wall_s"}
+    assert set(t["sections_wall_s"]) == {"lemma", "dob", "audit", "analysis", "runs"}
+    assert all(v > 0 for v in t["sections_wall_s"].values())
+    assert (a / "report.json").read_text() == (b / "report.json").read_text()
     assert (a / "report.md").read_text() == (b / "report.md").read_text()
+    assert (a / "report.html").read_text() == (b / "report.html").read_text()
     for png in (a / "figures").iterdir():
         assert png.read_bytes() == (b / "figures" / png.name).read_bytes()
     assert not list(a.glob("**/*.tmp"))          # atomic writes leave no temporary files

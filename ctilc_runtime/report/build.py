@@ -5,14 +5,17 @@ analysis, runs).  Each finished section is written at once to
 ``DIR/sections/<name>.json`` and its figures to ``DIR/figures/`` (atomic
 writes), so an interrupted run leaves the completed parts on disk; the
 report then lists what is missing.  ``report.json`` is deterministic: no
-timestamps, fixed float formatting, stable ordering; wall times live only
-under the top-level ``timing`` key.
+timestamps, fixed float formatting, stable ordering, a deterministic
+``provenance`` block (:mod:`~ctilc_runtime.report.provenance`).  Wall
+times and the time of the run go to ``timing.json`` beside it (git-ignored
+for the committed reference report), so regenerating an unchanged checkout
+changes no tracked file.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
 
@@ -23,7 +26,10 @@ from ilc_analysis.exceptions import SimulationDiverged
 
 from ctilc_runtime.output.atomic import write_bytes, write_json, write_text
 
-__all__ = ["Section", "Report", "build_report", "write_report", "SECTION_ORDER", "QUICK_OVERRIDES"]
+__all__ = ["Section", "Report", "build_report", "write_report", "SECTION_ORDER", "QUICK_OVERRIDES", "TIMING_NAME"]
+
+#: The file (beside report.json) with the wall times of the sections and the time of the run.
+TIMING_NAME = "timing.json"
 
 SECTION_ORDER = ("lemma", "dob", "audit", "analysis", "runs")
 #: The reduced experiment of ``--quick``: a short trajectory and few iterations.
@@ -40,6 +46,8 @@ class Section:
     figures: dict[str, bytes] = field(default_factory=dict)
     passed: bool = True
     wall_s: float = 0.0
+    #: ``{LaTeX: presentation MathML}`` of the formulas in ``markdown`` (the HTML writer's lookup).
+    math: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -50,6 +58,8 @@ class Report:
     config: dict[str, Any]
     missing: tuple[str, ...] = ()
     error: str = ""
+    provenance: dict[str, str] = field(default_factory=dict)
+    started_utc: str = ""
 
     @property
     def passed(self) -> bool:
@@ -59,7 +69,7 @@ class Report:
     @property
     def data(self) -> dict[str, Any]:
         """report.json content."""
-        out: dict[str, Any] = {"summary": self.summary()}
+        out: dict[str, Any] = {"summary": self.summary(), "provenance": dict(self.provenance)}
         for name in SECTION_ORDER:
             if name in self.sections:
                 out[name] = self.sections[name].data
@@ -67,8 +77,13 @@ class Report:
         out["missing"] = list(self.missing)
         if self.error:
             out["error"] = self.error
-        out["timing"] = {n: round(s.wall_s, 3) for n, s in self.sections.items()}
         return out
+
+    @property
+    def timing(self) -> dict[str, Any]:
+        """timing.json content: when the run started (UTC) and each section's wall time."""
+        return {"started_utc": self.started_utc,
+                "sections_wall_s": {n: round(s.wall_s, 3) for n, s in self.sections.items()}}
 
     def summary(self) -> dict[str, Any]:
         """The headline: findings first (audit disagreements, margins below threshold, run verdicts),
@@ -77,7 +92,8 @@ class Report:
 
         present = [n for n in SECTION_ORDER if n in self.sections]
         return summarize({n: self.sections[n].data for n in present},
-                         {n: self.sections[n].passed for n in present}, self.missing, self.error)
+                         {n: self.sections[n].passed for n in present}, self.missing, self.error,
+                         provenance=self.provenance)
 
 
 def _lemma(config: Config) -> Section:
@@ -97,7 +113,8 @@ def _lemma(config: Config) -> Section:
         md.append(f"| {j} | {c.gains.kp:g} | {c.gains.kd:g} | {c.gains.zeta:.4g} | {c.G.relative_degree} | "
                   f"{c.G.minimum_phase.holds} | {c.Gr.relative_degree} | "
                   f"{', '.join(f'{z.real:.6f}' for z in c.Gr.zeros)} | {c.Gr.minimum_phase.holds} |")
-    return Section("lemma", data, "\n".join(md) + "\n", passed=proof.proven and all(c.passes for c in checks))
+    return Section("lemma", data, "\n".join(md) + "\n", passed=proof.proven and all(c.passes for c in checks),
+                   math=dict(proof.mathml))
 
 
 def _dob(config: Config) -> Section:
@@ -134,11 +151,11 @@ def _dob(config: Config) -> Section:
 def _audit(_config: Config) -> Section:
     from dataclasses import asdict
 
-    from proofs.audit import audit, to_markdown
+    from proofs.audit import audit, math_of, to_markdown
 
     items = audit()
     md = to_markdown(items).replace("# Equation audit", "## Equation audit", 1)
-    return Section("audit", {"items": [asdict(i) for i in items]}, md, passed=True)
+    return Section("audit", {"items": [asdict(i) for i in items]}, md, passed=True, math=math_of(items))
 
 
 def _analysis(config: Config) -> Section:
@@ -243,6 +260,11 @@ def build_report(config: Config, *, out_dir: str | Path | None = None,
         With ``missing`` naming the sections that did not complete (after an
         interrupt or a simulation failure, whose message is in ``error``).
     """
+    from datetime import datetime, timezone
+
+    from ctilc_runtime.report.provenance import provenance
+
+    started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     out = None if out_dir is None else Path(out_dir)
     say = progress or (lambda _m: None)
     done: dict[str, Section] = {}
@@ -258,18 +280,21 @@ def build_report(config: Config, *, out_dir: str | Path | None = None,
         except SimulationDiverged as exc:        # includes ILCDiverged: keep what was computed
             error = f"{name}: {type(exc).__name__}: {exc}"
             break
-        sec = Section(sec.name, sec.data, sec.markdown, sec.figures, sec.passed, time.perf_counter() - t0)
+        sec = replace(sec, wall_s=time.perf_counter() - t0)
         done[name] = sec
         if out is not None:
             _save_section(sec, out)
     missing = tuple(n for n in SECTION_ORDER if n not in done)
-    return Report(done, config.to_dict(), missing, error)
+    return Report(done, config.to_dict(), missing, error, provenance(config.to_dict()), started)
 
 
 def report_markdown(report: Report) -> str:
     """The whole report as Markdown."""
     head = report.summary()["headline"]
-    lines = ["# ctilc reference report", "", f"**{head[0]}**", ""] + [f"- {line}" for line in head[1:]]
+    lines = ["# ctilc reference report", "", "## Findings", "", f"**{head[0]}**", ""]
+    lines += [f"- {line}" for line in head[1:]]
+    lines += ["", "## Provenance", "", "| item | value |", "|---|---|"]
+    lines += [f"| {k} | `{v}` |" for k, v in report.provenance.items()]
     for name in SECTION_ORDER:
         if name in report.sections:
             lines += ["", report.sections[name].markdown]
@@ -277,12 +302,16 @@ def report_markdown(report: Report) -> str:
 
 
 def write_report(report: Report, out_dir: str | Path) -> list[Path]:
-    """Write report.json, report.md and the self-contained report.html atomically."""
+    """Write report.json, report.md, the self-contained report.html and timing.json atomically.
+
+    Returns the paths of the three report files (timing.json is written too, not listed)."""
     from ctilc_runtime.report.html import render_html
 
     out = Path(out_dir)
     for sec in report.sections.values():
         for name, png in sec.figures.items():
             write_bytes(out / "figures" / name, png)
-    return [write_json(out / "report.json", report.data), write_text(out / "report.md", report_markdown(report)),
-            write_text(out / "report.html", render_html(report))]
+    paths = [write_json(out / "report.json", report.data), write_text(out / "report.md", report_markdown(report)),
+             write_text(out / "report.html", render_html(report))]
+    write_json(out / TIMING_NAME, report.timing)
+    return paths

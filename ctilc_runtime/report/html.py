@@ -1,8 +1,17 @@
-"""A self-contained HTML page from the report: figures as PNG data URIs, no external assets.
+"""A self-contained HTML page from the report: figures as PNG data URIs, MathML equations, no external assets.
 
+The page opens with the findings (:mod:`~ctilc_runtime.report.summary`) and
+the provenance (:mod:`~ctilc_runtime.report.provenance`), then the sections.
 The sections' Markdown is converted by a small converter for the subset the
-report uses (headings, tables, lists, display math, paragraphs); math is shown
-as its LaTeX source, since no script may be loaded.
+report uses (headings, tables, lists, display math, paragraphs).  Inline
+text is split first into math (``$...$``, ``$$...$$``), code (backticks)
+and prose; only prose gets emphasis, so expression text such as ``s**2``
+never turns into ``<strong>``.  Each math span becomes a ``<math>`` element
+holding the presentation MathML that the proofs printed from the same
+sympy expression (the section's ``math`` map, LaTeX -> MathML); browsers
+render MathML natively, no script is loaded.  A LaTeX span missing from the
+map is shown as ``<math class='unrendered'><mtext>LaTeX</mtext></math>``
+(the tests require none in the reference report).
 """
 
 from __future__ import annotations
@@ -10,37 +19,65 @@ from __future__ import annotations
 import base64
 import html
 import re
-from typing import Any
+from typing import Any, Mapping
 
-__all__ = ["render_html", "markdown_to_html"]
+__all__ = ["render_html", "markdown_to_html", "inline_to_html"]
 
 HTML_ORDER = ("lemma", "audit", "analysis", "dob", "runs")
 STYLE = """body{font-family:system-ui,sans-serif;max-width:1180px;margin:2em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:.6em 0;font-size:.86em}td,th{border:1px solid #bbb;padding:3px 6px;
 vertical-align:top}th{background:#eee}.pass{color:#1a7f37;font-weight:600}.fail{color:#c62828;font-weight:600}
-pre.math{background:#f6f8fa;padding:.4em;overflow-x:auto}img{max-width:100%;border:1px solid #ddd;margin:.5em 0}
-code{background:#f6f8fa}nav a{margin-right:1em}"""
+math[display=block]{margin:.4em 0;overflow-x:auto}math{font-size:1.05em}img{max-width:100%;border:1px solid #ddd}
+figure{margin:1em 0}figcaption{font-size:.9em;color:#444;max-width:900px}
+code{background:#f6f8fa;white-space:pre-wrap}nav a{margin-right:1em}
+#findings{border:2px solid #c62828;padding:.2em 1em;margin:1em 0}#findings.pass{border-color:#1a7f37}
+#provenance td:first-child{font-weight:600}"""
+
+_SPAN = re.compile(r"\$\$(.+?)\$\$|\$([^$]+)\$|`([^`]+)`")
 
 
-def _inline(text: str) -> str:
-    out = html.escape(text)
-    out = re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", out)
-    out = re.sub(r"`([^`]+)`", r"<code>\1</code>", out)
-    out = re.sub(r"\$([^$]+)\$", r"<code>\1</code>", out)
-    return out
+def _math(latex: str, math: Mapping[str, str], *, block: bool) -> str:
+    display = " display='block'" if block else ""
+    key = latex.strip()
+    if key in math:
+        return f"<math{display}>{math[key]}</math>"
+    return f"<math{display} class='unrendered'><mtext>{html.escape(key)}</mtext></math>"
 
 
-def _table(rows: list[str]) -> str:
+def _prose(text: str) -> str:
+    out = html.escape(text, quote=False)
+    return re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", out)
+
+
+def inline_to_html(text: str, math: Mapping[str, str] | None = None) -> str:
+    """One line of Markdown: math spans to ``<math>``, code spans escaped verbatim, emphasis only in prose."""
+    math = math or {}
+    out, pos = [], 0
+    for m in _SPAN.finditer(text):
+        out.append(_prose(text[pos:m.start()]))
+        if m.group(1) is not None:
+            out.append(_math(m.group(1), math, block=True))
+        elif m.group(2) is not None:
+            out.append(_math(m.group(2), math, block=False))
+        else:
+            out.append(f"<code>{html.escape(m.group(3), quote=False)}</code>")
+        pos = m.end()
+    out.append(_prose(text[pos:]))
+    return "".join(out).replace("  \n", "<br>")
+
+
+def _table(rows: list[str], math: Mapping[str, str]) -> str:
     cells = [[c.strip() for c in re.split(r"(?<!\\)\|", r.strip().strip("|"))] for r in rows]
     body = [c for c in cells[1:] if not all(re.fullmatch(r":?-+:?", x or "-") for x in c)]
-    head = "".join(f"<th>{_inline(c.replace(chr(92) + '|', '|'))}</th>" for c in cells[0])
-    trs = "".join("<tr>" + "".join(f"<td>{_inline(c.replace(chr(92) + '|', '|'))}</td>" for c in r) + "</tr>"
-                  for r in body)
+    cell = lambda c: inline_to_html(c.replace("\\|", "|"), math)  # noqa: E731
+    head = "".join(f"<th>{cell(c)}</th>" for c in cells[0])
+    trs = "".join("<tr>" + "".join(f"<td>{cell(c)}</td>" for c in r) + "</tr>" for r in body)
     return f"<table><thead><tr>{head}</tr></thead><tbody>{trs}</tbody></table>"
 
 
-def markdown_to_html(md: str) -> str:
-    """Convert the report's Markdown subset to HTML."""
+def markdown_to_html(md: str, math: Mapping[str, str] | None = None) -> str:
+    """Convert the report's Markdown subset to HTML (``math``: LaTeX -> presentation MathML)."""
+    math = math or {}
     out: list[str] = []
     lines = md.splitlines()
     i = 0
@@ -51,32 +88,31 @@ def markdown_to_html(md: str) -> str:
             while i < len(lines) and lines[i].startswith("|"):
                 block.append(lines[i])
                 i += 1
-            out.append(_table(block))
+            out.append(_table(block, math))
             continue
         m = re.match(r"(#+)\s+(.*)", line)
         if m:
             level = min(len(m.group(1)) + 1, 6)
-            out.append(f"<h{level}>{_inline(m.group(2))}</h{level}>")
+            out.append(f"<h{level}>{inline_to_html(m.group(2), math)}</h{level}>")
         elif line.strip().startswith("$$"):
-            out.append(f"<pre class='math'>{html.escape(line.strip().strip('$').strip())}</pre>")
+            out.append(f"<p>{inline_to_html(line.strip(), math)}</p>")
         elif re.match(r"\s*(-|\d+\.)\s", line):
             item = re.sub(r"^\s*(-|\d+\.)\s", "", line)
-            math = re.search(r"\$\$(.+)\$\$", item)
-            item = re.sub(r"\s*\$\$.+\$\$", "", item)
-            out.append(f"<ul><li>{_inline(item)}" + (f"<pre class='math'>{html.escape(math.group(1).strip())}</pre>"
-                                                       if math else "") + "</li></ul>")
+            out.append(f"<ul><li>{inline_to_html(item.rstrip(), math)}</li></ul>")
         elif line.strip():
-            out.append(f"<p>{_inline(line)}</p>")
+            out.append(f"<p>{inline_to_html(line, math)}</p>")
         i += 1
     return "\n".join(out)
 
 
-def _img(name: str, png: bytes) -> str:
+def _img(name: str, png: bytes, caption: str) -> str:
     data = base64.b64encode(png).decode("ascii")
-    return f"<figure><img alt='{html.escape(name)}' src='data:image/png;base64,{data}'><figcaption>{name}</figcaption></figure>"
+    text = html.escape(caption or name)
+    return (f"<figure id='fig-{html.escape(name.rsplit('.', 1)[0])}'><img alt='{text}' "
+            f"src='data:image/png;base64,{data}'><figcaption><b>{html.escape(name)}</b>: {text}</figcaption></figure>")
 
 
-def _summary(report: Any) -> str:
+def _findings(report: Any) -> str:
     s = report.summary()
     rows = "".join(f"<tr><td>{n}</td><td class='{'pass' if ok else 'fail'}'>{'pass' if ok else 'FAIL'}</td></tr>"
                    for n, ok in s["sections"].items())
@@ -85,26 +121,36 @@ def _summary(report: Any) -> str:
     cls = "pass" if s["all_verdicts_hold"] else "fail"
     findings = "".join(f"<li>{html.escape(line)}</li>" for line in head[1:])
     err = f"<p class='fail'>{html.escape(report.error)}</p>" if report.error else ""
-    return (f"<h2 id='summary' class='{cls}'>{html.escape(head[0])}</h2><ul>{findings}</ul>{err}"
-            f"<table><thead><tr><th>section</th><th>verdict</th></tr></thead><tbody>{rows}</tbody></table>")
+    return (f"<section id='findings' class='{cls}'><h2 id='summary' class='{cls}'>{html.escape(head[0])}</h2>"
+            f"<ul>{findings}</ul>{err}"
+            f"<table><thead><tr><th>section</th><th>verdict</th></tr></thead><tbody>{rows}</tbody></table></section>")
+
+
+def _provenance(prov: Mapping[str, Any]) -> str:
+    rows = "".join(f"<tr><td>{html.escape(str(k))}</td><td><code>{html.escape(str(v))}</code></td></tr>"
+                   for k, v in prov.items())
+    return f"<section id='provenance'><h2>Provenance</h2><table><tbody>{rows}</tbody></table></section>"
 
 
 def _config(config: dict[str, Any]) -> str:
     rows = "".join(f"<tr><td>{html.escape(sec)}.{html.escape(k)}</td><td><code>{html.escape(str(v))}</code></td></tr>"
                    for sec, kv in config.items() for k, v in kv.items())
-    return f"<h2 id='config'>Configuration used</h2><table><tbody>{rows}</tbody></table>"
+    return f"<section id='config'><h2>Configuration used</h2><table><tbody>{rows}</tbody></table></section>"
 
 
 def render_html(report: Any) -> str:
-    """The report as one HTML document (no external references)."""
+    """The report as one HTML document (no external references): findings, provenance, then the sections."""
+    from ctilc_runtime.report.captions import caption
+
     present = [n for n in HTML_ORDER if n in report.sections]
-    nav = "".join(f"<a href='#{n}'>{n}</a>" for n in ["summary", *present, "config"])
+    nav = "".join(f"<a href='#{n}'>{n}</a>" for n in ["findings", "provenance", *present, "config"])
     parts = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>ctilc reference report</title>",
-             f"<style>{STYLE}</style></head><body><h1>ctilc reference report</h1><nav>{nav}</nav>", _summary(report)]
+             f"<style>{STYLE}</style></head><body><h1>ctilc reference report</h1><nav>{nav}</nav>",
+             _findings(report), _provenance(report.provenance)]
     for name in present:
         sec = report.sections[name]
-        parts.append(f"<section id='{name}'>{markdown_to_html(sec.markdown)}")
-        parts.extend(_img(fig, png) for fig, png in sorted(sec.figures.items()))
+        parts.append(f"<section id='{name}'>{markdown_to_html(sec.markdown, sec.math)}")
+        parts.extend(_img(fig, png, caption(fig)) for fig, png in sorted(sec.figures.items()))
         parts.append("</section>")
     parts.append(_config(report.config))
     parts.append("</body></html>\n")

@@ -21,10 +21,16 @@ from typing import Any, Mapping, Sequence
 __all__ = ["summarize", "headline_lines"]
 
 
+def _first_sentence(text: str, limit: int = 170) -> str:
+    head = text.split("; ")[0].split(". ")[0].strip().rstrip(".")
+    return head if len(head) <= limit else head[:limit - 3].rstrip() + "..."
+
+
 def _audit(data: Mapping[str, Any]) -> dict[str, Any]:
     items = data.get("items", [])
-    ids = [i["id"] for i in items if not i.get("agrees_with_paper", True)]
-    return {"disagree": len(ids), "total": len(items), "ids": ids}
+    bad = [i for i in items if not i.get("agrees_with_paper", True)]
+    return {"disagree": len(bad), "total": len(items), "ids": [i["id"] for i in bad],
+            "consequences": {i["id"]: _first_sentence(str(i.get("consequence", ""))) for i in bad}}
 
 
 def _dob_margins(data: Mapping[str, Any]) -> list[str]:
@@ -119,7 +125,8 @@ def _runs(data: Mapping[str, Any]) -> dict[str, dict[str, list[int]]]:
 
 
 def summarize(sections: Mapping[str, Mapping[str, Any]], passed: Mapping[str, bool],
-              missing: Sequence[str], error: str = "") -> dict[str, Any]:
+              missing: Sequence[str], error: str = "", *,
+              provenance: Mapping[str, str] | None = None) -> dict[str, Any]:
     """The report's ``summary``: findings first, then the per-section verdicts.
 
     Parameters
@@ -132,6 +139,8 @@ def summarize(sections: Mapping[str, Mapping[str, Any]], passed: Mapping[str, bo
         Sections that did not complete.
     error : str
         Why they did not.
+    provenance : mapping, keyword-only, optional
+        The report's provenance (:mod:`ctilc_runtime.report.provenance`): its last headline line.
     """
     audit = _audit(sections["audit"]) if "audit" in sections else None
     margins = (_lemma_margins(sections.get("lemma", {})) + _dob_margins(sections.get("dob", {}))
@@ -154,6 +163,8 @@ def summarize(sections: Mapping[str, Mapping[str, Any]], passed: Mapping[str, bo
     out["missing"] = list(missing)
     if error:
         out["error"] = error
+    if provenance:
+        out["provenance"] = {k: provenance[k] for k in ("ctilc", "source_commit", "config_sha256") if k in provenance}
     out["headline"] = headline_lines(out)
     return out
 
@@ -183,6 +194,7 @@ def headline_lines(s: Mapping[str, Any]) -> list[str]:
     elif a["disagree"]:
         lines.append(f"Equation audit: {a['disagree']} of {a['total']} printed equations disagree with their "
                      f"derivation ({', '.join(a['ids'])}); the toolkit uses the derived forms")
+        lines += [f"Audit {i}: {a.get('consequences', {}).get(i) or 'see the audit table'}" for i in a["ids"]]
     else:
         lines.append(f"Equation audit: all {a['total']} printed equations agree with their derivation")
     lines += _stability_lines(s.get("stability"))
@@ -197,4 +209,8 @@ def headline_lines(s: Mapping[str, Any]) -> list[str]:
         lines.append("Runs: not run")
     sections = ", ".join(f"{n} {'pass' if ok else 'FAIL'}" for n, ok in s["sections"].items())
     lines.append(f"Sections: {sections or 'none'}" + (f"; missing: {', '.join(s['missing'])}" if s["missing"] else ""))
+    p = s.get("provenance")
+    if p:
+        lines.append(f"Provenance: ctilc {p.get('ctilc')}, source commit {p.get('source_commit')}, "
+                     f"config sha256 {str(p.get('config_sha256'))[:16]}")
     return lines
