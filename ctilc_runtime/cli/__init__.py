@@ -26,6 +26,9 @@ from ctilc_runtime.cli import _common
 
 __all__ = ["main", "COMMANDS"]
 
+#: Commands that draw their own progress (the others get an elapsed-time indicator on a TTY).
+_OWN_PROGRESS = frozenset({"reproduce", "run"})
+
 #: Subcommand modules, in the order ``ctilc --help`` lists them.
 COMMANDS: tuple[str, ...] = ("lemma", "check", "region", "dob", "audit", "analyze", "reproduce", "sweep", "run")
 
@@ -48,11 +51,25 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     """The full ``ctilc`` parser with every subcommand registered."""
     parser = _Parser(prog="ctilc", description="Verify CT + DOB + PD + ILC trajectory-tracking control.")
+    parser.add_argument("--version", action="version", version=f"ctilc {_version()}")
     subs = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     subs.required = True
     for name in COMMANDS:
         importlib.import_module(f"ctilc_runtime.cli.{name}").register(subs)
+    for sub in subs.choices.values():
+        if not any("--progress" in a.option_strings for a in sub._actions):
+            _common.add_progress_args(sub)
     return parser
+
+
+def _version() -> str:
+    """The installed distribution's version."""
+    import importlib.metadata
+
+    try:
+        return importlib.metadata.version("ctilc")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown (not installed)"
 
 
 #: Numeric failures inside the toolkit: the inputs are outside what the computation can evaluate (exit 2).
@@ -126,7 +143,7 @@ def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> in
 
 def _warning_summary(command: str, caught: list[warnings.WarningMessage]) -> str:
     first = caught[0]
-    return (f"ctilc {command}: note: {len(caught)} numeric warning{'s' if len(caught) != 1 else ''} "
+    return (f"ctilc {command}: note: {_common.plural(len(caught), 'numeric warning')} "
             f"(first: {first.category.__name__}: {_first_line(first.message)} at "
             f"{Path(first.filename).name}:{first.lineno})")
 
@@ -135,11 +152,16 @@ def _call(args: argparse.Namespace, argv: Sequence[str], out: IO[str]) -> tuple[
     """Run the subcommand; map every failure to (exit code, one-line message)."""
     from ctilc_runtime.output import manifest
 
+    from ctilc_runtime.output.progress import Activity
+
     cmd = f"ctilc {args.command}"
     try:
         if getattr(args, "out", None) is not None:
             manifest.claim(args.out)             # clears what ctilc wrote there before, refuses foreign folders
-        return int(args.func(args, out)), ""
+        if args.command in _OWN_PROGRESS:
+            return int(args.func(args, out)), ""
+        with Activity(sys.stderr, cmd, forced=_common.progress_choice(args)):
+            return int(args.func(args, out)), ""
     except (InvalidParameter, InvalidType) as exc:
         return 2, f"{cmd}: error: {_first_line(exc, 400)}"
     except OSError as exc:                       # --out on a file, unreadable --config/--spec, ...

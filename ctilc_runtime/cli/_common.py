@@ -18,6 +18,22 @@ def add_config_args(p: argparse.ArgumentParser) -> None:
                    help="override one key (repeatable); a scalar for a per-joint key applies to all joints")
 
 
+def plural(n: int, word: str, many: str | None = None) -> str:
+    """``1 crossing``, ``2 crossings`` (``many`` for irregular plurals)."""
+    return f"{n} {word if n == 1 else (many or word + 's')}"
+
+
+def add_progress_args(p: argparse.ArgumentParser) -> None:
+    """``--progress`` / ``--no-progress``: force progress on stderr on or off (default: only on a TTY)."""
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress on stderr (default: only when stderr is a terminal); stdout is never touched")
+
+
+def progress_choice(args: argparse.Namespace) -> bool | None:
+    """The user's ``--progress`` choice: True, False, or None (decide by whether stderr is a TTY)."""
+    return getattr(args, "progress", None)
+
+
 def config_from_args(args: argparse.Namespace) -> Config:
     """Load the configuration named by ``--config``/``--set`` with the full
     runtime schema, so that one file serves ``analyze``, ``run`` and ``reproduce``."""

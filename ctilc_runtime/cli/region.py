@@ -25,6 +25,8 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
     from ilc_analysis.exceptions import InvalidParameter
 
+    from ctilc_runtime.cli._common import plural
+
     for flag, n in (("--n-zeta", args.n_zeta), ("--n-wnT", args.n_wn_t)):
         if not 2 <= n <= 2000:
             raise InvalidParameter(f"{flag}: expected an integer in [2, 2000], got {n}")
@@ -41,7 +43,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
             line = f"{m.system:>2} {m.method:<8} {m.verdict}"
             if m.boundary:
                 pts = ", ".join(f"(zeta={b.zeta:.3g}, wnT={b.wn_T:.6g} {b.direction})" for b in m.boundary[:4])
-                line += f": {len(m.boundary)} crossings, e.g. {pts}"
+                line += f": {plural(len(m.boundary), 'crossing')}, e.g. {pts}"
             out.write(line + "\n")
         if args.out is not None:
             out.write(f"wrote {args.out / 'region.png'} and {args.out / 'region.json'}\n")

@@ -5,7 +5,8 @@ analysis and the four-configuration validated runs, and writes
 ``DIR/report.html`` (self-contained), ``DIR/report.json``, ``DIR/report.md``
 and ``DIR/figures/*.png``.  ``--quick`` runs a reduced experiment (3
 iterations of a 2 s trajectory).  Progress goes to stderr on a terminal;
-nothing with ``--json`` or when stderr is not a TTY.  Exit 0 when the report
+nothing when stderr is not a TTY (``--progress`` / ``--no-progress`` force it);
+stdout stays clean (``--json`` prints only report.json).  Exit 0 when the report
 is complete and every verdict holds, 1 otherwise; after SIGINT or SIGTERM
 the completed sections are kept, report.json/md/html are written listing
 what is missing, and the exit status is 130 (SIGINT) or 143 (SIGTERM).
@@ -34,16 +35,16 @@ def register(subs: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _run_progress(config, out: Path, quiet: bool):
-    if quiet:
-        return contextlib.nullcontext()
+def _run_progress(config, out: Path, forced: bool | None):
     from ctilc_runtime.experiment.run import plan_jobs
-    from ctilc_runtime.output.progress import RunProgress
+    from ctilc_runtime.output.progress import RunProgress, enabled
     from ctilc_runtime.experiment.config import run_settings
 
+    if not enabled(sys.stderr, forced):
+        return contextlib.nullcontext()
     jobs = [(j.configuration + ("" if j.noise else " (noise-free)"), j.subdir, j.n_trials)
             for j in plan_jobs(run_settings(config))]
-    return RunProgress(sys.stderr, out / "runs", jobs)
+    return RunProgress(sys.stderr, out / "runs", jobs, forced=forced)
 
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
@@ -55,18 +56,23 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     overrides = (list(QUICK_OVERRIDES) if args.quick else []) + list(args.overrides)
     config = load_runtime_config(args.config, overrides)
     check_budget(run_settings(config))            # refuse an oversized experiment before any section runs
-    quiet = args.json or not sys.stderr.isatty()
+    from ctilc_runtime.cli._common import progress_choice
+    from ctilc_runtime.output.progress import Steps
+    from ctilc_runtime.report.build import SECTION_ORDER
+
+    forced = progress_choice(args)
     state = {"progress": None}
+    steps = Steps(sys.stderr, "ctilc reproduce", SECTION_ORDER, forced=forced)
 
     def section(name: str) -> None:
-        if not quiet:
-            sys.stderr.write(f"[reproduce] {name}\n")
+        steps.start(name)
         if name == "runs":
-            state["progress"] = _run_progress(config, args.out, quiet)
+            state["progress"] = _run_progress(config, args.out, forced)
             state["progress"].__enter__()
 
     try:
-        report = build_report(config, out_dir=args.out, progress=section)
+        with steps:
+            report = build_report(config, out_dir=args.out, progress=section)
     finally:
         if state["progress"] is not None:
             state["progress"].__exit__(None, None, None)

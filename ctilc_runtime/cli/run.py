@@ -61,7 +61,9 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     settings = run_settings(load_runtime_config(args.config, _overrides(args)))
     from ctilc_runtime.experiment.budget import check_budget    # (issue 11.7) refuse an oversized run first
     check_budget(settings)
-    quiet = args.json or not sys.stderr.isatty()
+    from ctilc_runtime.cli._common import progress_choice
+    from ctilc_runtime.output.progress import enabled
+    quiet = not enabled(sys.stderr, progress_choice(args))      # --progress/--no-progress, else only on a TTY
     t0 = time.perf_counter()
     result = run_experiment(settings, out=args.out, figures=write_run_figures,
                             progress=None if quiet else (lambda m: sys.stderr.write(f"[run] {m}\n")))

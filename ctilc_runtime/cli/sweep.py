@@ -44,6 +44,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
     from ctilc_runtime.output.atomic import dumps_json
     from ctilc_runtime.experiment.sweep import run_sweep
+    from ctilc_runtime.cli._common import plural
     from ctilc_runtime.report.sweep import write_outputs
 
     spec = load_spec(args.spec)
@@ -65,7 +66,7 @@ def _print_text(s: dict[str, Any], files: list[str], wall_s: float, out: IO[str]
               f"({wall_s:.1f} s, {s['executor']} executor, {s['workers'] or 'cluster'} workers)\n")
     for check, n in s["failures"].items():
         if n:
-            out.write(f"  {check}: fails at {n} points\n")
+            out.write(f"  {check}: fails at {plural(n, 'point')}\n")
     for i, c in enumerate(s["counterexamples"]):
         knobs = ", ".join(f"{k}={v:.6g}" if isinstance(v, float) else f"{k}={v}" for k, v in c["knobs"].items())
         out.write(f"counterexample {i}: {knobs or 'the defaults'} fails {', '.join(c['failed'])} "

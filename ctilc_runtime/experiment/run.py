@@ -204,7 +204,8 @@ def run_experiment(settings: RunSettings, *, out: str | Path | None = None, work
     say = progress or (lambda message: None)
     out_dir = None if out is None else Path(out)
     jobs = plan_jobs(settings)
-    say(f"running {sum(j.n_trials for j in jobs)} trials in {len(jobs)} jobs")
+    n_trials = sum(j.n_trials for j in jobs)
+    say(f"running {n_trials} trial{'s' if n_trials != 1 else ''} in {len(jobs)} job{'s' if len(jobs) != 1 else ''}")
     results = run_jobs(settings, jobs, out=out_dir, workers=settings.workers if workers is None else workers)
     for r in results:
         r.raise_failure()

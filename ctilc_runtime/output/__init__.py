@@ -2,7 +2,7 @@
 
 Owns :mod:`~ctilc_runtime.output.atomic` (write to a temporary file, then
 rename; canonical JSON), :mod:`~ctilc_runtime.output.records` (NPZ without
-timestamps) and :mod:`~ctilc_runtime.output.progress` (one redrawn progress
+timestamps) and :mod:`~ctilc_runtime.output.progress` (tqdm progress
 line on a TTY).  Imports nothing of ``ctilc_runtime``; every other
 sub-package may import it.
 """
