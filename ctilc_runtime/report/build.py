@@ -131,11 +131,15 @@ def _dob(config: Config) -> Section:
     cutoffs, order, dt = config.get("dob.cutoff_hz"), config.get("dob.order"), config.get("sampling.T_s")
     reports = {f"delay_{d}": cutoff_report(gains=gains, cutoffs_hz=cutoffs, order=order, dt_s=dt, alpha_min=0.5,
                                            alpha_max=2.0, delay_samples=d) for d in (0, 1)}
-    sweeps = [margin_sweep(g, np.linspace(2.0, 80.0, 40), order=order, dt_s=dt, alpha_min=0.5, alpha_max=2.0)
+    # The sweep runs past the largest stable cutoff of every joint, so each curve visibly ends at its limit.
+    limits = [j.bound.max_stable_cutoff_hz for j in reports["delay_0"].joints if j.bound.max_stable_cutoff_hz]
+    top_hz = 1.25 * max(limits + [max(cutoffs)])
+    sweeps = [margin_sweep(g, np.geomspace(1.0, top_hz, 48), order=order, dt_s=dt, alpha_min=0.5, alpha_max=2.0)
               for g in gains]
     figures = {"dob_sensitivity.png": png_bytes(sensitivity_figure([design_q(order, c) for c in cutoffs])),
                "dob_margins.png": png_bytes(margin_figure(sweeps, bounds=[j.bound for j in reports["delay_0"].joints],
-                                                          cutoffs_hz=list(cutoffs)))}
+                                                          cutoffs_hz=list(cutoffs),
+                                                          phase_margin_deg=reports["delay_0"].joints[0].bound.phase_margin_deg))}
     data = {"proof": proof.to_dict(), "max_cutoff": {k: r.to_dict() for k, r in reports.items()}}
     md = ["## DOB", "", f"Proof of properness for orders 1..4 (sympy): **{proof.proven}**", "",
           "Largest cutoff (Hz) keeping the sampled loop stable for every inertia ratio in [0.5, 2]:", "",

@@ -33,16 +33,38 @@ def _law(config: Config, joint: int, kind: str, gains):
     return make_law(kind, nominal, q, variant=config.get("ilc.learning")), nominal
 
 
+#: Lower end of the gain axis of the ILC condition figure; curves entirely below it are named, not drawn.
+AXIS_FLOOR = 1e-6
+
+
+def _grid(n: int, *, width: float = 4.3, height: float = 3.2, **kwargs):
+    """A constrained-layout grid of ``n`` panels (at most 3 per row); unused panels hidden."""
+    cols = min(3, n)
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows + 0.8), squeeze=False,
+                             layout="constrained", **kwargs)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    return fig, list(axes.flat)[:n]
+
+
 def ilc_condition_figure(config: Config, *, plant_set: PlantSet | None = None) -> Figure:
     """|Q(1 - zLP)| against 1 for both types, nominal and sampled, per joint.
 
     With a plant set the sampled curves are drawn at both ends of each
-    joint's inertia-ratio range (solid: max, dashed: min).
+    joint's inertia-ratio range (solid: largest, dashed: smallest).  A curve
+    entirely below :data:`AXIS_FLOOR` (the nominal plant, where zLP = 1
+    cancels exactly) is not drawn; the legend says "below axis floor" with
+    its largest value.
     """
+    from matplotlib.lines import Line2D
+
     f = _freqs(config)
     w = 2 * np.pi * f
-    fig, axes = plt.subplots(2, 3, figsize=(13, 6.5), sharex=True)
-    for j, ax in enumerate(axes.flat):
+    n = len(config.get("pd.kp"))
+    fig, axes = _grid(n, sharex=True)
+    handles: dict[str, Line2D] = {}
+    for j, ax in enumerate(axes):
         base = float(config.joint("plant.inertia_ratio", j))
         ends = (base,) if plant_set is None else (plant_set.alpha_max[j], plant_set.alpha_min[j])
         for kind, color in (("control", "C0"), ("command", "C3")):
@@ -50,55 +72,102 @@ def ilc_condition_figure(config: Config, *, plant_set: PlantSet | None = None) -
                 loop, gains = joint_plants(config, j, alpha=alpha)
                 law, nominal = _law(config, j, kind, gains)
                 sampled = loop.lti("u_ilc" if kind == "control" else "r")
-                ax.loglog(f, np.abs(error_operator(law, sampled).freqresp(w)), color=color, ls="-" if k == 0 else "--",
-                          label=f"{kind}, sampled (ratio {alpha:.2f})")
-            ax.loglog(f, np.maximum(np.abs(error_operator(law, nominal).freqresp(w)), 1e-16), color=color,
-                      ls=":", label=f"{kind}, nominal")
+                which = "sampled" if len(ends) == 1 else ("sampled, largest ratio" if k == 0 else
+                                                          "sampled, smallest ratio")
+                (line,) = ax.loglog(f, np.abs(error_operator(law, sampled).freqresp(w)), color=color,
+                                    ls="-" if k == 0 else "--", label=f"{kind}, {which}")
+                handles.setdefault(line.get_label(), line)
+            nominal_mag = np.abs(error_operator(law, nominal).freqresp(w))
+            if np.max(nominal_mag) >= AXIS_FLOOR:
+                (line,) = ax.loglog(f, nominal_mag, color=color, ls=":", label=f"{kind}, nominal")
+                handles.setdefault(line.get_label(), line)
+            else:
+                handles.setdefault(f"{kind}, nominal", Line2D([], [], color=color, ls="none", marker="v",
+                                                               label=f"{kind}, nominal: below axis floor"))
+                ax.plot([f[0]], [AXIS_FLOOR], marker="v", color=color, ls="none", clip_on=False)
         ax.axhline(1.0, color="k", lw=0.8)
-        ax.set_ylim(1e-6, 3)
-        ax.set_title(f"joint {j + 1}", fontsize=9)
-        ax.set_xlabel("Hz")
-    axes.flat[0].legend(fontsize=7)
-    fig.suptitle(r"ILC condition $|Q(1 - zLP)|$ (must stay below 1)")
-    fig.tight_layout()
+        ax.set_ylim(AXIS_FLOOR, 3)
+        rng = "" if len(ends) == 1 else f", inertia ratio [{min(ends):.2f}, {max(ends):.2f}]"
+        ax.set_title(f"joint {j + 1}{rng}", fontsize=9)
+        ax.set_xlabel("frequency (Hz)")
+        ax.set_ylabel(r"$|Q(1 - zLP)|$ (gain, -)")
+        ax.grid(True, which="major", lw=0.3)
+    handles["limit"] = Line2D([], [], color="k", lw=0.8, label="limit |.| = 1")
+    fig.legend(handles=list(handles.values()), loc="outside lower center", ncol=4, fontsize=8)
+    fig.suptitle(r"ILC condition $|Q(1 - zLP)|$ per joint (must stay below 1 at every frequency)")
     return fig
+
+
+def _by_cutoff(cutoffs: list[float]) -> dict[float, list[int]]:
+    groups: dict[float, list[int]] = {}
+    for j, c in enumerate(cutoffs, 1):
+        groups.setdefault(float(c), []).append(j)
+    return groups
+
+
+def _joint_list(js: list[int]) -> str:
+    return ("joint " if len(js) == 1 else "joints ") + ", ".join(map(str, js))
 
 
 def robust_filter_figure(config: Config) -> Figure:
-    """|Q| and |1 - Q| of the robust filters."""
+    """|Q| and |1 - Q| of the robust filters; joints sharing a cutoff share one curve."""
     f = _freqs(config)
     w = 2 * np.pi * f
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4))
-    for j in range(len(config.get("pd.kp"))):
-        q = robust_filter(config.get("ilc.robust_order"), config.joint("ilc.robust_cutoff_hz", j),
-                          config.get("sampling.T_s"), zero_phase=config.get("ilc.zero_phase"))
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    n = len(config.get("pd.kp"))
+    cutoffs = [config.joint("ilc.robust_cutoff_hz", j) for j in range(n)]
+    styles = ["-", "--", "-.", ":"]
+    for k, (cut, js) in enumerate(sorted(_by_cutoff(cutoffs).items())):
+        q = robust_filter(config.get("ilc.robust_order"), cut, config.get("sampling.T_s"),
+                          zero_phase=config.get("ilc.zero_phase"))
         h = q.freqresp(w)
-        ax[0].loglog(f, np.abs(h), label=f"J{j + 1} ({q.cutoff_hz:g} Hz)")
-        ax[1].loglog(f, np.maximum(np.abs(1 - h), 1e-12))
-    ax[0].set_title("|Q| (robust filter)")
-    ax[1].set_title("|1 - Q| (what ILC leaves of a repetitive error)")
+        label = f"{_joint_list(js)} ({q.cutoff_hz:g} Hz)"
+        ax[0].loglog(f, np.maximum(np.abs(h), AXIS_FLOOR), ls=styles[k % 4], label=label)
+        ax[1].loglog(f, np.maximum(np.abs(1 - h), 1e-12), ls=styles[k % 4], label=label)
+    ax[0].set_title(f"robust filter Q (drawn down to {AXIS_FLOOR:g})", fontsize=9)
+    ax[0].set_ylabel(r"$|Q(e^{j\omega T})|$ (gain, -)")
+    ax[1].set_title("1 - Q: what ILC leaves of a repetitive error", fontsize=9)
+    ax[1].set_ylabel(r"$|1 - Q(e^{j\omega T})|$ (gain, -)")
     for a in ax:
-        a.set_xlabel("Hz")
+        a.set_xlabel("frequency (Hz)")
         a.grid(True, which="both", lw=0.3)
-    ax[0].legend(fontsize=7)
-    fig.tight_layout()
+        a.legend(fontsize=7)
     return fig
 
 
+def _pz(ax, p: np.ndarray, zz: np.ndarray, *, ms: float) -> None:
+    ax.plot(p.real, p.imag, "x", color="C3", ms=ms, mew=1.4, label="poles")
+    ax.plot(zz.real, zz.imag, "o", mfc="none", color="C0", ms=ms, label="zeros")
+
+
 def pole_zero_figure(config: Config) -> Figure:
-    """Poles and zeros of the sampled loops u_ILC -> q~ (z-plane, zoomed near z = 1 inset-free)."""
-    fig, axes = plt.subplots(2, 3, figsize=(12, 7.5))
+    """Poles and zeros of the sampled loops u_ILC -> q~ (z-plane), each panel with a zoom inset around z = 1."""
+    n = len(config.get("pd.kp"))
+    fig, axes = _grid(n, width=4.0, height=4.0)
     t = np.linspace(0, 2 * np.pi, 400)
-    for j, ax in enumerate(axes.flat):
+    for j, ax in enumerate(axes):
         loop, _ = joint_plants(config, j)
         sys = loop.lti("u_ilc")
         p, zz = sys.poles(), sys.zeros()
         ax.plot(np.cos(t), np.sin(t), "k", lw=0.6)
-        ax.plot(p.real, p.imag, "x", color="C3", label="poles")
-        ax.plot(zz.real, zz.imag, "o", mfc="none", color="C0", label="zeros")
+        _pz(ax, p, zz, ms=6)
         ax.set_aspect("equal")
-        ax.set_title(f"joint {j + 1}: max|p| = {np.max(np.abs(p)):.4f}", fontsize=9)
-    axes.flat[0].legend(fontsize=7)
-    fig.suptitle(r"Sampled PD + DOB loop $u_{ILC} \to \tilde q$: pole-zero maps")
-    fig.tight_layout()
+        ax.set_xlim(-1.3, 1.3)
+        ax.set_ylim(-1.3, 1.3)
+        ax.set_xlabel("Re z")
+        ax.set_ylabel("Im z")
+        ax.set_title(f"joint {j + 1}: max|pole| = {np.max(np.abs(p)):.4f}", fontsize=9)
+        near = np.concatenate([p, zz])
+        near = near[np.abs(near - 1) < 0.5]
+        half = max(float(np.max(np.abs(near - 1))) * 1.3, 1e-3) if near.size else 0.05
+        ins = ax.inset_axes((0.22, 0.56, 0.36, 0.36))     # upper left: no pole or zero there
+        ins.plot(np.cos(t), np.sin(t), "k", lw=0.6)
+        _pz(ins, p, zz, ms=5)
+        ins.set_xlim(1 - half, 1 + 0.3 * half)
+        ins.set_ylim(-0.65 * half, 0.65 * half)
+        ins.set_title("zoom at z = 1", fontsize=6, pad=2)
+        ins.tick_params(labelsize=6)
+        ax.indicate_inset_zoom(ins, edgecolor="gray")
+    axes[0].legend(fontsize=7, loc="upper right")
+    fig.suptitle(r"Sampled PD + DOB loop $u_{ILC} \to \tilde q$: pole-zero maps (unit circle: stability limit)")
     return fig

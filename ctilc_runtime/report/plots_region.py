@@ -22,9 +22,10 @@ __all__ = ["region_figure"]
 def region_figure(maps: Sequence[RegionMap]) -> Figure:
     """Minimum-phase maps: max|zero| - 1 over (wn T, zeta), one panel per map."""
     n = len(maps)
-    cols = 3
+    cols = min(3, n)
     rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.4 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 3.6 * rows + 0.6), squeeze=False,
+                             layout="constrained")           # colour bars and tick labels never overlap
     for ax, m in zip(axes.flat, maps):
         margin = np.clip(m.margin, -1.0, 1.0)
         mesh = ax.pcolormesh(m.wn_T, m.zeta, margin, cmap="RdBu_r", vmin=-1, vmax=1, shading="auto")
@@ -35,9 +36,9 @@ def region_figure(maps: Sequence[RegionMap]) -> Figure:
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_title(f"{m.system}, {m.method}: {m.verdict}", fontsize=8)
-        ax.set_xlabel(r"$\omega_n T$")
-        ax.set_ylabel(r"$\zeta$")
-        fig.colorbar(mesh, ax=ax, label="max|zero| - 1")
+        ax.set_xlabel(r"$\omega_n T$ (natural frequency x sampling period, rad)")
+        ax.set_ylabel(r"damping ratio $\zeta$ (-)")
+        fig.colorbar(mesh, ax=ax, label="max|zero| - 1 (-), clipped to [-1, 1]", shrink=0.9)
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
     fig.suptitle("Minimum-phase region of the sampled PD loops (blue: minimum phase)", fontsize=10)

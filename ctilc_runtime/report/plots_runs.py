@@ -24,48 +24,76 @@ __all__ = ["rms_vs_iteration_figure", "error_vs_time_figure", "table1_figure", "
 _COLORS = {"CT": "tab:gray", "CT+DOB": "tab:blue", "CT+DOB+Ctrl-ILC": "tab:red", "CT+DOB+Cmd-ILC": "tab:green"}
 
 
+#: Line style, marker and horizontal offset (iterations) per ILC configuration, so coinciding curves stay visible.
+_ILC_STYLE = {"CT+DOB+Ctrl-ILC": ("-", "o", -0.08, "full"), "CT+DOB+Cmd-ILC": ("--", "s", 0.08, "none")}
+#: Line style per configuration in Fig. 8 (drawn CT first, Ctrl-ILC last and thickest, so none hides another).
+_TIME_STYLE = {"CT": ("-", 0.7, 1), "CT+DOB": ("-.", 0.8, 2), "CT+DOB+Cmd-ILC": ("--", 1.0, 3),
+               "CT+DOB+Ctrl-ILC": (":", 1.4, 4)}
+
+
+def _n_joints(configurations: dict[str, Any]) -> int:
+    return len(next(iter(configurations.values()))["rms_deg"][0])
+
+
 def rms_vs_iteration_figure(configurations: dict[str, Any]) -> Figure:
-    """Fig. 7: RMS error (deg) per iteration and joint; measured (markers) and predicted (dashed).
+    """Fig. 7: RMS error (deg) per iteration and joint; measured (markers) and predicted (thin).
 
     ``configurations`` is the ``"configurations"`` entry of the run's JSON.
-    CT and CT+DOB are horizontal lines, the non-repetitive floor a grey band edge.
+    CT and CT+DOB are horizontal lines, the non-repetitive floor dash-dotted.
+    Ctrl-ILC (filled circles, solid) and Cmd-ILC (open squares, dashed) are
+    offset by +-0.08 iteration so that coinciding values stay visible.
     """
-    fig, axes = plt.subplots(2, 3, figsize=(11.0, 6.0), squeeze=False)
-    for j, ax in enumerate(axes.flat):
-        for name in ("CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC"):
+    n = _n_joints(configurations)
+    cols = min(3, n)
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.9 * cols, 3.0 * rows + 0.9), squeeze=False, layout="constrained")
+    for j, ax in enumerate(axes.flat[:n]):
+        for name, (ls, marker, dx, fill) in _ILC_STYLE.items():
             c = configurations[name]
             meas = [row[j] for row in c["rms_deg"]]
-            ax.plot(range(len(meas)), meas, "o-" if "Ctrl" in name else "s-", ms=3.5, color=_COLORS[name],
-                    label=f"{name.split('+')[-1]} measured")
+            short = name.split("+")[-1]
+            ax.plot(np.arange(len(meas)) + dx, meas, ls=ls, marker=marker, ms=4.5, fillstyle=fill,
+                    color=_COLORS[name], label=f"{short} measured")
             pred = [row[j] for row in c["validation"]["predicted_rms_deg"]]
-            ax.plot(range(len(pred)), pred, "--", color=_COLORS[name], lw=1.0, label=f"{name.split('+')[-1]} predicted")
-        for name in ("CT", "CT+DOB"):
-            ax.axhline(configurations[name]["rms_deg"][0][j], color=_COLORS[name], lw=0.9, ls=":", label=name)
+            ax.plot(np.arange(len(pred)) + dx, pred, ls=ls, color=_COLORS[name], lw=0.7, alpha=0.6,
+                    marker="+", ms=4, label=f"{short} predicted")
+        for name, ls in (("CT", (0, (1, 1))), ("CT+DOB", (0, (4, 2)))):
+            ax.axhline(configurations[name]["rms_deg"][0][j], color=_COLORS[name], lw=1.0, ls=ls, label=name)
         floor = configurations["CT+DOB+Ctrl-ILC"]["validation"]["floor_rms_deg"][j]
         ax.axhline(floor, color="k", lw=0.7, ls="-.", label="non-repetitive floor")
         ax.set_yscale("log")
         ax.set_title(f"joint {j + 1}", fontsize=9)
-        ax.set_xlabel("iteration")
-        ax.set_ylabel("RMS error (deg)")
+        ax.set_xlabel("ILC iteration")
+        ax.set_ylabel("RMS tracking error (deg)")
         ax.grid(True, which="both", lw=0.3)
-    axes.flat[0].legend(fontsize=6, loc="upper right")
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8)
     fig.suptitle("RMS tracking error vs iteration (cf. the paper's Fig. 7)", fontsize=10)
-    fig.tight_layout()
     return fig
 
 
 def error_vs_time_figure(time_s: np.ndarray, errors_rad: dict[str, np.ndarray], *, iteration: int) -> Figure:
-    """Fig. 8: tracking error (deg) vs time of the four configurations, one panel per joint."""
-    fig, axes = plt.subplots(6, 1, figsize=(9.0, 11.0), sharex=True, squeeze=False)
+    """Fig. 8: tracking error (deg) vs time of the four configurations, one panel per joint.
+
+    Each configuration has its own line style and width, and Ctrl-ILC is
+    drawn last, so it cannot hide under Cmd-ILC where the two coincide.
+    """
+    n = next(iter(errors_rad.values())).shape[1]
+    fig, axes = plt.subplots(n, 1, figsize=(9.0, 1.7 * n + 1.0), sharex=True, squeeze=False, layout="constrained")
+    order = sorted(errors_rad, key=lambda k: _TIME_STYLE.get(k, ("-", 0.7, 0))[2])
     for j, ax in enumerate(axes[:, 0]):
-        for name, e in errors_rad.items():
-            ax.plot(time_s, np.degrees(e[:, j]), lw=0.7, color=_COLORS.get(name), label=name)
-        ax.set_ylabel(f"joint {j + 1}\n(deg)", fontsize=8)
+        for name in order:
+            ls, lw, z = _TIME_STYLE.get(name, ("-", 0.7, 0))
+            ax.plot(time_s, np.degrees(errors_rad[name][:, j]), ls=ls, lw=lw, zorder=z, color=_COLORS.get(name),
+                    label=name)
+        ax.set_ylabel(f"joint {j + 1}\nerror (deg)", fontsize=8)
         ax.grid(True, lw=0.3)
-    axes[0, 0].legend(fontsize=7, ncol=4, loc="upper right")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside upper center", ncol=4, fontsize=8)
     axes[-1, 0].set_xlabel("time (s)")
     fig.suptitle(f"Tracking error vs time, ILC at iteration {iteration} (cf. the paper's Fig. 8)", fontsize=10)
-    fig.tight_layout()
     return fig
 
 
@@ -81,7 +109,7 @@ def table1_figure(table: dict[str, Any]) -> Figure:
             labels.append(f"{name} {tag} (paper)")
     fig, ax = plt.subplots(figsize=(10.0, 0.2 * len(rows) + 0.5))
     ax.axis("off")
-    tab = ax.table(cellText=rows, rowLabels=labels, colLabels=[f"joint {i}" for i in range(1, 7)],
+    tab = ax.table(cellText=rows, rowLabels=labels, colLabels=[f"joint {i}" for i in range(1, len(rows[0]) + 1)],
                    bbox=[0.0, 0.0, 1.0, 1.0])
     tab.auto_set_font_size(False)
     tab.set_fontsize(7)
