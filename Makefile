@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: test reproduce bench mutation clean
+.PHONY: test test-browser reproduce bench mutation clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -16,6 +16,19 @@ $(STAMP): $(BIN)/python pyproject.toml
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# The reference report in headless Chromium (Debian's `chromium`): no console errors, images decoded,
+# MathML laid out, findings first, a non-blank full-page screenshot (SCREENSHOT, git-ignored by default).
+SCREENSHOT ?= build/browser/screenshot.png
+test-browser: $(STAMP)
+	@if ! command -v chromium >/dev/null 2>&1; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; \
+	  else \
+	    echo "make test-browser: needs Debian's chromium: sudo apt-get install -y chromium"; exit 2; \
+	  fi; \
+	fi
+	$(BIN)/python tests/browser/check_report.py reports/ra605_paper --screenshot $(SCREENSHOT)
 
 # Exit 1 means "a verdict fails" (a finding the report states, e.g. the coupled ILC condition of
 # the paper's arm): the report is complete and make succeeds; exit 2 (bad input) or a crash fails.

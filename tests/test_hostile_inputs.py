@@ -61,6 +61,8 @@ CASES: list[tuple[list[str], str]] = [
     (["lemma", "--out", ""], "--out: expected a folder path"),
     (["lemma", "--bogus"], "--bogus"),
     (["lemma", "extra"], "extra"),
+    (["lemma", "--progress=yes"], "--progress"),           # a flag pair, not a value
+    (["lemma", "--no-progress", "--bogus"], "--bogus"),
     # check
     (["check", "--kp", "3600", "--kd", "120", "--T", "1e-320"], "T: expected"),
     (["check", "--kp", "1e308", "--kd", "120", "--T", "1e-3"], "kp"),
