@@ -110,8 +110,8 @@ def _fn(name_latex: str, name_mathml: str, arg: str) -> Formula:
 
 _G = "<mi>G</mi>"
 _GR = "<msub><mi>G</mi><mi>r</mi></msub>"
-_BAR = "<mover accent='true'><mi>G</mi><mo>&#xAF;</mo></mover>"
-_BAR_R = "<msub><mover accent='true'><mi>G</mi><mo>&#xAF;</mo></mover><mi>r</mi></msub>"
+_BAR = "<mover accent='true'><mi>G</mi><mo>&#x203E;</mo></mover>"
+_BAR_R = "<msub><mover accent='true'><mi>G</mi><mo>&#x203E;</mo></mover><mi>r</mi></msub>"
 _Z0 = raw("z_0", "<msub><mi>z</mi><mn>0</mn></msub>")
 
 

@@ -39,7 +39,7 @@ _OPS = {"=": ("=", "<mo>=</mo>"), "<": ("<", "<mo>&lt;</mo>"), ">": (">", "<mo>&
         r",\quad": (r",\quad", "<mo>,</mo><mspace width='1em'/>")}
 
 #: Symbol-name suffixes printed as accents (sympy's LaTeX printer does the same).
-_ACCENTS = {"tilde": "~", "bar": "&#xAF;", "hat": "^", "ddot": "&#xA8;", "dot": "&#x2D9;"}
+_ACCENTS = {"tilde": "~", "bar": "&#x203E;", "hat": "^", "ddot": "&#xA8;", "dot": "&#x2D9;"}
 
 
 def _accented(match: re.Match[str]) -> str:

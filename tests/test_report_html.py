@@ -163,7 +163,7 @@ def test_findings_then_provenance_before_the_first_section(page):
     assert s["audit"]["disagree"] > 0
     findings = text[f:p]
     for item_id in s["audit"]["ids"]:              # one line per disagreeing printed equation
-        assert f"Audit {item_id}: " in findings
+        assert f"<code>{item_id}</code>: " in findings
     assert "INCOMPLETE" in findings                 # three sections were not computed here
 
 

@@ -30,7 +30,8 @@ vertical-align:top}th{background:#eee}.pass{color:#1a7f37;font-weight:600}.fail{
 math[display=block]{margin:.4em 0;overflow-x:auto}math{font-size:1.05em}img{max-width:100%;border:1px solid #ddd}
 figure{margin:1em 0}figcaption{font-size:.9em;color:#444;max-width:900px}
 code{background:#f6f8fa;white-space:pre-wrap}nav a{margin-right:1em}
-#findings{border:2px solid #c62828;padding:.2em 1em;margin:1em 0}#findings.pass{border-color:#1a7f37}
+#findings{border:2px solid #c62828;padding:.2em 1em;margin:1em 0}#findings.ok{border-color:#1a7f37}
+#findings li{margin:.15em 0}
 #provenance td:first-child{font-weight:600}"""
 
 _SPAN = re.compile(r"\$\$(.+?)\$\$|\$([^$]+)\$|`([^`]+)`")
@@ -112,6 +113,34 @@ def _img(name: str, png: bytes, caption: str) -> str:
             f"src='data:image/png;base64,{data}'><figcaption><b>{html.escape(name)}</b>: {text}</figcaption></figure>")
 
 
+def _finding_items(lines: list[str]) -> str:
+    """The headline lines as a list: audit consequences nested under the audit line, margins one per item."""
+    out: list[str] = []
+    nested: list[str] = []
+
+    def flush() -> None:
+        if nested:
+            out[-1] = out[-1].replace("</li>", "<ul>" + "".join(nested) + "</ul></li>")
+            nested.clear()
+
+    for line in lines:
+        if line.startswith("Audit ") and out:
+            key, _, rest = line[len("Audit "):].partition(": ")
+            nested.append(f"<li><code>{html.escape(key)}</code>: {html.escape(rest)}</li>")
+            continue
+        flush()
+        head, sep, rest = line.partition(": ")
+        if line.startswith("Margins below threshold") and sep and "; " in rest.partition(": ")[2]:
+            count, _, items = rest.partition(": ")
+            out.append(f"<li>{html.escape(head)}: {html.escape(count)}</li>")
+            nested.extend(f"<li>{html.escape(m)}</li>" for m in items.split("; "))
+            flush()
+        else:
+            out.append(f"<li>{html.escape(line)}</li>")
+    flush()
+    return "<ul>" + "".join(out) + "</ul>"
+
+
 def _findings(report: Any) -> str:
     s = report.summary()
     rows = "".join(f"<tr><td>{n}</td><td class='{'pass' if ok else 'fail'}'>{'pass' if ok else 'FAIL'}</td></tr>"
@@ -119,10 +148,9 @@ def _findings(report: Any) -> str:
     rows += "".join(f"<tr><td>{n}</td><td class='fail'>missing</td></tr>" for n in report.missing)
     head = s["headline"]
     cls = "pass" if s["all_verdicts_hold"] else "fail"
-    findings = "".join(f"<li>{html.escape(line)}</li>" for line in head[1:])
     err = f"<p class='fail'>{html.escape(report.error)}</p>" if report.error else ""
-    return (f"<section id='findings' class='{cls}'><h2 id='summary' class='{cls}'>{html.escape(head[0])}</h2>"
-            f"<ul>{findings}</ul>{err}"
+    return (f"<section id='findings' class='{'ok' if cls == 'pass' else 'findings'}'>"
+            f"<h2 id='summary' class='{cls}'>{html.escape(head[0])}</h2>{_finding_items(head[1:])}{err}"
             f"<table><thead><tr><th>section</th><th>verdict</th></tr></thead><tbody>{rows}</tbody></table></section>")
 
 

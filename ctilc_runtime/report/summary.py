@@ -21,9 +21,9 @@ from typing import Any, Mapping, Sequence
 __all__ = ["summarize", "headline_lines"]
 
 
-def _first_sentence(text: str, limit: int = 170) -> str:
+def _first_sentence(text: str, limit: int = 240) -> str:
     head = text.split("; ")[0].split(". ")[0].strip().rstrip(".")
-    return head if len(head) <= limit else head[:limit - 3].rstrip() + "..."
+    return head if len(head) <= limit else head[:limit].rsplit(" ", 1)[0] + " ..."
 
 
 def _audit(data: Mapping[str, Any]) -> dict[str, Any]:

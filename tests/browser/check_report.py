@@ -96,7 +96,8 @@ def probe(chromium: str, report_html: Path, work: Path) -> tuple[dict, str]:
     page = work / "probed.html"
     page.write_text(probed, encoding="utf-8")
     done = subprocess.run([chromium, *_chromium_args(work / "profile"), f"--window-size={WIDTH_PX},900",
-                           "--dump-dom", page.as_uri()], capture_output=True, text=True, timeout=180, check=False)
+                           "--dump-dom", page.as_uri()], capture_output=True, text=True, timeout=180, check=False,
+                          stdin=subprocess.DEVNULL)
     m = re.search(r"<pre id=\"ctilc-browser-check\">(.*?)</pre>", done.stdout, re.S)
     if not m:
         raise RuntimeError(f"the probe did not report (chromium exit {done.returncode}): {done.stderr[-800:]}")
