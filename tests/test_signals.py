@@ -61,7 +61,7 @@ def test_sigterm_during_reproduce_keeps_sections_and_says_what_is_missing(tmp_pa
     assert "lemma" in data and "lemma" not in data["missing"]
     assert (out / "sections" / "lemma.json").exists()
     md = (out / "report.md").read_text()
-    assert "OLD COMPLETE REPORT" not in md and "INCOMPLETE" in md.splitlines()[2]
+    assert "OLD COMPLETE REPORT" not in md and "INCOMPLETE" in md.splitlines()[4]   # under "## Findings"
     assert "OLD COMPLETE REPORT" not in (out / "report.html").read_text()
     assert not (out / "runs" / "ct" / "trial_0007.npz").exists()
     assert not (out / "sections" / "runs.json").exists() or "runs" not in data["missing"]

@@ -133,7 +133,7 @@ def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> in
             manifest.release()
     if message:
         sys.stderr.write(message + "\n")
-    elif caught:
+    elif caught and code < 128:                  # after SIGINT/SIGTERM the interrupt is the one line
         sys.stderr.write(_warning_summary(args.command, caught) + "\n")
     mj = sys.modules.get("ctilc_runtime.sim.mj_warnings")      # only when the simulator was used
     if code in (0, 1) and mj is not None and mj.summary():

@@ -122,6 +122,17 @@ def record(target: str | os.PathLike[str]) -> None:
             return
 
 
+def _sort(root: Path) -> None:
+    """Rewrite the manifest sorted: parallel writers append in any order, and a tracked manifest (the
+    reference report's) must be byte-identical when the same files were written."""
+    path = root / MANIFEST_NAME
+    if not path.is_file():
+        return
+    tmp = path.with_name(MANIFEST_NAME + ".sorting")
+    tmp.write_text(_HEADER + "".join(rel + "\n" for rel in sorted(listed(root))), encoding="utf-8")
+    os.replace(tmp, path)
+
+
 def release() -> None:
     """End the command: drop the previous run's files (or restore them if nothing was written); forget the claims."""
     for root, (moved, created) in _CLAIMED.items():
@@ -141,5 +152,6 @@ def release() -> None:
                 fh.write("".join(rel + "\n" for rel in moved))
         if previous.exists():
             shutil.rmtree(previous)
+        _sort(root)
     _CLAIMED.clear()
     _SEEN.clear()

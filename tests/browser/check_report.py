@@ -67,7 +67,7 @@ window.addEventListener('load', function () {
 </script>"""
 
 #: Chromium's screenshot of a very long page is capped (the page is still checked in full by the probe).
-MAX_SCREENSHOT_HEIGHT_PX = 16000
+MAX_SCREENSHOT_HEIGHT_PX = 30000
 WIDTH_PX = 1280
 
 
@@ -112,7 +112,11 @@ def screenshot(chromium: str, report_html: Path, work: Path, out: Path, height_p
     h = max(600, min(height_px, MAX_SCREENSHOT_HEIGHT_PX))
     subprocess.run([chromium, *_chromium_args(work / "profile-shot"), f"--window-size={WIDTH_PX},{h}",
                     f"--screenshot={out}", report_html.resolve().as_uri()], capture_output=True, text=True,
-                   timeout=180, check=False)
+                   timeout=180, check=False, stdin=subprocess.DEVNULL)
+    if out.is_file():                        # 256 colours: a third of the size, text and plots unchanged
+        from PIL import Image
+
+        Image.open(out).convert("RGB").quantize(256).save(out, optimize=True)
 
 
 def _not_blank(png: Path) -> tuple[bool, str]:
