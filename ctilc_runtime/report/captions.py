@@ -27,12 +27,15 @@ CAPTIONS: dict[str, str] = {
         "joint, with the 30 deg threshold (dashed) and the configured cutoffs (dotted). The sweep extends past the "
         "largest stable cutoff; a curve ends where the loop is no longer stable for every inertia ratio (marked x)."),
     "fig7_rms_vs_iteration.png": (
-        "Paper Fig. 7: RMS tracking error of each joint against the ILC iteration for the four configurations. CT "
-        "and CT+DOB do not learn (flat); the two ILC laws drop within a few iterations to the noise floor. Markers "
-        "and line styles separate curves that coincide."),
+        "Paper Fig. 7: RMS tracking error of each joint against the ILC iteration. CT (dotted) and CT+DOB (dashed) "
+        "do not learn and are drawn as horizontal lines; both ILC laws start at the CT+DOB error and drop within "
+        "one or two iterations to a plateau above the non-repetitive floor (dash-dotted); thin lines with + are "
+        "the analysis' prediction. Ctrl-ILC (filled circles) and Cmd-ILC (open squares) are offset by 0.08 "
+        "iteration so that equal values stay visible."),
     "fig8_error_vs_time.png": (
-        "Paper Fig. 8: tracking error against time at the table's iteration, one panel per joint; each "
-        "configuration has its own line style so Ctrl-ILC and Cmd-ILC stay visible where they overlap."),
+        "Paper Fig. 8: tracking error against time at the table's iteration, one panel per joint. CT (grey) is "
+        "largest; CT+DOB (dash-dotted) removes most of it; the two ILC laws (Cmd-ILC dashed, Ctrl-ILC dotted, "
+        "drawn on top) remove most of the rest and nearly coincide."),
     "table1.png": "Paper Table 1 as computed here: RMS and maximum tracking error per joint and configuration.",
     "region.png": (
         "Stability region of the ILC condition over the gain plane: colour is the certified upper bound of "

@@ -91,7 +91,7 @@ def error_vs_time_figure(time_s: np.ndarray, errors_rad: dict[str, np.ndarray], 
         ax.set_ylabel(f"joint {j + 1}\nerror (deg)", fontsize=8)
         ax.grid(True, lw=0.3)
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside upper center", ncol=4, fontsize=8)
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8)
     axes[-1, 0].set_xlabel("time (s)")
     fig.suptitle(f"Tracking error vs time, ILC at iteration {iteration} (cf. the paper's Fig. 8)", fontsize=10)
     return fig
