@@ -23,6 +23,8 @@ import time
 from pathlib import Path
 from typing import IO, Any
 
+from ctilc_runtime.cli._common import plural
+
 
 def register(subs: argparse._SubParsersAction) -> None:
     p = subs.add_parser("sweep", help="verify every condition over a grid or random draws of knobs",
@@ -44,7 +46,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
     from ctilc_runtime.output.atomic import dumps_json
     from ctilc_runtime.experiment.sweep import run_sweep
-    from ctilc_runtime.cli._common import plural
+
     from ctilc_runtime.report.sweep import write_outputs
 
     spec = load_spec(args.spec)
