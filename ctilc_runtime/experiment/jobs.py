@@ -45,13 +45,14 @@ from ilc_analysis.ilc import LearningLaw, make_law
 from ilc_analysis.ilc_filters import robust_filter
 from ilc_analysis.loops import loop_G, loop_Gr
 
-from ctilc_runtime.output.atomic import write_json
+from ctilc_runtime.output.atomic import write_json, write_text
 from ctilc_runtime.sim.controller import W_SLICES, linear_law
 from ctilc_runtime.output.records import write_npz
 from ctilc_runtime.sim.robot.disturbance import DisturbanceConfig, disturbance_trial
 from ctilc_runtime.sim.robot.mismatch import apply_payload, nominal_friction, nominal_pin_model
 from ctilc_runtime.sim.robot.model import RobotModel, load_robot
 from ctilc_runtime.experiment.config import RunSettings
+from ctilc_runtime.experiment import trial_log
 from ctilc_runtime.sim.trajectory import Trajectory, multisine_trajectory
 from ctilc_runtime.sim.trial import ClosedLoop, LoopState
 
@@ -282,6 +283,32 @@ def _save_trial(out: Path | None, result: JobResult, trial: int, arrays: dict[st
                 "files": [Path(f).name for f in result.files]})
 
 
+def _log_folder(out: Path | None, job: Job) -> Path | None:
+    """Where the job's trials go in the trial-log format v1 (:mod:`ctilc_runtime.experiment.trial_log`)."""
+    return None if out is None else out / job.subdir / "trials"
+
+
+def _write_trial_meta(arm: Arm, job: Job, folder: Path | None) -> None:
+    """meta.toml + config.toml of the job's trial-log set (the run's configuration, exact)."""
+    if folder is None:
+        return
+    from ctilc_runtime.experiment.validation import coupling_matrix
+
+    s, spec = arm.settings, SPECS[job.configuration]
+    cfg = s.config.to_dict()
+    if "plant.inertia_ratio" not in getattr(s.config, "explicit", frozenset()):   # else an override for analyze
+        cfg.get("plant", {}).pop("inertia_ratio", None)
+    write_text(folder / "config.toml", trial_log.toml_text(cfg))
+    related = {"noise_free": "../noise_free/trials", "reference": "../../ct_dob/trials"} if (spec.ilc and job.noise) \
+        else None
+    info = {"learning": s.ilc_learning, "robust_order": s.ilc_robust_order,
+            "robust_cutoff_hz": list(s.ilc_robust_cutoff_hz)} if spec.ilc else None
+    trial_log.write_meta(folder, dt_s=s.dt_s, joints=arm.robot.joint_names, kind=spec.ilc or "none", noise=job.noise,
+                         name=job.configuration, config="config.toml", related=related, ilc_info=info,
+                         coupling=coupling_matrix(arm.robot.mj_model, arm.pin_nominal, arm.trajectory.q_rad[0]),
+                         with_tau=True)
+
+
 def _run_trials(arm: Arm, job: Job, out: Path | None, result: JobResult) -> None:
     s, spec = arm.settings, SPECS[job.configuration]
     laws = learning_laws(s, spec.ilc) if spec.ilc else None
@@ -291,6 +318,8 @@ def _run_trials(arm: Arm, job: Job, out: Path | None, result: JobResult) -> None
     traj, n = arm.trajectory, arm.n_samples
     v = np.zeros((n - laws[0].k.advance, 6)) if laws else None
     result.inputs = [] if laws else None
+    logs = _log_folder(out, job)
+    _write_trial_meta(arm, job, logs)
     for j in range(job.n_trials):
         dist = disturbance_trial(dist_cfg, n_samples=n, dt_s=s.dt_s, trial=j)
         loop.restore(snap)
@@ -306,6 +335,9 @@ def _run_trials(arm: Arm, job: Job, out: Path | None, result: JobResult) -> None
             result.inputs.append(v)
             arrays["ilc_input"] = v
         _save_trial(out, result, j, arrays)
+        if logs is not None:
+            trial_log.write_trial_csv(logs / f"trial_{j:03d}.csv", t_s=traj.time_s, joints=arm.robot.joint_names,
+                                      q_d_rad=traj.q_rad, q_rad=log.q_meas_rad, v=v, tau_nm=log.ctrl_nm)
         if laws:
             if j >= 1:
                 _check_divergence(result, s.divergence_ratio, j, e, s.dt_s)
