@@ -1,34 +1,39 @@
 """The plant the arm presents to the ILC, identified from logged trials, and the ILC condition on it.
 
-Estimator (stated): Welch cross-spectral H1 estimate with scipy.signal
------------------------------------------------------------------------
-Between consecutive trials the repetitive disturbance cancels, so per joint
+Estimator (stated): a lifted least-squares fit of the impulse response
+------------------------------------------------------------------------
+Between consecutive trials the repetitive disturbance cancels and both trials start from the same
+state, so per joint, exactly in the lifted (lower-triangular Toeplitz) form,
 
-    Delta e^k = e^{k+1} - e^k = P Delta v^k + (n^{k+1} - n^k),    Delta v^k = v^{k+1} - v^k,
+    Delta e^k = e^{k+1} - e^k = T(Delta v^k) h + (n^{k+1} - n^k),    Delta v^k = v^{k+1} - v^k,
 
-with P the plant v -> q~ and n the non-repetitive part.  Per joint (SISO: the other joints' inputs
-enter as part of the noise) the frequency response is the H1 estimate
+with h the first m samples of the impulse response of the plant v -> q~ (an FIR model: the loop's
+response must have decayed within m samples) and n the non-repetitive part.  Per joint (SISO: the
+other joints' inputs enter as part of the noise) the pairs are stacked and h is the least-squares
+solution (SVD, :func:`scipy.linalg.lstsq`); H(f) = sum_k h_k e^{-j 2 pi f k T} on the grid f = i / (m T).
 
-    H(f) = S_{dv,de}(f) / S_{dv,dv}(f)
-
-from :func:`scipy.signal.csd` and :func:`scipy.signal.welch` (Hann window, ``nperseg`` samples, no
-overlap, no detrending), the spectra averaged over the segments of every trial pair (n_d segments in
-all); the coherence is gamma^2 = |S_{dv,de}|^2 / (S_{dv,dv} S_{de,de}).
-
-Confidence: the circle of radius
-
-    r(f)^2 = 2 / (2 n_d - 2) * F_{2, 2 n_d - 2; p} * (1 - gamma^2) * S_{de,de} / S_{dv,dv}
-
-around H contains the true response with probability p (Bendat & Piersol, *Random Data*, 4th ed.,
-2010, section 9.2.5, the joint confidence region of gain and phase of the H1 estimate; Goodman's
-complex-F result).  It assumes the noise uncorrelated with Delta v; on ILC logs Delta v^k was learned
-from e^k, so the noise of trial k enters both -- a bias of order S_nn / (|P|^2 S_{dv,dv}) that is
-small while the learned input dominates the noise, which the coherence reports.
+Confidence: with the residual variance s^2 (dof = rows - m) the covariance of h is
+s^2 (A^T A)^-1; at each f the 2 x 2 covariance S_f of (Re H, Im H) gives the ellipse
+(x - H)^T S_f^-1 (x - H) <= 2 F_{2, dof; p}, which holds the true response with probability p for
+Gaussian white residuals (the standard linear-regression confidence region); the reported
+``radius`` is the circle around it, sqrt(2 F lambda_max(S_f)) (conservative).  The residual's lag-1
+autocorrelation is reported: a coloured noise makes the region too small.  On ILC logs Delta v^k was
+learned from e^k, so the noise of trial k enters both sides -- a bias of order S_nn / (|P|^2 S_dv),
+small while the learned input dominates the noise.  That holds for the first pair (trial 0 has no
+input; trial 1's was learned once from e^0, mostly the repetitive error) and fails for the later
+ones: the law removes the repetitive part by the contraction each trial, so v^{k+1} - v^k soon is
+mostly the noise of trial k learned back.  On synthetic logs of a known plant (tests) the first pair
+alone covers the truth at the nominal rate and the later pairs pull it down, so
+:func:`ctilc_runtime.experiment.validate_logs.validate_set` fits the first pair by default
+(``pairs="all"`` uses every consecutive pair).  The Welch/H1 estimator was tried first and
+rejected: with 2 s trials its segments (256 samples) are as short as the loop's memory, and the
+segment-boundary leakage and the window's resolution put the truth outside its confidence circle at
+most frequencies below the robust-filter cutoff (tests/test_trial_logs.py checks the fit instead).
 
 The ILC condition on the identified plant
 -----------------------------------------
-At each estimated frequency (f > 0) the error operator E = Q (1 + sign K P) of the law is bounded over
-the confidence circle exactly:
+At each grid frequency (f > 0) the error operator E = Q (1 + sign K P) of the law is bounded over the
+confidence circle exactly:
 
     |Q| max(|1 + sign K H| - |K| r, 0)  <=  |E|  <=  |Q| (|1 + sign K H| + |K| r),
 
@@ -43,7 +48,7 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
-import scipy.signal as sig
+import scipy.linalg as sla
 import scipy.stats as st
 from numpy.typing import NDArray
 
@@ -51,15 +56,15 @@ from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.ilc import LearningLaw
 from ilc_analysis.systems import Lti
 
-__all__ = ["FrfEstimate", "IdentifiedCondition", "default_nperseg", "identify_frf", "condition_on_identified",
+__all__ = ["FrfEstimate", "IdentifiedCondition", "default_fir_samples", "identify_frf", "condition_on_identified",
            "ESTIMATOR"]
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
 #: What :func:`identify_frf` computes, for reports.
-ESTIMATOR = ("H1 = S_dv,de / S_dv,dv per joint from trial-to-trial differences (scipy.signal.csd / welch, Hann, "
-             "no overlap), confidence circle of Bendat & Piersol from the coherence and the F distribution")
+ESTIMATOR = ("lifted least-squares FIR fit per joint of the trial-to-trial differences Delta e = T(Delta v) h "
+             "(scipy.linalg.lstsq), confidence circle from the regression covariance and the F distribution")
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,26 +74,31 @@ class FrfEstimate:
     Attributes
     ----------
     f_hz : ndarray (m,)
-        Frequencies (Hz), DC excluded.
+        Frequencies (Hz), DC excluded: i / (m T).
     h : ndarray (m,) complex
-        H1 estimate (rad per rad/s^2 control-based, rad/rad command-based).
+        Estimated response (rad per rad/s^2 control-based, rad/rad command-based).
     radius : ndarray (m,)
-        Radius of the confidence circle at ``confidence``.
-    coherence : ndarray (m,)
-        gamma^2 in [0, 1].
-    n_averages : int
-        Segments averaged (n_d).
+        Radius of the confidence circle at ``confidence`` (inf where the data do not determine H).
+    snr : ndarray (m,)
+        |H| / radius (below 1: the data cannot tell H from 0).
+    dof : int
+        Residual degrees of freedom (rows - m).
     confidence : float
-    nperseg : int
+    fir_samples : int
+    residual_lag1 : float
+        Lag-1 autocorrelation of the residual (0 for white; coloured noise makes the region too small).
+    pairs_used : int
     """
 
     f_hz: FloatArray
     h: ComplexArray
     radius: FloatArray
-    coherence: FloatArray
-    n_averages: int
+    snr: FloatArray
+    dof: int
     confidence: float
-    nperseg: int
+    fir_samples: int
+    residual_lag1: float
+    pairs_used: int
 
     def contains(self, h_true: ComplexArray) -> NDArray[np.bool_]:
         """Whether ``h_true`` (at ``f_hz``) lies inside the confidence circle."""
@@ -96,23 +106,38 @@ class FrfEstimate:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
+        fin = lambda x: [float(v) if np.isfinite(v) else None for v in x]  # noqa: E731
         return {"f_hz": self.f_hz.tolist(), "re": self.h.real.tolist(), "im": self.h.imag.tolist(),
-                "magnitude": np.abs(self.h).tolist(), "radius": self.radius.tolist(),
-                "coherence": self.coherence.tolist(), "n_averages": self.n_averages,
-                "confidence": self.confidence, "nperseg": self.nperseg}
+                "magnitude": np.abs(self.h).tolist(), "radius": fin(self.radius), "snr": fin(self.snr),
+                "dof": self.dof, "confidence": self.confidence, "fir_samples": self.fir_samples,
+                "residual_lag1": self.residual_lag1, "pairs_used": self.pairs_used}
 
 
-def default_nperseg(n_samples: int) -> int:
-    """The largest power of two giving at least 4 segments per trial (at least 16 samples)."""
-    if n_samples < 64:
+def default_fir_samples(n_samples: int, dt_s: float) -> int:
+    """FIR length m: 0.5 s of impulse response (the PD + DOB loops settle in < 0.2 s), at most a quarter trial."""
+    m = min(int(round(0.5 / dt_s)), n_samples // 4)
+    if m < 16:
         raise InvalidParameter(f"trial length: expected at least 64 samples to identify a frequency response, "
                                f"got {n_samples}")
-    return int(2 ** np.floor(np.log2(n_samples / 4)))
+    return m
 
 
-def identify_frf(dv: Sequence[FloatArray], de: Sequence[FloatArray], *, dt_s: float, nperseg: int | None = None,
+#: Largest stacked regression matrix (entries): 3e7 float64 = 240 MB; beyond it the first pairs that fit are used.
+MAX_ENTRIES = 30_000_000
+
+
+def _toeplitz_rows(x: FloatArray, m: int) -> FloatArray:
+    """A with A[t, k] = x[t - k] (zero for t < k): the lifted convolution with the first m taps."""
+    n = x.size
+    a = np.zeros((n, m))
+    for k in range(m):
+        a[k:, k] = x[:n - k]
+    return a
+
+
+def identify_frf(dv: Sequence[FloatArray], de: Sequence[FloatArray], *, dt_s: float, fir_samples: int | None = None,
                  confidence: float = 0.95) -> FrfEstimate:
-    """H1 estimate of one joint from input and error differences of trial pairs (module docstring).
+    """Lifted least-squares estimate of one joint's response from trial-pair differences (module docstring).
 
     Parameters
     ----------
@@ -120,38 +145,43 @@ def identify_frf(dv: Sequence[FloatArray], de: Sequence[FloatArray], *, dt_s: fl
         Delta v and Delta e of each trial pair (same length n).
     dt_s : float
         Sampling period (s).
-    nperseg : int, keyword-only, optional
-        Segment length (default :func:`default_nperseg`).
+    fir_samples : int, keyword-only, optional
+        FIR length m (default :func:`default_fir_samples`); also sets the grid f = i / (m T).
     confidence : float, keyword-only
-        Probability of the confidence circle.
+        Probability of the confidence region.
     """
     if len(dv) < 1 or len(dv) != len(de):
         raise InvalidParameter(f"trial pairs: expected at least one (Delta v, Delta e) pair, got {len(dv)}")
     if not 0.0 < confidence < 1.0:
         raise InvalidParameter(f"confidence: expected a probability in (0, 1), got {confidence!r}")
     n = np.asarray(dv[0]).size
-    nseg = default_nperseg(n) if nperseg is None else int(nperseg)
-    if not 16 <= nseg <= n:
-        raise InvalidParameter(f"nperseg: expected an integer in [16, {n}] (the trial length), got {nperseg!r}")
-    opts = dict(fs=1.0 / dt_s, window="hann", nperseg=nseg, noverlap=0, detrend=False)
-    pxx = pyy = pxy = 0.0
-    for x, y in zip(dv, de):
-        f, sxx = sig.welch(x, **opts)
-        _, syy = sig.welch(y, **opts)
-        _, sxy = sig.csd(x, y, **opts)
-        pxx, pyy, pxy = pxx + sxx, pyy + syy, pxy + sxy
-    keep = f > 0
-    f, pxx, pyy, pxy = f[keep], pxx[keep], pyy[keep], pxy[keep]
-    n_d = len(dv) * (n // nseg)
-    tiny = np.finfo(float).tiny
-    h = pxy / np.maximum(pxx, tiny)
-    coh = np.clip(np.abs(pxy) ** 2 / np.maximum(pxx * pyy, tiny), 0.0, 1.0)
-    dof = 2 * n_d - 2
-    if dof < 2:
-        raise InvalidParameter(f"trial pairs: expected at least 2 segments in all for a confidence region, got {n_d}")
-    fq = st.f.ppf(confidence, 2, dof)
-    radius = np.sqrt(2.0 / dof * fq * (1.0 - coh) * pyy / np.maximum(pxx, tiny))
-    return FrfEstimate(f, h, radius, coh, n_d, float(confidence), nseg)
+    m = default_fir_samples(n, dt_s) if fir_samples is None else int(fir_samples)
+    if not 16 <= m <= n // 2:
+        raise InvalidParameter(f"fir_samples: expected an integer in [16, {n // 2}] (half the trial), got {fir_samples!r}")
+    pairs = max(1, min(len(dv), MAX_ENTRIES // (n * m)))
+    a = np.vstack([_toeplitz_rows(np.asarray(x, dtype=np.float64), m) for x in dv[:pairs]])
+    y = np.concatenate([np.asarray(x, dtype=np.float64) for x in de[:pairs]])
+    scale = float(np.max(np.abs(a))) or 1.0                             # column scaling only: exact in the SVD
+    u, sv, vt = np.linalg.svd(a / scale, full_matrices=False)
+    inv = np.where(sv > 0.0, 1.0 / np.where(sv > 0.0, sv, 1.0), np.inf)   # a zero singular value: H undetermined
+    h = vt.T @ (np.where(np.isfinite(inv), inv, 0.0) * (u.T @ y)) / scale
+    resid = y - a @ h
+    dof = y.size - m
+    s2 = float(resid @ resid) / dof
+    f_hz = np.arange(1, m // 2 + 1) / (m * dt_s)
+    f_hz = f_hz[f_hz < 0.5 / dt_s]
+    phase = 2 * np.pi * np.outer(f_hz, np.arange(m)) * dt_s
+    rows = np.stack([np.cos(phase), -np.sin(phase)], axis=1) @ vt.T     # (f, 2, m) in the SVD basis
+    finite = np.isfinite(inv)
+    proj = rows[..., finite] * (inv[finite] / scale)
+    lam = np.linalg.eigvalsh(s2 * np.einsum("fim,fjm->fij", proj, proj))[:, -1]
+    if not np.all(finite):
+        lam = np.where(np.any(np.abs(rows[..., ~finite]) > 0, axis=(1, 2)), np.inf, lam)
+    radius = np.sqrt(2.0 * st.f.ppf(confidence, 2, dof) * np.maximum(lam, 0.0))
+    hf = np.exp(-1j * phase) @ h
+    lag1 = float(resid[1:] @ resid[:-1] / max(float(resid @ resid), 1e-300))
+    return FrfEstimate(f_hz, hf, radius, np.abs(hf) / np.maximum(radius, 1e-300), int(dof), float(confidence), m,
+                       lag1, pairs)
 
 
 def trial_differences(v: Sequence[FloatArray], e: Sequence[FloatArray]) -> tuple[list[FloatArray], list[FloatArray]]:
@@ -198,5 +228,5 @@ def condition_on_identified(law: LearningLaw, est: FrfEstimate, *, model: Lti | 
     hu = float(upper[i])
     holds = bool(np.isfinite(hu) and hu < 1.0)
     why = "" if holds else (f"max over the identified frequencies of |Q|(|1 - zLH| + |zL| r) = {hu:.4g} at "
-                            f"{est.f_hz[i]:.4g} Hz: not < 1 (coherence there {est.coherence[i]:.3g})")
+                            f"{est.f_hz[i]:.4g} Hz: not < 1 (|H| / r there {est.snr[i]:.3g})")
     return IdentifiedCondition(float(np.max(lower)), hu, float(est.f_hz[i]), holds, frac, why)

@@ -52,7 +52,7 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 __all__ = ["FORMAT", "VERSION", "V_UNITS", "Trial", "TrialSet", "read_trial_set", "read_trial_csv",
-           "write_meta", "write_trial_csv", "write_input_csv", "toml_text", "is_trial_set"]
+           "write_meta", "write_trial_csv", "write_input_csv", "toml_text", "is_trial_set", "read_meta"]
 
 FloatArray = NDArray[np.float64]
 
@@ -248,6 +248,13 @@ def _read_meta(folder: Path) -> dict[str, Any]:
         return tomllib.loads(raw.decode("utf-8"))
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise InvalidParameter(f"{path}: expected UTF-8 TOML, got {' '.join(str(exc).split())}") from None
+
+
+def read_meta(folder: str | Path) -> dict[str, Any]:
+    """The checked ``meta.toml`` of a trial set (format, version, dt_s, joints, kind, units)."""
+    meta = _read_meta(Path(folder))
+    _check_meta(meta, str(Path(folder) / "meta.toml"))
+    return meta
 
 
 def _check_meta(meta: dict[str, Any], where: str) -> tuple[float, tuple[str, ...], str]:
