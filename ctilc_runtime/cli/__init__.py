@@ -27,7 +27,8 @@ from ctilc_runtime.cli import _common
 __all__ = ["main", "COMMANDS"]
 
 #: Subcommand modules, in the order ``ctilc --help`` lists them.
-COMMANDS: tuple[str, ...] = ("lemma", "check", "region", "dob", "audit", "analyze", "reproduce", "sweep", "run")
+COMMANDS: tuple[str, ...] = ("lemma", "check", "region", "dob", "audit", "analyze", "reproduce", "sweep", "run", "learn",
+                             "validate")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -10,7 +10,7 @@ state, so per joint, exactly in the lifted (lower-triangular Toeplitz) form,
 with h the first m samples of the impulse response of the plant v -> q~ (an FIR model: the loop's
 response must have decayed within m samples) and n the non-repetitive part.  Per joint (SISO: the
 other joints' inputs enter as part of the noise) the pairs are stacked and h is the least-squares
-solution (SVD, :func:`scipy.linalg.lstsq`); H(f) = sum_k h_k e^{-j 2 pi f k T} on the grid f = i / (m T).
+solution (normal equations solved by the symmetric eigendecomposition); H(f) = sum_k h_k e^{-j 2 pi f k T} on the grid f = i / (m T).
 
 Confidence: with the residual variance s^2 (dof = rows - m) the covariance of h is
 s^2 (A^T A)^-1; at each f the 2 x 2 covariance S_f of (Re H, Im H) gives the ellipse
@@ -48,7 +48,6 @@ from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.stats as st
 from numpy.typing import NDArray
 
@@ -64,7 +63,7 @@ ComplexArray = NDArray[np.complex128]
 
 #: What :func:`identify_frf` computes, for reports.
 ESTIMATOR = ("lifted least-squares FIR fit per joint of the trial-to-trial differences Delta e = T(Delta v) h "
-             "(scipy.linalg.lstsq), confidence circle from the regression covariance and the F distribution")
+             "(normal equations, eigendecomposition), confidence circle from the regression covariance and the F distribution")
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,22 +160,25 @@ def identify_frf(dv: Sequence[FloatArray], de: Sequence[FloatArray], *, dt_s: fl
     pairs = max(1, min(len(dv), MAX_ENTRIES // (n * m)))
     a = np.vstack([_toeplitz_rows(np.asarray(x, dtype=np.float64), m) for x in dv[:pairs]])
     y = np.concatenate([np.asarray(x, dtype=np.float64) for x in de[:pairs]])
-    scale = float(np.max(np.abs(a))) or 1.0                             # column scaling only: exact in the SVD
-    u, sv, vt = np.linalg.svd(a / scale, full_matrices=False)
-    inv = np.where(sv > 0.0, 1.0 / np.where(sv > 0.0, sv, 1.0), np.inf)   # a zero singular value: H undetermined
-    h = vt.T @ (np.where(np.isfinite(inv), inv, 0.0) * (u.T @ y)) / scale
+    scale = float(np.max(np.abs(a))) or 1.0                             # column scaling only (exact)
+    a_s = a / scale
+    lam_g, vec = np.linalg.eigh(a_s.T @ a_s)                            # normal equations: A^T A = V diag(l) V^T
+    # A direction with l <= 0 is not determined by the data (its variance is infinite); a small l gives a large
+    # variance on the frequencies it touches, which is what the radius then reports.
+    ok = lam_g > 0.0
+    coef = vec.T @ (a_s.T @ y)
+    h = vec[:, ok] @ (coef[ok] / lam_g[ok]) / scale
     resid = y - a @ h
     dof = y.size - m
     s2 = float(resid @ resid) / dof
     f_hz = np.arange(1, m // 2 + 1) / (m * dt_s)
     f_hz = f_hz[f_hz < 0.5 / dt_s]
     phase = 2 * np.pi * np.outer(f_hz, np.arange(m)) * dt_s
-    rows = np.stack([np.cos(phase), -np.sin(phase)], axis=1) @ vt.T     # (f, 2, m) in the SVD basis
-    finite = np.isfinite(inv)
-    proj = rows[..., finite] * (inv[finite] / scale)
+    rows = np.stack([np.cos(phase), -np.sin(phase)], axis=1) @ vec      # (f, 2, m) in the eigenbasis
+    proj = rows[..., ok] / (np.sqrt(lam_g[ok]) * scale)
     lam = np.linalg.eigvalsh(s2 * np.einsum("fim,fjm->fij", proj, proj))[:, -1]
-    if not np.all(finite):
-        lam = np.where(np.any(np.abs(rows[..., ~finite]) > 0, axis=(1, 2)), np.inf, lam)
+    if not np.all(ok):                                                   # H depends on an undetermined direction
+        lam = np.where(np.any(np.abs(rows[..., ~ok]) > 1e-12, axis=(1, 2)), np.inf, lam)
     radius = np.sqrt(2.0 * st.f.ppf(confidence, 2, dof) * np.maximum(lam, 0.0))
     hf = np.exp(-1j * phase) @ h
     lag1 = float(resid[1:] @ resid[:-1] / max(float(resid @ resid), 1e-300))
