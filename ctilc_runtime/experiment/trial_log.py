@@ -367,7 +367,7 @@ def _trial_files(folder: Path) -> list[Path]:
     for k, p in enumerate(files):
         if int(p.name.split("_")[1].split(".")[0]) != k:
             raise InvalidParameter(f"{folder}: expected trial files trial_000 ... numbered without gaps, got "
-                                   f"{p.name} as file {k}")
+                                   f"{p.name} where trial_{k:03d} belongs")
     return files
 
 
