@@ -134,6 +134,14 @@ CASES: list[tuple[list[str], str]] = [
     (["run", "--set", "disturbance.repetitive_f1_hz=1e5"], "disturbance.repetitive_f1_hz: expected below the Nyquist"),
     (["run", "--set", "sensors.velocity_filter_hz=1e-320"], "sensors.velocity_filter_hz"),
     (["run", "--out", ""], "--out: expected a folder path"),
+    # learn (broken logs: tests/test_trial_logs.py names file, column and row)
+    (["learn", "--trials", "FOREIGN", "--out", "FOREIGN/../next.csv"], "--trials: expected a trial-log folder with meta"),
+    (["learn", "--out", "FOREIGN/../next.csv"], "--trials"),
+    (["learn", "--trials", "BIN", "--out", "FOREIGN/../next.csv"], "--trials: expected a trial-log folder"),
+    # validate
+    (["validate", "--trials", "FOREIGN"], "or a ctilc run folder with */trials/meta.toml"),
+    (["validate", "--trials", "BIN"], "--trials: expected a trial-log folder"),
+    (["validate", "--trials", "FOREIGN", "--out", ""], "--out: expected a folder path"),
 ]
 
 
