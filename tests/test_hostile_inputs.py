@@ -142,6 +142,13 @@ CASES: list[tuple[list[str], str]] = [
     (["validate", "--trials", "FOREIGN"], "or a ctilc run folder with */trials/meta.toml"),
     (["validate", "--trials", "BIN"], "--trials: expected a trial-log folder"),
     (["validate", "--trials", "FOREIGN", "--out", ""], "--out: expected a folder path"),
+    # import-bag
+    (["import-bag", "FOREIGN/../no_bag", "--ilc-input", "/v", "--trial-marker", "/m", "--kind", "control", "--dt-s",
+      "0.001", "--out", "FOREIGN/../imported"], "BAG: expected a ROS 2 bag"),
+    (["import-bag", "FOREIGN/../no_bag", "--ilc-input", "/v", "--trial-marker", "/m", "--kind", "both", "--dt-s",
+      "0.001", "--out", "FOREIGN/../imported"], "--kind: expected 'control' or 'command'"),
+    (["import-bag", "FOREIGN/../no_bag", "--ilc-input", "/v", "--trial-marker", "/m", "--kind", "control", "--dt-s",
+      "1e-320", "--out", "FOREIGN/../imported"], "dt_s"),
 ]
 
 

@@ -28,7 +28,7 @@ __all__ = ["main", "COMMANDS"]
 
 #: Subcommand modules, in the order ``ctilc --help`` lists them.
 COMMANDS: tuple[str, ...] = ("lemma", "check", "region", "dob", "audit", "analyze", "reproduce", "sweep", "run", "learn",
-                             "validate")
+                             "validate", "import-bag")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -52,7 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
     subs = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     subs.required = True
     for name in COMMANDS:
-        importlib.import_module(f"ctilc_runtime.cli.{name}").register(subs)
+        importlib.import_module(f"ctilc_runtime.cli.{name.replace('-', '_')}").register(subs)
     return parser
 
 
