@@ -197,10 +197,18 @@ def trial_differences(v: Sequence[FloatArray], e: Sequence[FloatArray]) -> tuple
 
 @dataclass(frozen=True)
 class IdentifiedCondition:
-    """||Q (1 + sign K P)|| over the confidence circles of an identified P (module docstring)."""
+    """||Q (1 + sign K P)|| over the confidence circles of an identified P (module docstring).
+
+    ``hinf_upper`` is the max over the whole grid (fail closed: where the data do not determine P the
+    circle is wide); ``hinf_lower`` and ``hinf_upper_below_cutoff`` only over the frequencies below the
+    robust filter's cutoff, where the learned input excites the plant and the fit is checked against a
+    known plant (above it the input change is mostly learned noise, which biases H beyond its circle,
+    so a lower bound there could claim a violation the plant does not have).
+    """
 
     hinf_lower: float
     hinf_upper: float
+    hinf_upper_below_cutoff: float
     peak_hz: float
     holds: bool
     model_within_confidence: float
@@ -208,7 +216,7 @@ class IdentifiedCondition:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
-        return dict(self.__dict__)
+        return {k: (v if not isinstance(v, float) or np.isfinite(v) else None) for k, v in self.__dict__.items()}
 
 
 def condition_on_identified(law: LearningLaw, est: FrfEstimate, *, model: Lti | None = None,
@@ -219,16 +227,18 @@ def condition_on_identified(law: LearningLaw, est: FrfEstimate, *, model: Lti | 
     q = law.q.freqresp(w)
     k = law.k.freqresp(w)
     centre = np.abs(1.0 + law.sign * k * est.h)
-    upper = np.abs(q) * (centre + np.abs(k) * est.radius)
+    with np.errstate(invalid="ignore"):                    # 0 * inf where |Q| underflows: bounded by |Q| = 0
+        upper = np.nan_to_num(np.abs(q) * (centre + np.abs(k) * est.radius), nan=0.0, posinf=np.inf)
     lower = np.abs(q) * np.maximum(centre - np.abs(k) * est.radius, 0.0)
+    sel = est.f_hz < (below_hz if below_hz is not None else np.inf)
     i = int(np.argmax(upper))
     frac = float("nan")
-    if model is not None:
-        sel = est.f_hz < (below_hz if below_hz is not None else np.inf)
-        if np.any(sel):
-            frac = float(np.mean(est.contains(model.freqresp(w))[sel]))
+    if model is not None and np.any(sel):
+        frac = float(np.mean(est.contains(model.freqresp(w))[sel]))
     hu = float(upper[i])
     holds = bool(np.isfinite(hu) and hu < 1.0)
     why = "" if holds else (f"max over the identified frequencies of |Q|(|1 - zLH| + |zL| r) = {hu:.4g} at "
                             f"{est.f_hz[i]:.4g} Hz: not < 1 (|H| / r there {est.snr[i]:.3g})")
-    return IdentifiedCondition(float(np.max(lower)), hu, float(est.f_hz[i]), holds, frac, why)
+    band_lo = float(np.max(lower[sel])) if np.any(sel) else float("nan")
+    band_hi = float(np.max(upper[sel])) if np.any(sel) else float("nan")
+    return IdentifiedCondition(band_lo, hu, band_hi, float(est.f_hz[i]), holds, frac, why)

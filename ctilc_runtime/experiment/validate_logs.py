@@ -174,6 +174,7 @@ class SetValidation:
         ident = {"method": ESTIMATOR, "confidence": self.frf[0].confidence, "pairs_used": self.frf[0].pairs_used,
                  "hinf_upper": [c.hinf_upper for c in self.identified],
                  "hinf_lower": [c.hinf_lower for c in self.identified],
+                 "hinf_upper_below_cutoff": [c.hinf_upper_below_cutoff for c in self.identified],
                  "holds": [c.holds for c in self.identified],
                  "model_within_confidence": [c.model_within_confidence for c in self.identified],
                  "joints": [dict(est.to_dict(), **c.to_dict(), joint=i + 1, name=ts.joints[i],
