@@ -10,7 +10,7 @@ state, so per joint, exactly in the lifted (lower-triangular Toeplitz) form,
 with h the first m samples of the impulse response of the plant v -> q~ (an FIR model: the loop's
 response must have decayed within m samples) and n the non-repetitive part.  Per joint (SISO: the
 other joints' inputs enter as part of the noise) the pairs are stacked and h is the least-squares
-solution (normal equations solved by the symmetric eigendecomposition); H(f) = sum_k h_k e^{-j 2 pi f k T} on the grid f = i / (m T).
+solution (SVD of the stacked lifted matrix); H(f) = sum_k h_k e^{-j 2 pi f k T} on the grid f = i / (m T).
 
 Confidence: with the residual variance s^2 (dof = rows - m) the covariance of h is
 s^2 (A^T A)^-1; at each f the 2 x 2 covariance S_f of (Re H, Im H) gives the ellipse
@@ -63,7 +63,7 @@ ComplexArray = NDArray[np.complex128]
 
 #: What :func:`identify_frf` computes, for reports.
 ESTIMATOR = ("lifted least-squares FIR fit per joint of the trial-to-trial differences Delta e = T(Delta v) h "
-             "(normal equations, eigendecomposition), confidence circle from the regression covariance and the F distribution")
+             "(SVD of the lifted matrix), confidence circle from the regression covariance and the F distribution")
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,24 +161,23 @@ def identify_frf(dv: Sequence[FloatArray], de: Sequence[FloatArray], *, dt_s: fl
     a = np.vstack([_toeplitz_rows(np.asarray(x, dtype=np.float64), m) for x in dv[:pairs]])
     y = np.concatenate([np.asarray(x, dtype=np.float64) for x in de[:pairs]])
     scale = float(np.max(np.abs(a))) or 1.0                             # column scaling only (exact)
-    a_s = a / scale
-    lam_g, vec = np.linalg.eigh(a_s.T @ a_s)                            # normal equations: A^T A = V diag(l) V^T
-    # A direction with l <= 0 is not determined by the data (its variance is infinite); a small l gives a large
-    # variance on the frequencies it touches, which is what the radius then reports.
-    ok = lam_g > 0.0
-    coef = vec.T @ (a_s.T @ y)
-    h = vec[:, ok] @ (coef[ok] / lam_g[ok]) / scale
+    # SVD, not the normal equations: A^T A squares the condition number, and its rounding turns the weakly
+    # excited directions into eigenvalues of either sign; the singular values keep them small and positive,
+    # so their (large) variance is what the radius reports.
+    u, sv, vt = np.linalg.svd(a / scale, full_matrices=False)
+    ok = sv > 0.0                                                        # a zero singular value: H undetermined
+    h = vt[ok].T @ ((u[:, ok].T @ y) / sv[ok]) / scale
     resid = y - a @ h
     dof = y.size - m
     s2 = float(resid @ resid) / dof
     f_hz = np.arange(1, m // 2 + 1) / (m * dt_s)
     f_hz = f_hz[f_hz < 0.5 / dt_s]
     phase = 2 * np.pi * np.outer(f_hz, np.arange(m)) * dt_s
-    rows = np.stack([np.cos(phase), -np.sin(phase)], axis=1) @ vec      # (f, 2, m) in the eigenbasis
-    proj = rows[..., ok] / (np.sqrt(lam_g[ok]) * scale)
+    rows = np.stack([np.cos(phase), -np.sin(phase)], axis=1) @ vt.T     # (f, 2, m) in the right singular basis
+    proj = rows[..., ok] / (sv[ok] * scale)
     lam = np.linalg.eigvalsh(s2 * np.einsum("fim,fjm->fij", proj, proj))[:, -1]
-    if not np.all(ok):                                                   # H depends on an undetermined direction
-        lam = np.where(np.any(np.abs(rows[..., ~ok]) > 1e-12, axis=(1, 2)), np.inf, lam)
+    if not np.all(ok):
+        lam = np.where(np.any(np.abs(rows[..., ~ok]) > 0, axis=(1, 2)), np.inf, lam)
     radius = np.sqrt(2.0 * st.f.ppf(confidence, 2, dof) * np.maximum(lam, 0.0))
     hf = np.exp(-1j * phase) @ h
     lag1 = float(resid[1:] @ resid[:-1] / max(float(resid @ resid), 1e-300))
