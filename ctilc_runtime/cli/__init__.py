@@ -31,7 +31,7 @@ _OWN_PROGRESS = frozenset({"reproduce", "run"})
 
 #: Subcommand modules, in the order ``ctilc --help`` lists them.
 COMMANDS: tuple[str, ...] = ("lemma", "check", "region", "dob", "audit", "analyze", "reproduce", "sweep", "run",
-                             "design", "ilc")
+                             "design", "ilc", "learn", "validate", "import-bag")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -56,7 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     subs = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     subs.required = True
     for name in COMMANDS:
-        importlib.import_module(f"ctilc_runtime.cli.{name}").register(subs)
+        importlib.import_module(f"ctilc_runtime.cli.{name.replace('-', '_')}").register(subs)
     for sub in subs.choices.values():
         if not any("--progress" in a.option_strings for a in sub._actions):
             _common.add_progress_args(sub)
