@@ -28,7 +28,7 @@ __all__ = ["main", "COMMANDS"]
 
 #: Subcommand modules, in the order ``ctilc --help`` lists them.
 COMMANDS: tuple[str, ...] = ("lemma", "check", "region", "dob", "audit", "analyze", "reproduce", "sweep", "run",
-                             "design")
+                             "design", "campaign")
 
 
 class _Parser(argparse.ArgumentParser):
