@@ -139,13 +139,18 @@ def _same(a: list[dict], b: list[dict]) -> bool:
 
 @pytest.fixture(scope="module")
 def local_run(tmp_path_factory: pytest.TempPathFactory):
-    """The small campaign on the local executor in-process, interrupted after one point and resumed."""
+    """The small campaign on the local executor (one worker process), interrupted after one point and resumed.
+
+    One worker process, not ``workers=0``: worker processes run single-threaded BLAS like dask's workers, while
+    this test process may not; a multi-threaded BLAS moves the coupled certified bound by ~4e-12 (measured), so
+    bit-identical records are a property of the worker processes.
+    """
     tmp = tmp_path_factory.mktemp("campaign")
     spec = load_campaign_spec(_spec(tmp))
     out = tmp / "local"
-    first = run_campaign(spec, out=out, workers=0, max_new_points=1)
+    first = run_campaign(spec, out=out, workers=1, max_new_points=1)
     on_disk, _ = read_records(out, spec)
-    second = run_campaign(spec, out=out, workers=0)
+    second = run_campaign(spec, out=out, workers=1)
     return spec, out, first, on_disk, second
 
 

@@ -21,7 +21,13 @@ and gets, in one task:
 Records are flat (one column per knob ``knob.<key>``, per type and joint
 ``<kind>.j<i>.<figure>``) and deterministic: every point is seeded by its
 knobs (``experiment.seed``), so the local and the dask executor give the
-same records, bit for bit, except the ``wall_s.*`` columns (measured time).
+same records, bit for bit, except the ``wall_s.*`` columns (measured time),
+as long as the points run in worker processes (``workers >= 1``, or any dask
+worker): those run single-threaded BLAS.  ``workers=0`` evaluates in the
+calling process with its BLAS threading; a multi-threaded OpenBLAS moves
+the coupled certified bound ``<kind>.coupled_hinf_upper`` by ~4e-12
+(measured on the paper's arm), so in-process records are not guaranteed to
+be bit-identical to the workers'.
 
 Executors and streaming
 -----------------------
