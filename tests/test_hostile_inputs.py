@@ -52,6 +52,12 @@ def _files(tmp: Path) -> dict[str, str]:
         "SWEEP_T": _spec(tmp, "s5.toml", "[sweep]\nkind = \"grid\"\n[sweep.grid]\nT_s = [1e-320]\n"),
         "SWEEP_WN": _spec(tmp, "s6.toml", "[sweep]\nkind = \"grid\"\n[sweep.grid]\n"
                           "wn_T = [0.1, 50.0]\nT_s = [1e-6, 1e-3]\n"),
+        # campaign specs (issue 15): a knob that is no runtime key, and more points than the bound
+        "CAMPAIGN_KNOB": _spec(tmp, "c1.toml", "[campaign]\n[campaign.knobs]\n\"pd.kp\" = {uniform = [1.0, 2.0]}\n"),
+        "CAMPAIGN_1E6": _spec(tmp, "c2.toml", "[campaign]\npoints = 1000000\n[campaign.knobs]\n"
+                              "\"robot.friction_scale\" = {uniform = [0.5, 2.0]}\n"),
+        "CAMPAIGN_VALUE": _spec(tmp, "c3.toml", "[campaign]\n[campaign.knobs]\n"
+                                "\"mismatch.payload_mass_kg\" = {uniform = [0.0, 1e30]}\n"),
         # own-arm inputs (issue 12): a prismatic and a branching URDF, a malformed and an out-of-range trajectory
         "PRISMATIC": _spec(tmp, "prism.urdf", _urdf([("j1", "base", "l1", "revolute"), ("s", "l1", "l2", "prismatic")])),
         "TREE": _spec(tmp, "tree.urdf", _urdf([("j1", "base", "l1", "revolute"), ("j2", "base", "l2", "revolute")])),
@@ -142,6 +148,14 @@ CASES: list[tuple[list[str], str]] = [
     (["sweep", "--spec", ""], "--spec"),
     (["sweep", "--spec", str(ROOT / "examples" / "sweep_paper.toml"), "--workers", "100000"],
      "workers: expected an integer in [0, 64]"),
+    # campaign
+    (["campaign", "--spec", "CAMPAIGN_KNOB", "--out", "FOREIGN/../c1"], "campaign.knobs.pd.kp: expected a runtime knob"),
+    (["campaign", "--spec", "CAMPAIGN_1E6", "--out", "FOREIGN/../c2"], "campaign.points: expected at most 5000 points"),
+    (["campaign", "--spec", "CAMPAIGN_VALUE", "--out", "FOREIGN/../c3"],
+     "campaign.knobs.mismatch.payload_mass_kg: value 1e+30 refused by the configuration"),
+    (["campaign", "--spec", "BIN", "--out", "FOREIGN/../c4"], "--spec: expected a UTF-8 text file"),
+    (["campaign", "--spec", str(ROOT / "examples" / "campaign_paper.toml"), "--out", "FOREIGN/../c5",
+      "--workers", "100000"], "workers: expected an integer in [0, 64]"),
     # run
     (["run", "--duration-s", "1e6"], "experiment.duration_s: expected a value in (0, 600] s"),
     (["run", "--robot", "PRISMATIC"], "expected revolute joints only, got slide joint 's'"),
