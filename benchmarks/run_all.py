@@ -17,7 +17,7 @@ from pathlib import Path
 
 def main() -> int:
     here = Path(__file__).resolve().parent
-    rows = []
+    rows, notes = [], []
     for script in sorted(here.glob("*.py")):
         if script.name == "run_all.py":
             continue
@@ -29,6 +29,7 @@ def main() -> int:
             rows.append((script.stem, "FAILED", proc.stderr.strip().splitlines()[-1:] or [""], ""))
             continue
         res = json.loads(proc.stdout.strip().splitlines()[-1])
+        notes.extend([res["note"]] if "note" in res else [])           # e.g. the campaign's scaling model
         for name, tgt in res.get("targets", {}).items():
             rows.append((script.stem, name, f"{res[name]:.4g}", f"{tgt['op']} {tgt['value']:g}: "
                          f"{'met' if tgt['met'] else 'MISSED'}"))
@@ -36,6 +37,8 @@ def main() -> int:
     print(f"{'benchmark':16s} {'figure':{width}s} {'measured':>12s}  target")
     for bench, name, value, target in rows:
         print(f"{bench:16s} {name:{width}s} {str(value):>12s}  {target}")
+    for note in notes:
+        print(note)
     return 0
 
 
