@@ -183,20 +183,23 @@ def test_dask_local_cluster_gives_the_local_records(local_run) -> None:
 
 
 def test_cli_resumes_and_prints_the_json_contract(local_run, tmp_path: Path) -> None:
-    import shutil
-
-    spec, out, _, _, second = local_run
-    folder = tmp_path / "cli"
-    shutil.copytree(out, folder)
+    spec, _, _, _, second = local_run
+    folder, spec_path = tmp_path / "cli", str(_spec(tmp_path))
+    argv = ["campaign", "--spec", spec_path, "--out", str(folder), "--workers", "1", "--json"]
+    first = io.StringIO()
+    main(argv + ["--max-new-points", "1"], out=first)           # stopped after one point: the folder resumes
+    assert json.loads(first.getvalue())["finished"] == 1
     buf = io.StringIO()
-    code = main(["campaign", "--spec", str(_spec(tmp_path)), "--out", str(folder), "--workers", "0", "--json"], out=buf)
+    code = main(argv, out=buf)
     data = json.loads(buf.getvalue())
     assert code == (0 if second.all_validated else 1)
     assert list(data)[:5] == ["points", "finished", "by_joint", "false_holds", "failures"]
-    assert data["run"]["computed"] == 0 and data["finished"] == 2 and len(data["by_joint"]) == 6
+    assert (data["run"]["computed"], data["run"]["resumed"], data["finished"]) == (1, 1, 2)
+    assert len(data["by_joint"]) == 6
     for joint in data["by_joint"]:
         for kind in KINDS:
             assert sum(joint[kind].values()) == pytest.approx(1.0, abs=1e-12)   # three exclusive verdicts
     stored, previous = read_records(folder, spec)
     assert not previous and _same(_strip([stored[i] for i in sorted(stored)]), _strip(second.records))
+    assert json.loads((folder / "summary.json").read_text())["finished"] == 2
     assert (folder / "contraction_error.png").is_file() and (folder / "verdict_fractions.png").is_file()

@@ -1,4 +1,5 @@
-"""``ctilc campaign --spec FILE.toml --out DIR [--executor local|dask] [--scheduler ADDR] [--workers N] [--json]``
+"""``ctilc campaign --spec FILE.toml --out DIR [--executor local|dask] [--scheduler ADDR] [--workers N]
+[--max-new-points N] [--json]``
 
 Validation campaign: how often does the analysis' prediction hold on the
 arm over many randomized plants?  Every point of the spec (see
@@ -11,7 +12,9 @@ the validated/refuted/inconclusive verdict.
 Records stream to DIR/points/part-*.parquet as points finish; rerunning
 the same spec with the same --out resumes (finished points are kept).
 DIR/summary.json (the --json object), contraction_error.png and
-verdict_fractions.png are written at the end.
+verdict_fractions.png are written at the end.  --max-new-points N stops
+after N new points (resumable); 0 summarizes the finished points of an
+incomplete campaign and shrinks their failures.
 
 Exit 0 when every point finished and every joint of both types is
 validated, 1 otherwise (a refuted or inconclusive prediction, a divergence),
@@ -35,6 +38,8 @@ def register(subs: argparse._SubParsersAction) -> None:
                    help="local processes (default) or a dask.distributed cluster")
     p.add_argument("--scheduler", default=None, help="dask scheduler address (default: start a LocalCluster)")
     p.add_argument("--workers", default=None, help="worker processes (default: CPU count; 0: in this process)")
+    p.add_argument("--max-new-points", default=None, dest="max_new_points",
+                   help="run at most N new points now (0: summarize and shrink the finished points only)")
     p.add_argument("--json", action="store_true", help="print one JSON object (the summary)")
     p.set_defaults(func=run)
 
@@ -50,8 +55,11 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
     spec = load_campaign_spec(args.spec)
     workers = None if args.workers is None else bounded_int("workers", args.workers, 0, limits.WORKERS[1])
+    limit = None if args.max_new_points is None else bounded_int("max_new_points", args.max_new_points, 0,
+                                                                 10**9)
     quiet = args.json or not sys.stderr.isatty()
     result = run_campaign(spec, out=args.out, executor=args.executor, workers=workers, scheduler=args.scheduler,
+                          max_new_points=limit,
                           progress=None if quiet else (lambda m: sys.stderr.write(f"[campaign] {m}\n")))
     files = write_campaign_figures(result, args.out)
     summary = result.summary()

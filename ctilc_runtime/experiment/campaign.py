@@ -391,7 +391,9 @@ def run_campaign(spec: CampaignSpec, *, out: str | Path | None = None, executor:
     scheduler : str, keyword-only
         Address of a dask scheduler (default: a LocalCluster of ``workers``).
     max_new_points : int, keyword-only, optional
-        Stop after this many new points (the campaign stays resumable); no shrinking then.
+        Stop after this many new points (the campaign stays resumable).  Failures are shrunk when
+        every point is finished, or with ``max_new_points=0`` (summarize an incomplete campaign's
+        finished points).
     progress : callable, keyword-only, optional
         Receives one-line progress messages.
     """
@@ -419,7 +421,7 @@ def run_campaign(spec: CampaignSpec, *, out: str | Path | None = None, executor:
             say(f"{len(done)}/{len(points)} points")
         records = tuple(done[i] for i in sorted(done))
         finished = len(records) == len(points)
-        failures = _shrink_all(spec, records, pmap, shrink=finished and spec.shrink)
+        failures = _shrink_all(spec, records, pmap, shrink=spec.shrink and (finished or max_new_points == 0))
     result = CampaignResult(spec, records, tuple(failures), len(todo), executor, None if scheduler else n_workers,
                             time.perf_counter() - t0)
     if folder is not None:
