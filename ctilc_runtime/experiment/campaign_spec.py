@@ -149,9 +149,11 @@ class CampaignSpec:
         return load_arm_config(self.config, self.point_overrides(knobs), robot=self.robot)
 
     def spec_hash(self) -> str:
-        """What a point's result depends on (not ``points``: growing a campaign keeps its points)."""
+        """What a point's record depends on: not ``points`` (growing a campaign keeps its points) nor the
+        shrinking settings (they change the summary's failures, never a record)."""
         d = self.to_dict()
-        d.pop("points")
+        for key in ("points", "shrink", "max_counterexamples", "shrink_budget"):
+            d.pop(key)
         d["config_text"] = self.config_text
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
