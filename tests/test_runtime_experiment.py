@@ -158,8 +158,10 @@ def test_results_do_not_depend_on_the_number_of_workers(tmp_path):
     for a, b in zip(one, two):
         assert a.rms_deg == b.rms_deg
     for sub in ("ct", "ct_dob", "ct_dob_cmd_ilc"):
-        for f in (tmp_path / "one" / sub).iterdir():
-            assert f.read_bytes() == (tmp_path / "two" / sub / f.name).read_bytes()
+        for f in (tmp_path / "one" / sub).rglob("*"):          # NPZ, progress and the trial logs (trials/)
+            if f.is_file():
+                rel = f.relative_to(tmp_path / "one")
+                assert f.read_bytes() == (tmp_path / "two" / rel).read_bytes()
 
 
 def test_plan_covers_every_configuration_and_the_contraction_runs():

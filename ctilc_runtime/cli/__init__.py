@@ -31,7 +31,7 @@ _OWN_PROGRESS = frozenset({"reproduce", "run"})
 
 #: Subcommand modules, in the order ``ctilc --help`` lists them.
 COMMANDS: tuple[str, ...] = ("lemma", "check", "region", "dob", "audit", "analyze", "reproduce", "sweep", "run",
-                             "design", "ilc", "learn", "validate", "import-bag")
+                             "design", "ilc", "learn", "validate", "import-bag", "campaign")
 
 
 class _Parser(argparse.ArgumentParser):

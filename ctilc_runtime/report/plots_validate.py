@@ -125,6 +125,19 @@ def validation_markdown(data: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+_CAPTIONS = {
+    "bode": "identified frequency response from the ILC input to the tracking error per joint, with its 95 % "
+            "confidence region, beside the analysis' model",
+    "contraction": "measured contraction ||e(j+1) - e(j)|| / ||e(j) - e(j-1)|| per trial against the prediction",
+    "error": "tracking error against time of the first and the last logged trial",
+}
+
+
+def _caption(name: str) -> str:
+    """Caption in words of a validation figure ``figures/<set>_<kind>.png``."""
+    return _CAPTIONS.get(name.rsplit("_", 1)[-1].split(".")[0], name)
+
+
 def write_validation_report(results: Sequence[Any], data: dict[str, Any], out_dir: str | Path) -> list[str]:
     """Write ``validation.json``, ``validation.md``, ``validation.html`` and ``figures/*.png``; return the paths."""
     out = Path(out_dir)
@@ -139,7 +152,7 @@ def write_validation_report(results: Sequence[Any], data: dict[str, Any], out_di
             figs.append((name, save_png(fig, out / name)))
             plt.close(fig)
     md = validation_markdown(data)
-    body = markdown_to_html(md) + "\n" + "\n".join(_img(n, png) for n, png in figs)
+    body = markdown_to_html(md) + "\n" + "\n".join(_img(n, png, _caption(n)) for n, png in figs)
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>ctilc validate</title><style>{STYLE}</style>"
             f"</head><body>{body}<p><small>{html.escape(str(out))}</small></p></body></html>\n")
     paths = [str(out / "validation.json"), str(out / "validation.md"), str(out / "validation.html")] + \
