@@ -97,6 +97,10 @@ CASES: list[tuple[list[str], str]] = [
     (["check", "--kp", "abc", "--kd", "120", "--T", "1e-3"], "--kp"),
     (["check", "--kp", "nan", "--kd", "1", "--T", "1e-3"], "kp: expected a finite number"),
     (["check", "--kp", "-1", "--kd", "120", "--T", "1e-3"], "kp: expected"),
+    (["check", "--kp", "1e11", "--kd", "120", "--T", "1e-3"], "kp: expected a value in [1e-06, 1e+10] 1/s^2"),
+    (["check", "--kp", "3600", "--kd", "2e5", "--T", "1e-3"], "kd: expected a value in [1e-06, 100000] 1/s"),
+    (["check", "--kp", "3600", "--kd", "120", "--T", "2"], "T: expected a value in [1e-06, 1] s"),
+    (["check", "--kp", "3600", "--kd", "120", "--T", "1e-7"], "T: expected a value in [1e-06, 1] s"),
     # region
     (["region", "--n-zeta", "1"], "--n-zeta"),
     (["region", "--n-wnT", "100000000"], "--n-wnT"),

@@ -17,9 +17,27 @@ def register(subs: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def _check_bounds(args: argparse.Namespace) -> None:
+    """The stated bounds of ``ilc_analysis.limits`` (as for ``dob`` and the configuration), before computing.
+
+    Non-positive, non-finite and subnormal values are left to :func:`check_gain_pair`, whose messages say so.
+    """
+    import math
+    import sys
+
+    from ilc_analysis import limits
+    from ilc_analysis.validation import bounded_float
+
+    for name, value, (low, high), unit in (("kp", args.kp, limits.KP, "1/s^2"), ("kd", args.kd, limits.KD, "1/s"),
+                                           ("T", args.T, limits.T_S, "s")):
+        if math.isfinite(value) and value >= sys.float_info.min:
+            bounded_float(name, value, low, high, unit=unit)
+
+
 def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ilc_analysis.gain_check import check_gain_pair
 
+    _check_bounds(args)
     res = check_gain_pair(args.kp, args.kd, args.T)
     if args.json:
         out.write(json.dumps(res.to_dict(), indent=2) + "\n")
