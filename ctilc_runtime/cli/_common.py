@@ -99,3 +99,19 @@ def new_interrupt() -> _Interrupted:
     global INTERRUPT
     INTERRUPT = _Interrupted()
     return INTERRUPT
+
+
+def add_executor_args(p: argparse.ArgumentParser) -> None:
+    """``--executor local|dask``, ``--scheduler ADDRESS`` and ``--workers N`` (sweeps and campaigns)."""
+    p.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="local processes (default) or a dask.distributed cluster")
+    p.add_argument("--scheduler", default=None, help="dask scheduler address (default: start a LocalCluster)")
+    p.add_argument("--workers", default=None, help="worker processes (default: CPU count; 0: in this process)")
+
+
+def workers_from_args(args: argparse.Namespace) -> int | None:
+    """``--workers`` bounded by ``ilc_analysis.limits.WORKERS`` (None: the executor's default)."""
+    from ilc_analysis import limits
+    from ilc_analysis.validation import bounded_int
+
+    return None if args.workers is None else bounded_int("workers", args.workers, 0, limits.WORKERS[1])

@@ -28,16 +28,15 @@ import sys
 from pathlib import Path
 from typing import IO, Any
 
+from ctilc_runtime.cli._common import add_executor_args, workers_from_args
+
 
 def register(subs: argparse._SubParsersAction) -> None:
     p = subs.add_parser("campaign", help="validate the analysis on many randomized plants (local or dask)",
                         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--spec", type=Path, required=True, help="TOML campaign specification")
     p.add_argument("--out", type=Path, required=True, help="folder of points/*.parquet, summary.json and figures")
-    p.add_argument("--executor", choices=("local", "dask"), default="local",
-                   help="local processes (default) or a dask.distributed cluster")
-    p.add_argument("--scheduler", default=None, help="dask scheduler address (default: start a LocalCluster)")
-    p.add_argument("--workers", default=None, help="worker processes (default: CPU count; 0: in this process)")
+    add_executor_args(p)
     p.add_argument("--max-new-points", default=None, dest="max_new_points",
                    help="run at most N new points now (0: summarize and shrink the finished points only)")
     p.add_argument("--json", action="store_true", help="print one JSON object (the summary)")
@@ -45,7 +44,6 @@ def register(subs: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
-    from ilc_analysis import limits
     from ilc_analysis.validation import bounded_int
 
     from ctilc_runtime.output.atomic import dumps_json
@@ -54,7 +52,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ctilc_runtime.report.plots_campaign import write_campaign_figures
 
     spec = load_campaign_spec(args.spec)
-    workers = None if args.workers is None else bounded_int("workers", args.workers, 0, limits.WORKERS[1])
+    workers = workers_from_args(args)
     limit = None if args.max_new_points is None else bounded_int("max_new_points", args.max_new_points, 0,
                                                                  10**9)
     quiet = args.json or not sys.stderr.isatty()

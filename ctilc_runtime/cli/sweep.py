@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 from typing import IO, Any
 
-from ctilc_runtime.cli._common import plural
+from ctilc_runtime.cli._common import add_executor_args, plural, workers_from_args
 
 
 def register(subs: argparse._SubParsersAction) -> None:
@@ -31,10 +31,7 @@ def register(subs: argparse._SubParsersAction) -> None:
                         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--spec", type=Path, required=True, help="TOML sweep specification")
     p.add_argument("--out", type=Path, default=None, help="directory for points, summary.json and region maps")
-    p.add_argument("--executor", choices=("local", "dask"), default="local",
-                   help="local processes (default) or a dask.distributed cluster")
-    p.add_argument("--scheduler", default=None, help="dask scheduler address (default: start a LocalCluster)")
-    p.add_argument("--workers", default=None, help="worker processes (default: CPU count; 0: in this process)")
+    add_executor_args(p)
     p.add_argument("--robot", default=None, metavar="MODEL",
                    help="take the unswept knobs from this arm's configuration (ra605 default, ur5, ur10, panda, a file)")
     p.add_argument("--json", action="store_true", help="print one JSON object {points, summary}")
@@ -43,8 +40,6 @@ def register(subs: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ilc_analysis.sweep_spec import load_spec
-    from ilc_analysis import limits
-    from ilc_analysis.validation import bounded_int
 
     from ctilc_runtime.output.atomic import dumps_json
     from ctilc_runtime.experiment.sweep import run_sweep
@@ -61,7 +56,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
         spec = dataclasses.replace(spec, defaults=config_defaults(load_arm_config(robot=args.robot),
                                                                   spec.defaults.joint))
-    workers = None if args.workers is None else bounded_int("workers", args.workers, 0, limits.WORKERS[1])
+    workers = workers_from_args(args)
     t0 = time.perf_counter()
     result = run_sweep(spec, executor=args.executor, workers=workers, scheduler=args.scheduler)
     wall_s = time.perf_counter() - t0

@@ -162,14 +162,27 @@ def _audit(_config: Config) -> Section:
     return Section("audit", {"items": [asdict(i) for i in items]}, md, passed=True, math=math_of(items))
 
 
-def _analysis(config: Config) -> Section:
+#: The last configuration analysed and its (plant set, analysis): the analysis section and the runs'
+#: reconciliation table of one report share them instead of computing the plant set and analysis twice.
+_ARM_ANALYSIS: dict[str, Any] = {}
+
+
+def _arm_analysis(config: Config) -> tuple[Any, Any]:
+    """(plant set, analysis) of ``config``'s arm, computed once per configuration object."""
     from ilc_analysis.analysis import analyze
 
     from ctilc_runtime.experiment.plant_set import arm_plant_set
+
+    if _ARM_ANALYSIS.get("config") is not config:
+        plant_set = arm_plant_set(config)
+        _ARM_ANALYSIS.update(config=config, value=(plant_set, analyze(config, plant_set=plant_set)))
+    return _ARM_ANALYSIS["value"]
+
+
+def _analysis(config: Config) -> Section:
     from ctilc_runtime.report.analysis import analysis_figures, analysis_markdown
 
-    plant_set = arm_plant_set(config)
-    result = analyze(config, plant_set=plant_set)
+    plant_set, result = _arm_analysis(config)
     md = analysis_markdown(result).replace("# Stability analysis", "## Stability analysis", 1)
     return Section("analysis", result.to_dict(), md, analysis_figures(config, plant_set=plant_set), result.holds)
 
@@ -200,11 +213,7 @@ def _runs(config: Config, out_dir: Path | None, progress: Callable[[str], None] 
 
 def _reconciliation(config: Config, confs: dict[str, Any]) -> list[str]:
     """One table per joint: every contraction figure of the report, each with the plant it refers to."""
-    from ilc_analysis.analysis import analyze
-
-    from ctilc_runtime.experiment.plant_set import arm_plant_set
-
-    an = analyze(config, plant_set=arm_plant_set(config))
+    _, an = _arm_analysis(config)
     kinds = {"control": "CT+DOB+Ctrl-ILC", "command": "CT+DOB+Cmd-ILC"}
     md = ["### Predicted vs measured convergence: every contraction figure reconciled (per joint)", "",
           "Certified H-inf norms bound the trial-to-trial gain for every input; the run's figures are the "
