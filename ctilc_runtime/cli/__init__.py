@@ -31,7 +31,8 @@ _OWN_PROGRESS = frozenset({"reproduce", "run"})
 
 #: Subcommand modules, in the order ``ctilc --help`` lists them.
 COMMANDS: tuple[str, ...] = ("lemma", "check", "region", "dob", "audit", "analyze", "reproduce", "sweep", "run",
-                             "design", "ilc", "learn", "validate", "import-bag", "campaign")
+                             "design", "ilc", "learn", "validate", "import-bag", "campaign",
+                             "design-q")
 
 
 class _Parser(argparse.ArgumentParser):
