@@ -189,6 +189,15 @@ CASES: list[tuple[list[str], str]] = [
     (["campaign", "--spec", "BIN", "--out", "FOREIGN/../c4"], "--spec: expected a UTF-8 text file"),
     (["campaign", "--spec", str(ROOT / "examples" / "campaign_paper.toml"), "--out", "FOREIGN/../c5",
       "--workers", "100000"], "workers: expected an integer in [0, 64]"),
+    # design-q (issue 13, robust-filter design)
+    (["design-q", "--type", "both-ish"], "--type: expected control, command or both, got 'both-ish'"),
+    (["design-q", "--margin", "1.5"], "--margin: expected a number in [0, 1), got '1.5'"),
+    (["design-q", "--margin", "nan"], "--margin"),
+    (["design-q", "--iterations", "1"], "--iterations: expected an integer >= 2"),
+    (["design-q", "--duration", "-1"], "--duration"),
+    (["design-q", "--duration", "1e6"], "experiment.duration_s: expected a value in (0, 600] s"),
+    (["design-q", "--set", "ilc.robust_cutoff_hz=600"], "ilc.robust_cutoff_hz"),
+    (["design-q", "--robot", "PRISMATIC"], "expected revolute joints only"),
     # run
     (["run", "--duration-s", "1e6"], "experiment.duration_s: expected a value in (0, 600] s"),
     (["run", "--robot", "PRISMATIC"], "expected revolute joints only, got slide joint 's'"),
