@@ -56,7 +56,8 @@ from .systems import Lti
 from .validation import positive_float
 
 __all__ = ["Spectra", "CutoffPoint", "JointQDesign", "repetitive_gain", "noise_amplification", "predicted_rms",
-           "cutoff_grid", "design_cutoff", "cap_hz_of", "configured_joint_design", "DEFAULT_MARGIN", "F_MIN_HZ", "N_GRID", "N_BISECT"]
+           "cutoff_grid", "design_cutoff", "cap_hz_of", "configured_joint_design", "DEFAULT_MARGIN", "F_MIN_HZ",
+           "N_GRID", "N_BISECT"]
 
 FloatArray = NDArray[np.float64]
 #: Default robustness margin: feasible when hinf_upper <= 1 - margin.
