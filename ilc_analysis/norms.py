@@ -158,48 +158,94 @@ class NormResult:
 
 
 class _Sigma:
-    """sigma_max of C (pI - A)^{-1} B + D at frequencies (balanced Hessenberg, batched solves)."""
+    """sigma_max of C (pI - A)^{-1} B + D at frequencies (complex Schur form, batched triangular solves).
+
+    A = U T U^H (unitary U, upper triangular T, backward stable); each
+    frequency needs one triangular solve (pI - T) X = U^H B, O(n^2) instead
+    of the O(n^3) of a general LU.  Many frequencies at once run as one
+    back substitution vectorised over the frequencies (n numpy steps); a
+    few (the scalar refinements) as one LAPACK ``trtrs`` call each.
+    """
 
     def __init__(self, a: NDArray, b: NDArray, c: NDArray, d: NDArray, dt_s: float | None) -> None:
         self.n, self.dt_s, self.d = a.shape[0], dt_s, d.astype(complex)
+        self.a_norm = float(np.linalg.norm(a)) if self.n else 0.0
         if self.n:
-            h, q = sla.hessenberg(a, calc_q=True)
-            self.h, self.b, self.c = h, q.T @ b, c @ q
+            t, u = sla.schur(a.astype(complex), output="complex")
+            self.t, self.b, self.c = t, u.conj().T @ b, c @ u
+            self._trtrs = sla.get_lapack_funcs("trtrs", (t,))
+
+    def _points(self, w_rad_s: Any) -> tuple[NDArray, NDArray]:
+        w = np.atleast_1d(np.asarray(w_rad_s, float))
+        return w, (np.exp(1j * w * self.dt_s) if self.dt_s is not None else 1j * w)
+
+    def _solve(self, pts: NDArray, rhs: NDArray, *, adjoint: bool = False) -> NDArray:
+        """X[f] = (p_f I - T)^{-1} rhs (or (p_f I - T)^{-H} rhs): shape (F, n, k)."""
+        n, k = self.n, rhs.shape[1]
+        if pts.size <= 8:
+            out = np.empty((pts.size, n, k), dtype=complex)
+            for f, p in enumerate(pts):
+                m = -self.t
+                m[np.diag_indices(n)] += p
+                out[f], info = self._trtrs(m, rhs, lower=0, trans=2 if adjoint else 0)[:2]
+                if info > 0:                    # exactly singular: a pole on the point
+                    out[f] = np.inf
+            return out
+        # Rows of X as (n, F*k): each step is one BLAS matrix-vector product.
+        f_k = pts.size * k
+        x = np.empty((n, f_k), dtype=complex)
+        diag = np.repeat(np.diag(self.t)[:, None] - pts[None, :], k, axis=1)     # (n, F*k), minus pI - T
+        rhs_rows = np.tile(rhs, (1, pts.size))                                      # (n, F*k)
+        with np.errstate(all="ignore"):
+            if not adjoint:                     # back substitution, last row first
+                for i in range(n - 1, -1, -1):
+                    x[i] = -(rhs_rows[i] + self.t[i, i + 1:] @ x[i + 1:]) / diag[i]
+            else:                               # (pI - T)^H is lower triangular: forward substitution
+                tc = self.t.conj()
+                diag = diag.conj()
+                for i in range(n):
+                    x[i] = -(rhs_rows[i] + tc[:i, i] @ x[:i]) / diag[i]
+        return np.ascontiguousarray(x.reshape(n, pts.size, k).transpose(1, 0, 2))
+
+    def response(self, w_rad_s: Any) -> NDArray[np.complex128]:
+        """H(p) at the frequencies: shape (F, p, m)."""
+        w, pts = self._points(w_rad_s)
+        if self.n == 0:
+            return np.array(np.broadcast_to(self.d, (w.size,) + self.d.shape))
+        with np.errstate(all="ignore"):
+            return self.c @ self._solve(pts, self.b) + self.d
 
     def __call__(self, w_rad_s: Any) -> NDArray[np.float64]:
-        w = np.atleast_1d(np.asarray(w_rad_s, float))
-        pts = np.exp(1j * w * self.dt_s) if self.dt_s is not None else 1j * w
-        if self.n == 0:
-            resp = np.broadcast_to(self.d, (w.size,) + self.d.shape)
-        else:
-            mats = pts[:, None, None] * np.eye(self.n) - self.h
-            with np.errstate(all="ignore"):
-                resp = self.c @ np.linalg.solve(mats, np.broadcast_to(self.b, (w.size,) + self.b.shape)) + self.d
+        resp = self.response(w_rad_s)
         if resp.shape[1:] == (1, 1):
             return np.abs(resp[:, 0, 0])
-        return np.linalg.svd(resp, compute_uv=False)[:, 0]
-
+        bad = ~np.all(np.isfinite(resp), axis=(1, 2))
+        resp[bad] = 0.0
+        out = np.linalg.svd(resp, compute_uv=False)[:, 0]
+        out[bad] = np.inf
+        return out
 
     def roundoff(self, w_rad_s: Any) -> float:
         """First-order bound of the evaluation error over ``w_rad_s``.
 
-        The batched solve returns X = (pI - A + dA)^{-1} B with ||dA|| <~ n eps
-        ||pI - A|| (backward stability of LU); the error of C X is then about
-        ||C (pI - A)^{-1}|| ||dA|| ||X||.  Near-zero norms of non-minimal
-        realizations (P^{-1} P with poles near z = 1) are dominated by it.
+        The Schur form is backward stable (T = U^H (A + E) U, ||E|| <~ n eps
+        ||A||) and so is the triangular solve (X = (pI - T + dT)^{-1} U^H B,
+        |dT| <~ n eps |pI - T|); the error of C X is then about
+        ||C (pI - A)^{-1}|| (||E|| + ||dT||) ||X||.  Near-zero norms of
+        non-minimal realizations (P^{-1} P with poles near z = 1) are
+        dominated by it.
         """
         if self.n == 0:
             return 0.0
-        w = np.atleast_1d(np.asarray(w_rad_s, float))
-        pts = np.exp(1j * w * self.dt_s) if self.dt_s is not None else 1j * w
-        mats = pts[:, None, None] * np.eye(self.n) - self.h
-        with np.errstate(all="ignore"):
-            x = np.linalg.solve(mats, np.broadcast_to(self.b, (w.size,) + self.b.shape))
-            y = np.linalg.solve(np.conj(np.swapaxes(mats, 1, 2)),
-                                np.broadcast_to(self.c.conj().T, (w.size,) + self.c.T.shape))
+        w, pts = self._points(w_rad_s)
+        x = self._solve(pts, self.b)
+        y = self._solve(pts, np.ascontiguousarray(self.c.conj().T), adjoint=True)
         nrm = lambda m: np.linalg.norm(m, axis=(1, 2))  # noqa: E731 - Frobenius >= 2-norm
         eps = np.finfo(float).eps
-        err = 8 * self.n * eps * nrm(mats) * nrm(y) * nrm(x) + eps * np.linalg.norm(self.d)
+        shifted = np.sqrt(np.linalg.norm(np.triu(self.t, 1)) ** 2
+                          + np.sum(np.abs(pts[:, None] - np.diag(self.t)[None, :]) ** 2, axis=1))
+        with np.errstate(all="ignore"):
+            err = 8 * self.n * eps * (shifted + self.a_norm) * nrm(y) * nrm(x) + eps * np.linalg.norm(self.d)
         return float(np.max(err[np.isfinite(err)])) if np.any(np.isfinite(err)) else float("inf")
 
 
