@@ -145,7 +145,13 @@ def coupled_condition(laws: Sequence[LearningLaw], factors: Sequence[LoopFactor]
     ws, ts = np.asarray(couplings, dtype=np.float64), np.asarray(times_s, dtype=np.float64)
     best = (-1.0, -1.0, float("nan"), float("nan"))
     uppers, reason = [], ""
+    seen: dict[bytes, tuple[float, float, float]] = {}
     for w, t in zip(ws, ts):
+        key = w.tobytes()
+        if key in seen:                # the same W (e.g. a periodic trajectory's first and last sample)
+            lo, hi, peak = seen[key]
+            uppers.append(hi)
+            continue
         a = coupled_plant(factors, w, input="u_ilc" if kind == "control" else "r")[0]
         rho = float(np.max(np.abs(np.linalg.eigvals(a))))
         if not rho < 1.0 - 1e-10:      # same boundary tolerance as ilc_analysis.properties
@@ -154,6 +160,7 @@ def coupled_condition(laws: Sequence[LearningLaw], factors: Sequence[LoopFactor]
             reason = reason or f"coupled loop not stable at t = {t:g} s (spectral radius {rho:.6g})"
         else:
             lo, hi, peak = mimo_interval(coupled_error_operator(laws, factors, w))
+        seen[key] = (lo, hi, peak)
         uppers.append(hi)
         if hi > best[1]:
             best = (lo, hi, peak, float(t))

@@ -221,7 +221,12 @@ class _Sigma:
             return np.abs(resp[:, 0, 0])
         bad = ~np.all(np.isfinite(resp), axis=(1, 2))
         resp[bad] = 0.0
-        out = np.linalg.svd(resp, compute_uv=False)[:, 0]
+        # sigma_max^2 is the largest eigenvalue of the Hermitian Gram matrix of
+        # the smaller side: computed to ~eps * sigma_max^2 (absolute), i.e. the
+        # largest singular value to ~eps relative, at a third of a batched SVD.
+        gram = (np.conj(np.swapaxes(resp, 1, 2)) @ resp if resp.shape[2] <= resp.shape[1]
+                else resp @ np.conj(np.swapaxes(resp, 1, 2)))
+        out = np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[:, -1], 0.0))
         out[bad] = np.inf
         return out
 
@@ -302,10 +307,16 @@ def _level_test(a, b, c, d, sigma: _Sigma, gamma: float, best: tuple[float, floa
     dist, w = _boundary_eigs(a, b, c, d, gamma, sigma.dt_s)
     if w.size:
         vals = sigma(w)
-        for i in np.nonzero(vals >= gamma * (1 - 1e-3))[0]:
-            scale = 1.0 / sigma.dt_s if sigma.dt_s is not None else max(w[i], 1.0)
-            cand = _refine(sigma, float(w[i]), max(4 * dist[i], 1e-9) * scale)
-            best = max(best, cand)
+        scale = 1.0 / sigma.dt_s if sigma.dt_s is not None else np.maximum(w, 1.0)
+        width = np.maximum(4 * dist, 1e-9) * scale
+        done: list[tuple[float, float]] = []
+        # A peak shows up as up to four pencil eigenvalues (lambda, 1/conj(lambda)
+        # and their conjugates) at one frequency: refine each window once, widest first.
+        for i in sorted(np.nonzero(vals >= gamma * (1 - 1e-3))[0], key=lambda k: -width[k]):
+            if any(abs(w[i] - c0) + width[i] <= h0 * (1 + 1e-9) for c0, h0 in done):
+                continue                                  # inside a window already refined
+            best = max(best, _refine(sigma, float(w[i]), float(width[i])))
+            done.append((float(w[i]), float(width[i])))
         i = int(np.argmax(vals))
         best = max(best, (float(vals[i]), float(w[i])))
     verified = bool(not np.any(dist <= CIRCLE_TOL) and best[0] < gamma)
