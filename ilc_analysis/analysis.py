@@ -282,6 +282,16 @@ def analyze_joint(config: Config, joint: int, *, plant_set: PlantSet | None = No
 
 
 def _coupled(config: Config, plant_set: PlantSet) -> dict[str, CoupledCondition] | None:
+    inputs = _coupled_inputs(config)
+    if inputs is None:
+        return None
+    laws, factors = inputs
+    return {k: coupled_condition(law, factors, plant_set.couplings, plant_set.coupling_times_s)
+            for k, law in laws.items() if all(x is not None for x in law)}
+
+
+def _coupled_inputs(config: Config) -> tuple[dict[str, list], list] | None:
+    """(laws per type and joint, loop factors per joint) of the coupled condition; None when a DOB is improper."""
     n = len(config.get("pd.kp"))
     dt = config.get("sampling.T_s")
     laws = {k: [_law_of(config, j, k, PdGains(config.joint("pd.kp", j), config.joint("pd.kd", j)))[0]
@@ -297,8 +307,7 @@ def _coupled(config: Config, plant_set: PlantSet) -> dict[str, CoupledCondition]
                                  method=config.get("dob.method"))
         factors.append(loop_factor(PdGains(config.joint("pd.kp", j), config.joint("pd.kd", j)), dob, dt_s=dt,
                                    delay_samples=config.get("plant.delay_samples")))
-    return {k: coupled_condition(law, factors, plant_set.couplings, plant_set.coupling_times_s)
-            for k, law in laws.items() if all(x is not None for x in law)}
+    return laws, factors
 
 
 def analyze(config: Config, *, plant_set: PlantSet | None = None) -> Analysis:
