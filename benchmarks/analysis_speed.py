@@ -2,15 +2,23 @@
 
 Targets (issue 6): certified ||.||_inf per joint <= 10 ms; the whole
 6-joint `analyze` without figures <= 2 s; lifted sigma_max at N = 1e5
-<= 2 s and >= 50x faster than a dense SVD at N = 2000.  With ``--json``
-one JSON object with a ``targets`` entry.
+<= 2 s and >= 50x faster than a dense SVD at N = 2000.  Issue 17:
+``analyze_compute_after_imports_s`` <= 1 s, what ``ctilc analyze --json``
+computes on the default configuration (the arm's plant set, the per-joint
+verdicts, the coupled condition, the JSON text), timed in a fresh process
+after the imports the command needs (``analyze_imports_s``, reported
+beside it); best of three processes.  With ``--json`` one JSON object with
+a ``targets`` entry.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -31,6 +39,37 @@ def _best(fn, repeats: int) -> float:
     return best
 
 
+ROOT = Path(__file__).resolve().parents[1]
+
+# What `ctilc analyze --json` runs (ctilc_runtime/cli/analyze.py), imports timed apart from the computation.
+_CLI_ANALYZE = """
+import json, sys, time
+t0 = time.perf_counter()
+from ilc_analysis.analysis import analyze
+from ctilc_runtime.experiment.arm_config import load_arm_config
+from ctilc_runtime.experiment.plant_set import arm_plant_set
+from ctilc_runtime.output.atomic import dumps_json
+t1 = time.perf_counter()
+config = load_arm_config(None, [])
+text = dumps_json(analyze(config, plant_set=arm_plant_set(config)).to_dict())
+t2 = time.perf_counter()
+print(json.dumps({"imports_s": t1 - t0, "compute_s": t2 - t1, "pyplot": "matplotlib.pyplot" in sys.modules,
+                  "mujoco": "mujoco" in sys.modules}))
+"""
+
+
+def cli_analyze(repeats: int = 3) -> dict[str, float]:
+    """Imports and compute of ``ctilc analyze --json`` in fresh processes: best of ``repeats``."""
+    runs = []
+    for _ in range(repeats):
+        proc = subprocess.run([sys.executable, "-c", _CLI_ANALYZE], cwd=ROOT, capture_output=True, text=True,
+                              check=True)
+        runs.append(json.loads(proc.stdout.strip().splitlines()[-1]))
+    return {"analyze_compute_after_imports_s": min(r["compute_s"] for r in runs),
+            "analyze_imports_s": min(r["imports_s"] for r in runs),
+            "analyze_imports_pyplot": float(runs[0]["pyplot"])}
+
+
 def measure() -> dict[str, float]:
     config = load_config()
     loop, gains = joint_plants(config, 0)
@@ -43,7 +82,7 @@ def measure() -> dict[str, float]:
     op = lifted_operator(law, sampled, 2000)
     m = dense_matrix(op)                 # forming it is not charged to the SVD
     dense_2000 = _best(lambda: np.linalg.svd(m, compute_uv=False), 2)
-    return {"certified_norm_ms_per_joint": norm_ms, "analyze_6_joints_s": analyze_s,
+    return {**cli_analyze(), "certified_norm_ms_per_joint": norm_ms, "analyze_6_joints_s": analyze_s,
             "lifted_sigma_max_N1e5_s": lifted_1e5_s, "lifted_N2000_s": ours_2000, "dense_svd_N2000_s": dense_2000,
             "lifted_speedup_vs_dense_N2000": dense_2000 / ours_2000}
 
@@ -53,7 +92,7 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     res = measure()
-    targets = {"certified_norm_ms_per_joint": ("<=", 10.0), "analyze_6_joints_s": ("<=", 2.0),
+    targets = {"analyze_compute_after_imports_s": ("<=", 1.0), "certified_norm_ms_per_joint": ("<=", 10.0), "analyze_6_joints_s": ("<=", 2.0),
                "lifted_sigma_max_N1e5_s": ("<=", 2.0), "lifted_speedup_vs_dense_N2000": (">=", 50.0)}
     res["targets"] = {k: {"op": op, "value": v, "met": bool(res[k] >= v if op == ">=" else res[k] <= v)}
                       for k, (op, v) in targets.items()}

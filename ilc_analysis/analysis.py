@@ -30,6 +30,7 @@ arm, and ``analyze`` says so with exit status 1.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -46,7 +47,7 @@ from .laws import configured_law
 from .loops import PdGains, loop_G, loop_Gr
 from .properties import Verdict, system_properties
 from .plant_set import PlantSet
-from .sampled import discretize_dob, loop_factor, sampled_loop_ss
+from .sampled import DiscreteDob, discretize_dob, loop_factor, sampled_loop_ss
 from .systems import Lti
 
 __all__ = ["IlcVerdicts", "JointAnalysis", "Analysis", "analyze", "joint_plants", "E_INF_FREQUENCIES_HZ"]
@@ -182,12 +183,19 @@ def joint_plants(config: Config, joint: int, *, alpha_scale: float = 1.0, cutoff
     gains = PdGains(kp=config.joint("pd.kp", joint), kd=config.joint("pd.kd", joint))
     dob = None
     if config.get("dob.enabled"):
-        q = design_q(config.get("dob.order"), config.joint("dob.cutoff_hz", joint) * cutoff_scale)
-        dob = discretize_dob(q, dt_s=dt, method=config.get("dob.method"))
+        dob = _discrete_dob(config.get("dob.order"), config.joint("dob.cutoff_hz", joint) * cutoff_scale, dt,
+                            config.get("dob.method"))
     base = config.joint("plant.inertia_ratio", joint) if alpha is None else alpha
     loop = sampled_loop_ss(gains, dob, dt_s=dt, alpha=base * alpha_scale,
                            delay_samples=config.get("plant.delay_samples") + extra_delay)
     return loop, gains
+
+
+@functools.lru_cache(maxsize=256)
+def _discrete_dob(order: int, cutoff_hz: float, dt_s: float, method: str) -> DiscreteDob:
+    """The discretized DOB of (order, cutoff): the same for every inertia ratio and perturbation of a joint
+    (a frozen DiscreteDob with read-only arrays, safe to share)."""
+    return discretize_dob(design_q(order, cutoff_hz), dt_s=dt_s, method=method)
 
 
 def _e_inf_gain(law: LearningLaw, plant: Lti) -> dict[str, float]:
@@ -222,7 +230,7 @@ def _worst(law: LearningLaw, sampled: dict[float, Any], inp: str) -> tuple[float
 
 
 def _ilc_verdicts(config: Config, joint: int, kind: str, sampled: dict[float, Any] | None,
-                  gains: PdGains) -> IlcVerdicts:
+                  gains: PdGains, perturbed_cache: dict[float, dict[str, Any]] | None = None) -> IlcVerdicts:
     law, nominal, why = _law_of(config, joint, kind, gains)
     if law is None:
         return _failed(kind, why)
@@ -230,7 +238,8 @@ def _ilc_verdicts(config: Config, joint: int, kind: str, sampled: dict[float, An
         return _failed(kind, "the sampled loop cannot be realized: the DOB filters of (5) are improper")
     inp = "u_ilc" if kind == "control" else "r"
     worst, worst_verdict, over = _worst(law, sampled, inp)
-    loops = _perturbed_loops(config, joint, worst)
+    cache = {} if perturbed_cache is None else perturbed_cache       # both types share the loops of one ratio
+    loops = cache[worst] if worst in cache else cache.setdefault(worst, _perturbed_loops(config, joint, worst))
     perturbed = {name: convergence(law, loop.lti(inp)) for name, loop in loops.items()}
     rd = 1 if kind == "control" else 0
     q_rd = law.q.causal.poles().size - law.q.causal.zeros().size
@@ -275,7 +284,8 @@ def analyze_joint(config: Config, joint: int, *, plant_set: PlantSet | None = No
         why = Verdict(False, f"DOB filters of (5) improper for order {config.get('dob.order')} (needs >= 2)")
         return JointAnalysis(joint + 1, gains, lemma, False, why, float("nan"), ilc, plant)
     sampled = {a: joint_plants(config, joint, alpha=a)[0] for a in alphas}
-    ilc = {k: _ilc_verdicts(config, joint, k, sampled, gains) for k in KINDS}
+    shared: dict[float, dict[str, Any]] = {}
+    ilc = {k: _ilc_verdicts(config, joint, k, sampled, gains, shared) for k in KINDS}
     radius = {a: loop.spectral_radius() for a, loop in sampled.items()}
     worst = max(radius, key=radius.get)
     return JointAnalysis(joint + 1, gains, lemma, proper, sampled[worst].stability(), radius[worst], ilc, plant)
@@ -303,8 +313,8 @@ def _coupled_inputs(config: Config) -> tuple[dict[str, list], list] | None:
             filters = dob_filters(design_q(config.get("dob.order"), config.joint("dob.cutoff_hz", j)))
             if not filters.proper:
                 return None
-            dob = discretize_dob(design_q(config.get("dob.order"), config.joint("dob.cutoff_hz", j)), dt_s=dt,
-                                 method=config.get("dob.method"))
+            dob = _discrete_dob(config.get("dob.order"), config.joint("dob.cutoff_hz", j), dt,
+                                config.get("dob.method"))
         factors.append(loop_factor(PdGains(config.joint("pd.kp", j), config.joint("pd.kd", j)), dob, dt_s=dt,
                                    delay_samples=config.get("plant.delay_samples")))
     return laws, factors
