@@ -177,6 +177,7 @@ class _Sigma:
             t, u = sla.schur(a.astype(complex), output="complex")
             self.t, self.b, self.c = t, u.conj().T @ b, c @ u
             self._trtrs = sla.get_lapack_funcs("trtrs", (t,))
+            self._neg_t = -t
 
     def _points(self, w_rad_s: Any) -> tuple[NDArray, NDArray]:
         w = np.atleast_1d(np.asarray(w_rad_s, float))
@@ -188,8 +189,8 @@ class _Sigma:
         if pts.size <= 8:
             out = np.empty((pts.size, n, k), dtype=complex)
             for f, p in enumerate(pts):
-                m = -self.t
-                m[np.diag_indices(n)] += p
+                m = self._neg_t.copy()
+                m.flat[::n + 1] += p
                 out[f], info = self._trtrs(m, rhs, lower=0, trans=2 if adjoint else 0)[:2]
                 if info > 0:                    # exactly singular: a pole on the point
                     out[f] = np.inf
