@@ -29,9 +29,20 @@ u = H~ y); continuous: E = diag(I, I, 0), F = [[A, 0, B], [-C'C, -A', -C'D],
 (power-of-two similarity, exact in floating point).  MIMO systems are
 accepted (:func:`certified_hinf`).
 
-A dense grid, evaluated by the independent SISO route of
-:meth:`ilc_analysis.systems.Lti.freqresp`, is reported beside the
-interval: the grid can only miss a peak, so it must not exceed ``upper``.
+sigma_max is evaluated on the complex Schur form A = U T U^H: one
+triangular solve per frequency (O(n^2)), many frequencies at once as one
+back substitution vectorised over them (:class:`_Sigma`); the evaluation
+error is bounded by :meth:`_Sigma.roundoff` (Schur and triangular-solve
+backward errors).  A dense SISO grid, evaluated by an independent route
+(:func:`hessenberg_freqresp`: Hessenberg form and Gaussian elimination),
+is reported beside the interval: the grid can only miss a peak, so it must
+not exceed ``upper``.
+
+Speed (issue 17): on the paper's arm ``ctilc analyze`` certifies ~170
+norms; the previous evaluator (Hessenberg form, a general LU per
+frequency, one scalar refinement per pencil eigenvalue) spent 2.6 s of its
+3.7 s there.  The intervals are unchanged up to evaluation roundoff
+(tests/test_analysis_speed_oracle.py).
 """
 
 from __future__ import annotations

@@ -130,7 +130,7 @@ def test_optimizer_claim_half_the_truth_is_not_trusted(monkeypatch):
 def test_grid_cross_check_catches_a_broken_level_test(monkeypatch):
     """The level test and its evaluator broken (they see 0.4x the operator, no boundary
     eigenvalues), AB13DD too: the verified bound is then 0.8 for the printed law's true 2.0.
-    Only the independent grid (Lti.freqresp) sees the truth, so the verdict must fail closed.
+    Only the independent grid (norms.hessenberg_freqresp) sees the truth, so the verdict must fail closed.
 
     Mutation this test kills: making the grid_consistent slack vacuous
     (``GRID_ABS_SLACK = 1e-9`` -> ``1e9`` in ilc_analysis/norms.py) gives holds = True.

@@ -76,3 +76,29 @@ def test_delay_is_all_pass():
     res = linf_norm(delay(4, 1e-3))
     assert res.lower == pytest.approx(1.0, rel=1e-12)
     assert 1.0 <= res.upper <= 1.0 + 1e-6 and res.value == res.upper
+
+
+def test_hessenberg_grid_route_matches_mpmath_on_random_stable_systems():
+    """The grid's evaluator (Hessenberg form + elimination with adjacent-row pivoting, frequencies
+    vectorised) against 30-digit mpmath on random stable systems of orders 1-12 (pivoting happens:
+    random Hessenberg entries).  Tolerance 1e-10 relative: float64 evaluation of these well-scaled
+    systems is accurate to ~1e-13; mpmath is exact to 30 digits."""
+    import mpmath as mp
+
+    from ilc_analysis.norms import hessenberg_freqresp
+    from ilc_analysis.systems import Lti
+
+    rng = np.random.default_rng(17)
+    mp.mp.dps = 30
+    for n in (1, 2, 3, 5, 8, 12):
+        a = rng.standard_normal((n, n))
+        a *= 0.95 / np.max(np.abs(np.linalg.eigvals(a)))
+        b, c = rng.standard_normal((n, 1)), rng.standard_normal((1, n))
+        sys = Lti(a, b, c, [[0.25]], 1e-3)
+        w = np.array([0.0, 3.0, 300.0, 1500.0, np.pi / 1e-3])
+        got = hessenberg_freqresp(sys, w)
+        am, bm, cm = mp.matrix(a.tolist()), mp.matrix(b.tolist()), mp.matrix(c.tolist())
+        for wk, g in zip(w, got):
+            z = mp.exp(1j * mp.mpf(float(wk)) * mp.mpf(1e-3))
+            ref = complex((cm * mp.inverse(z * mp.eye(n) - am) * bm)[0, 0] + mp.mpf(0.25))
+            assert abs(g - ref) <= 1e-10 * max(abs(ref), 1e-3), (n, wk, g, ref)
