@@ -6,7 +6,9 @@ cost of one point in this process (split into analysis and run, after a
 warm-up point), the same point's wall time in the campaign's worker
 processes (mean of the records' ``wall_s.*`` of the local campaign), and
 ``ctilc run`` of the same plant, 3 trials x 2 s, as a subprocess (its own
-start-up and imports included, its default job processes), best of two;
+start-up and imports included, its default job processes), the median of
+three timings interleaved with the campaigns (so that both see the same
+machine load, reported as ``load_avg_1min``);
 then the wall time of ``--points`` points on the local executor and on a
 dask LocalCluster with ``--workers`` processes.  Scaling model:
 wall(N, W) = s + ceil(N / W) * c with ``c`` the in-process point cost and
@@ -22,10 +24,13 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -62,11 +67,11 @@ def measure(n_points: int, workers: int) -> dict[str, float]:
     knobs = spec.points()[0]
     evaluate_point(spec, 0, knobs)                   # warm imports and caches first
     rec = evaluate_point(spec, 0, knobs)
-    run_alone_s = min(_ctilc_run_s(spec, knobs) for _ in range(2))
+    load_start = os.getloadavg()[0]
+    run_alone = [_ctilc_run_s(spec, knobs)]
     point_s = rec["wall_s.analysis"] + rec["wall_s.run"]
     out: dict[str, float] = {"point_s": point_s, "point_analysis_s": rec["wall_s.analysis"],
-                             "point_run_s": rec["wall_s.run"], "ctilc_run_alone_s": run_alone_s,
-                             "points": n_points, "workers": workers}
+                             "point_run_s": rec["wall_s.run"], "points": n_points, "workers": workers}
     for executor in ("local", "dask"):
         t0 = time.perf_counter()
         res = run_campaign(spec, executor=executor, workers=workers)
@@ -76,6 +81,10 @@ def measure(n_points: int, workers: int) -> dict[str, float]:
         out[f"{executor}_point_in_worker_s"] = float(sum(walls) / len(walls))
         out[f"{executor}_points_per_min"] = 60.0 * n_points / wall
         out[f"{executor}_overhead_s"] = wall - math.ceil(n_points / workers) * point_s
+        run_alone.append(_ctilc_run_s(spec, knobs))      # interleaved: the same load as the campaigns
+    run_alone_s = float(np.median(run_alone))
+    out["ctilc_run_alone_s"] = run_alone_s
+    out["load_avg_1min"] = 0.5 * (load_start + os.getloadavg()[0])
     out["point_cost_over_run"] = out["local_point_in_worker_s"] / run_alone_s
     out["point_in_process_over_run"] = point_s / run_alone_s
     out["note"] = (f"campaign scaling model: wall(N, W) = s + ceil(N / W) * {point_s:.2f} s per point; "

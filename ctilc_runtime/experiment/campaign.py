@@ -133,8 +133,21 @@ def run_point(spec: CampaignSpec, knobs: Mapping[str, Any]) -> dict[str, Any]:
     return rec
 
 
+def _import_point_modules() -> None:
+    """Import what a point runs (a no-op after the first point of a process)."""
+    import ilc_analysis.analysis  # noqa: F401
+    import ctilc_runtime.experiment.plant_set  # noqa: F401
+    import ctilc_runtime.experiment.run  # noqa: F401
+
+
 def evaluate_point(spec: CampaignSpec, index: int, knobs: Mapping[str, Any]) -> dict[str, Any]:
-    """One campaign point (the task every executor runs): analysis verdicts + validated run, as a flat record."""
+    """One campaign point (the task every executor runs): analysis verdicts + validated run, as a flat record.
+
+    ``wall_s.analysis`` and ``wall_s.run`` time the point itself: the modules
+    it needs are imported first, outside them (once per worker process: the
+    executor's start-up, not a point's cost).
+    """
+    _import_point_modules()
     t0 = time.perf_counter()
     config = spec.load(knobs)
     rec: dict[str, Any] = {"index": int(index), "spec_hash": spec.spec_hash()}
