@@ -4,6 +4,8 @@ import control
 import numpy as np
 import pytest
 import slycot
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.optimize import minimize_scalar
 
 from ilc_analysis.norms import linf_norm
@@ -102,3 +104,36 @@ def test_hessenberg_grid_route_matches_mpmath_on_random_stable_systems():
             z = mp.exp(1j * mp.mpf(float(wk)) * mp.mpf(1e-3))
             ref = complex((cm * mp.inverse(z * mp.eye(n) - am) * bm)[0, 0] + mp.mpf(0.25))
             assert abs(g - ref) <= 1e-10 * max(abs(ref), 1e-3), (n, wk, g, ref)
+
+
+@given(n=st.integers(1, 7), m=st.integers(1, 3), p=st.integers(1, 3), radius=st.floats(0.1, 0.99),
+       seed=st.integers(0, 2**31 - 1))
+@settings(max_examples=25)
+def test_schur_evaluator_matches_mpmath_within_its_roundoff_bound(n, m, p, radius, seed):
+    """For all random stable (A, B, C, D) in the strategy space (order 1-7, 1-3 inputs and outputs,
+    spectral radius 0.1-0.99): the certificate's sigma_max evaluator (complex Schur form; one LAPACK
+    trtrs per frequency for <= 8 frequencies, a vectorised back substitution for more) agrees with
+    30-digit mpmath to within its own roundoff bound (plus 1e-13 relative for the final sqrt/eigvalsh),
+    and its two paths agree with each other."""
+    import mpmath as mp
+
+    from ilc_analysis.norms import _Sigma
+
+    rng = np.random.default_rng(seed)
+    a = rng.standard_normal((n, n))
+    a *= radius / np.max(np.abs(np.linalg.eigvals(a)))
+    b, c, d = rng.standard_normal((n, m)), rng.standard_normal((p, n)), rng.standard_normal((p, m))
+    dt = 1e-3
+    sig = _Sigma(a, b, c, d, dt)
+    w = np.linspace(0.0, np.pi / dt, 12)
+    batched = sig(w)
+    single = np.array([sig(x)[0] for x in w])
+    assert np.allclose(batched, single, rtol=1e-12, atol=0.0)
+    bound = sig.roundoff(w)
+    mp.mp.dps = 30
+    am, bm, cm, dm = (mp.matrix(x.tolist()) for x in (a, b, c, d))
+    for wk, got in zip(w[::3], batched[::3]):
+        z = mp.exp(1j * mp.mpf(float(wk)) * mp.mpf(dt))
+        h = cm * mp.inverse(z * mp.eye(n) - am) * bm + dm
+        ref = float(max(mp.svd_c(h, compute_uv=False)))
+        assert abs(got - ref) <= bound + 1e-13 * ref, (got, ref, bound)
