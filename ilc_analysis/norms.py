@@ -236,7 +236,9 @@ class _Sigma:
     def __call__(self, w_rad_s: Any) -> NDArray[np.float64]:
         resp = self.response(w_rad_s)
         if resp.shape[1:] == (1, 1):
-            return np.abs(resp[:, 0, 0])
+            out = np.abs(resp[:, 0, 0])
+            out[~np.isfinite(out)] = np.inf         # a pole on the point (0/0 included)
+            return out
         bad = ~np.all(np.isfinite(resp), axis=(1, 2))
         resp[bad] = 0.0
         # sigma_max^2 is the largest eigenvalue of the Hermitian Gram matrix of
