@@ -423,6 +423,10 @@ def _grid_refined(sigma: _Sigma, best: tuple, grid: tuple[float, float]) -> tupl
     verification evaluator (the grid value itself is only a cross-check)."""
     if not np.isfinite(grid[1]):
         return best
+    if grid[0] <= best[0] and any(lo <= grid[1] <= hi for lo, hi, _ in sigma.refined):
+        # The grid found nothing above ``lower``, at a frequency already refined: the
+        # same peak (the upper end is verified by the level test either way).
+        return best
     width = 1e-3 * (_w_max(sigma.dt_s) if sigma.dt_s is not None else max(grid[1], 1.0))
     return max(best, _refine(sigma, grid[1], width))
 
