@@ -29,9 +29,20 @@ u = H~ y); continuous: E = diag(I, I, 0), F = [[A, 0, B], [-C'C, -A', -C'D],
 (power-of-two similarity, exact in floating point).  MIMO systems are
 accepted (:func:`certified_hinf`).
 
-A dense grid, evaluated by the independent SISO route of
-:meth:`ilc_analysis.systems.Lti.freqresp`, is reported beside the
-interval: the grid can only miss a peak, so it must not exceed ``upper``.
+sigma_max is evaluated on the complex Schur form A = U T U^H: one
+triangular solve per frequency (O(n^2)), many frequencies at once as one
+back substitution vectorised over them (:class:`_Sigma`); the evaluation
+error is bounded by :meth:`_Sigma.roundoff` (Schur and triangular-solve
+backward errors).  A dense SISO grid, evaluated by an independent route
+(:func:`hessenberg_freqresp`: Hessenberg form and Gaussian elimination),
+is reported beside the interval: the grid can only miss a peak, so it must
+not exceed ``upper``.
+
+Speed (issue 17): on the paper's arm ``ctilc analyze`` certifies ~170
+norms; the previous evaluator (Hessenberg form, a general LU per
+frequency, one scalar refinement per pencil eigenvalue) spent 2.6 s of its
+3.7 s there.  The intervals are unchanged up to evaluation roundoff
+(tests/test_analysis_speed_oracle.py).
 """
 
 from __future__ import annotations
@@ -50,7 +61,7 @@ from .operators import Advanced
 from .systems import as_lti
 
 __all__ = ["NormResult", "certified_hinf", "linf_norm", "grid_norm", "TARGET_GAP", "GRID_REL_SLACK",
-           "GRID_ABS_SLACK"]
+           "GRID_ABS_SLACK", "hessenberg_freqresp"]
 
 TARGET_GAP = 1e-6
 # Two evaluations of the same realization (batched Hessenberg solves, SVD)
@@ -67,6 +78,8 @@ GRID_ABS_SLACK = 1e-9
 CIRCLE_TOL = 1e-8
 BAND = 1e-2
 _MAX_ITER = 80
+#: Frequencies per batched triangular solve.
+_CHUNK = 256
 
 
 @dataclass(frozen=True)
@@ -158,48 +171,106 @@ class NormResult:
 
 
 class _Sigma:
-    """sigma_max of C (pI - A)^{-1} B + D at frequencies (balanced Hessenberg, batched solves)."""
+    """sigma_max of C (pI - A)^{-1} B + D at frequencies (complex Schur form, batched triangular solves).
+
+    A = U T U^H (unitary U, upper triangular T, backward stable); each
+    frequency needs one triangular solve (pI - T) X = U^H B, O(n^2) instead
+    of the O(n^3) of a general LU.  Many frequencies at once run as one
+    back substitution vectorised over the frequencies (n numpy steps); a
+    few (the scalar refinements) as one LAPACK ``trtrs`` call each.
+    """
 
     def __init__(self, a: NDArray, b: NDArray, c: NDArray, d: NDArray, dt_s: float | None) -> None:
         self.n, self.dt_s, self.d = a.shape[0], dt_s, d.astype(complex)
+        self.a_norm = float(np.linalg.norm(a)) if self.n else 0.0
+        self.refined: list[tuple[float, float, tuple[float, float]]] = []     # (lo, hi, (value, w)) of _refine
         if self.n:
-            h, q = sla.hessenberg(a, calc_q=True)
-            self.h, self.b, self.c = h, q.T @ b, c @ q
+            t, u = sla.schur(a.astype(complex), output="complex")
+            self.t, self.b, self.c = t, u.conj().T @ b, c @ u
+            self._trtrs = sla.get_lapack_funcs("trtrs", (t,))
+            self._neg_t = -t
+
+    def _points(self, w_rad_s: Any) -> tuple[NDArray, NDArray]:
+        w = np.atleast_1d(np.asarray(w_rad_s, float))
+        return w, (np.exp(1j * w * self.dt_s) if self.dt_s is not None else 1j * w)
+
+    def _solve(self, pts: NDArray, rhs: NDArray, *, adjoint: bool = False) -> NDArray:
+        """X[f] = (p_f I - T)^{-1} rhs (or (p_f I - T)^{-H} rhs): shape (F, n, k)."""
+        n, k = self.n, rhs.shape[1]
+        if pts.size <= 8:
+            out = np.empty((pts.size, n, k), dtype=complex)
+            for f, p in enumerate(pts):
+                m = self._neg_t.copy()
+                m.flat[::n + 1] += p
+                out[f], info = self._trtrs(m, rhs, lower=0, trans=2 if adjoint else 0)[:2]
+                if info > 0:                    # exactly singular: a pole on the point
+                    out[f] = np.inf
+            return out
+        if pts.size > _CHUNK:          # keep the working rows in cache (measured: 1.6x faster at n = 60)
+            return np.concatenate([self._solve(pts[i:i + _CHUNK], rhs, adjoint=adjoint)
+                                   for i in range(0, pts.size, _CHUNK)])
+        # Rows of X as (n, F*k): each step is one BLAS matrix-vector product.
+        f_k = pts.size * k
+        x = np.empty((n, f_k), dtype=complex)
+        diag = np.repeat(np.diag(self.t)[:, None] - pts[None, :], k, axis=1)     # (n, F*k), minus pI - T
+        rhs_rows = np.tile(rhs, (1, pts.size))                                      # (n, F*k)
+        with np.errstate(all="ignore"):
+            if not adjoint:                     # back substitution, last row first
+                for i in range(n - 1, -1, -1):
+                    x[i] = -(rhs_rows[i] + self.t[i, i + 1:] @ x[i + 1:]) / diag[i]
+            else:                               # (pI - T)^H is lower triangular: forward substitution
+                tc = self.t.conj()
+                diag = diag.conj()
+                for i in range(n):
+                    x[i] = -(rhs_rows[i] + tc[:i, i] @ x[:i]) / diag[i]
+        return np.ascontiguousarray(x.reshape(n, pts.size, k).transpose(1, 0, 2))
+
+    def response(self, w_rad_s: Any) -> NDArray[np.complex128]:
+        """H(p) at the frequencies: shape (F, p, m)."""
+        w, pts = self._points(w_rad_s)
+        if self.n == 0:
+            return np.array(np.broadcast_to(self.d, (w.size,) + self.d.shape))
+        with np.errstate(all="ignore"):
+            return self.c @ self._solve(pts, self.b) + self.d
 
     def __call__(self, w_rad_s: Any) -> NDArray[np.float64]:
-        w = np.atleast_1d(np.asarray(w_rad_s, float))
-        pts = np.exp(1j * w * self.dt_s) if self.dt_s is not None else 1j * w
-        if self.n == 0:
-            resp = np.broadcast_to(self.d, (w.size,) + self.d.shape)
-        else:
-            mats = pts[:, None, None] * np.eye(self.n) - self.h
-            with np.errstate(all="ignore"):
-                resp = self.c @ np.linalg.solve(mats, np.broadcast_to(self.b, (w.size,) + self.b.shape)) + self.d
+        resp = self.response(w_rad_s)
         if resp.shape[1:] == (1, 1):
-            return np.abs(resp[:, 0, 0])
-        return np.linalg.svd(resp, compute_uv=False)[:, 0]
-
+            out = np.abs(resp[:, 0, 0])
+            out[~np.isfinite(out)] = np.inf         # a pole on the point (0/0 included)
+            return out
+        bad = ~np.all(np.isfinite(resp), axis=(1, 2))
+        resp[bad] = 0.0
+        # sigma_max^2 is the largest eigenvalue of the Hermitian Gram matrix of
+        # the smaller side: computed to ~eps * sigma_max^2 (absolute), i.e. the
+        # largest singular value to ~eps relative, at a third of a batched SVD.
+        gram = (np.conj(np.swapaxes(resp, 1, 2)) @ resp if resp.shape[2] <= resp.shape[1]
+                else resp @ np.conj(np.swapaxes(resp, 1, 2)))
+        out = np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[:, -1], 0.0))
+        out[bad] = np.inf
+        return out
 
     def roundoff(self, w_rad_s: Any) -> float:
         """First-order bound of the evaluation error over ``w_rad_s``.
 
-        The batched solve returns X = (pI - A + dA)^{-1} B with ||dA|| <~ n eps
-        ||pI - A|| (backward stability of LU); the error of C X is then about
-        ||C (pI - A)^{-1}|| ||dA|| ||X||.  Near-zero norms of non-minimal
-        realizations (P^{-1} P with poles near z = 1) are dominated by it.
+        The Schur form is backward stable (T = U^H (A + E) U, ||E|| <~ n eps
+        ||A||) and so is the triangular solve (X = (pI - T + dT)^{-1} U^H B,
+        |dT| <~ n eps |pI - T|); the error of C X is then about
+        ||C (pI - A)^{-1}|| (||E|| + ||dT||) ||X||.  Near-zero norms of
+        non-minimal realizations (P^{-1} P with poles near z = 1) are
+        dominated by it.
         """
         if self.n == 0:
             return 0.0
-        w = np.atleast_1d(np.asarray(w_rad_s, float))
-        pts = np.exp(1j * w * self.dt_s) if self.dt_s is not None else 1j * w
-        mats = pts[:, None, None] * np.eye(self.n) - self.h
-        with np.errstate(all="ignore"):
-            x = np.linalg.solve(mats, np.broadcast_to(self.b, (w.size,) + self.b.shape))
-            y = np.linalg.solve(np.conj(np.swapaxes(mats, 1, 2)),
-                                np.broadcast_to(self.c.conj().T, (w.size,) + self.c.T.shape))
+        w, pts = self._points(w_rad_s)
+        x = self._solve(pts, self.b)
+        y = self._solve(pts, np.ascontiguousarray(self.c.conj().T), adjoint=True)
         nrm = lambda m: np.linalg.norm(m, axis=(1, 2))  # noqa: E731 - Frobenius >= 2-norm
         eps = np.finfo(float).eps
-        err = 8 * self.n * eps * nrm(mats) * nrm(y) * nrm(x) + eps * np.linalg.norm(self.d)
+        shifted = np.sqrt(np.linalg.norm(np.triu(self.t, 1)) ** 2
+                          + np.sum(np.abs(pts[:, None] - np.diag(self.t)[None, :]) ** 2, axis=1))
+        with np.errstate(all="ignore"):
+            err = 8 * self.n * eps * (shifted + self.a_norm) * nrm(y) * nrm(x) + eps * np.linalg.norm(self.d)
         return float(np.max(err[np.isfinite(err)])) if np.any(np.isfinite(err)) else float("inf")
 
 
@@ -213,10 +284,16 @@ def _refine(sigma: _Sigma, w0: float, half_width: float) -> tuple[float, float]:
     best = (float(sigma(w0)[0]), w0)
     lo, hi = max(0.0, w0 - half_width), min(_w_max(sigma.dt_s), w0 + half_width)
     if hi > lo and np.isfinite(hi):
+        for r_lo, r_hi, found in sigma.refined:
+            # A window inside one already refined whose maximizer it contains: the same local
+            # peak (the start, the level tests and the grid often point at one peak).
+            if r_lo <= lo and hi <= r_hi and lo <= found[1] <= hi:
+                return max(best, found)
         res = minimize_scalar(lambda x: -float(sigma(x)[0]), bounds=(lo, hi), method="bounded",
                               options={"xatol": max(1e-15 * hi, 1e-300)})
         if -res.fun > best[0]:
             best = (float(-res.fun), float(res.x))
+        sigma.refined.append((lo, hi, best))
     return best
 
 
@@ -256,10 +333,16 @@ def _level_test(a, b, c, d, sigma: _Sigma, gamma: float, best: tuple[float, floa
     dist, w = _boundary_eigs(a, b, c, d, gamma, sigma.dt_s)
     if w.size:
         vals = sigma(w)
-        for i in np.nonzero(vals >= gamma * (1 - 1e-3))[0]:
-            scale = 1.0 / sigma.dt_s if sigma.dt_s is not None else max(w[i], 1.0)
-            cand = _refine(sigma, float(w[i]), max(4 * dist[i], 1e-9) * scale)
-            best = max(best, cand)
+        scale = 1.0 / sigma.dt_s if sigma.dt_s is not None else np.maximum(w, 1.0)
+        width = np.maximum(4 * dist, 1e-9) * scale
+        done: list[tuple[float, float]] = []
+        # A peak shows up as up to four pencil eigenvalues (lambda, 1/conj(lambda)
+        # and their conjugates) at one frequency: refine each window once, widest first.
+        for i in sorted(np.nonzero(vals >= gamma * (1 - 1e-3))[0], key=lambda k: -width[k]):
+            if any(abs(w[i] - c0) + width[i] <= h0 * (1 + 1e-9) for c0, h0 in done):
+                continue                                  # inside a window already refined
+            best = max(best, _refine(sigma, float(w[i]), float(width[i])))
+            done.append((float(w[i]), float(width[i])))
         i = int(np.argmax(vals))
         best = max(best, (float(vals[i]), float(w[i])))
     verified = bool(not np.any(dist <= CIRCLE_TOL) and best[0] < gamma)
@@ -340,6 +423,10 @@ def _grid_refined(sigma: _Sigma, best: tuple, grid: tuple[float, float]) -> tupl
     verification evaluator (the grid value itself is only a cross-check)."""
     if not np.isfinite(grid[1]):
         return best
+    if grid[0] <= best[0] and any(lo <= grid[1] <= hi for lo, hi, _ in sigma.refined):
+        # The grid found nothing above ``lower``, at a frequency already refined: the
+        # same peak (the upper end is verified by the level test either way).
+        return best
     width = 1e-3 * (_w_max(sigma.dt_s) if sigma.dt_s is not None else max(grid[1], 1.0))
     return max(best, _refine(sigma, grid[1], width))
 
@@ -416,12 +503,52 @@ def _frequency_grid(dt_s: float | None, n: int) -> np.ndarray:
     return np.unique(np.concatenate([np.geomspace(nyq * 1e-6, nyq, n // 2), np.linspace(0.0, nyq, n // 2)]))
 
 
+def hessenberg_freqresp(system: Any, w_rad_s: Any) -> NDArray[np.complex128]:
+    """SISO H at ``w_rad_s`` by a route independent of the certificate's evaluator.
+
+    Diagonally balanced, reduced to upper Hessenberg form H = Q' A Q, then
+    (pI - H) x = Q' B by Gaussian elimination with adjacent-row partial
+    pivoting (the only pivoting a Hessenberg matrix needs; backward stable,
+    growth <= n), vectorised over the frequencies: O(n^2) per frequency, as
+    :meth:`ilc_analysis.systems.Lti.freqresp` computes with a general LU.
+    The certificate's :class:`_Sigma` uses a complex Schur form and
+    triangular solves instead.
+    """
+    sys = as_lti(system)
+    w = np.atleast_1d(np.asarray(w_rad_s, dtype=np.float64))
+    n = sys.order
+    if n == 0:
+        return np.full(w.shape, sys.d[0, 0], dtype=np.complex128)
+    pts = np.exp(1j * w * sys.dt_s) if sys.is_discrete else 1j * w
+    ab, (scale, _) = sla.matrix_balance(sys.a, permute=False, separate=True)
+    h, q = sla.hessenberg(ab, calc_q=True)
+    bq, cq = q.T @ (sys.b[:, 0] / scale), (sys.c[0] * scale) @ q
+    # Frequencies last: every step works on contiguous rows of F values.
+    m = np.repeat(-h.astype(complex)[:, :, None], w.size, axis=2)
+    m[np.arange(n), np.arange(n), :] += pts[None, :]
+    rhs = np.repeat(bq.astype(complex)[:, None], w.size, axis=1)
+    with np.errstate(all="ignore"):
+        for k in range(n - 1):
+            swap = np.abs(m[k + 1, k]) > np.abs(m[k, k])
+            if np.any(swap):                              # swap rows k and k + 1 there
+                top, low = m[k, k:, :], m[k + 1, k:, :]
+                top[:, swap], low[:, swap] = low[:, swap], top[:, swap].copy()
+                rhs[k, swap], rhs[k + 1, swap] = rhs[k + 1, swap], rhs[k, swap].copy()
+            ell = m[k + 1, k] / m[k, k]
+            m[k + 1, k:] -= ell[None, :] * m[k, k:]
+            rhs[k + 1] -= ell * rhs[k]
+        x = np.empty_like(rhs)
+        for i in range(n - 1, -1, -1):
+            x[i] = (rhs[i] - np.einsum("jf,jf->f", m[i, i + 1:], x[i + 1:])) / m[i, i]
+    return cq @ x + sys.d[0, 0]
+
+
 def grid_norm(system: Any, *, n: int = 1000) -> tuple[float, float]:
-    """Peak |H| over a dense grid: (value, frequency in rad/s)."""
+    """Peak |H| over a dense grid: (value, frequency in rad/s), by :func:`hessenberg_freqresp`."""
     op = system if isinstance(system, Advanced) else Advanced.of(system) if as_lti(system).is_discrete else None
     sys = op.causal if op is not None else as_lti(system)
     w = _frequency_grid(sys.dt_s, n)
-    mag = np.abs(sys.freqresp(w))
+    mag = np.abs(hessenberg_freqresp(sys, w))
     i = int(np.argmax(mag))
     return float(mag[i]), float(w[i])
 
