@@ -42,7 +42,7 @@ from .dob import design_q, dob_filters
 from .gain_check import GainCheck, check_gain_pair
 from .ilc import Convergence, LearningLaw, convergence, make_law
 from .ilc_filters import causality_requirement, robust_filter
-from .laws import configured_law
+from .laws import configured_law, frequency_terms
 from .loops import PdGains, loop_G, loop_Gr
 from .properties import Verdict, system_properties
 from .plant_set import PlantSet
@@ -193,7 +193,8 @@ def joint_plants(config: Config, joint: int, *, alpha_scale: float = 1.0, cutoff
 def _e_inf_gain(law: LearningLaw, plant: Lti) -> dict[str, float]:
     w = 2 * np.pi * np.asarray(E_INF_FREQUENCIES_HZ)
     q = law.q.freqresp(w)
-    e_op = q * (1.0 + law.sign * law.k.freqresp(w) * plant.freqresp(w))
+    s, b = frequency_terms(law, w)
+    e_op = q * (s + b * plant.freqresp(w))
     return {f"{f:g}_hz": float(v) for f, v in zip(E_INF_FREQUENCIES_HZ, np.abs((1.0 - q) / (1.0 - e_op)))}
 
 
@@ -297,8 +298,16 @@ def _coupled(config: Config, plant_set: PlantSet) -> dict[str, CoupledCondition]
                                  method=config.get("dob.method"))
         factors.append(loop_factor(PdGains(config.joint("pd.kp", j), config.joint("pd.kd", j)), dob, dt_s=dt,
                                    delay_samples=config.get("plant.delay_samples")))
-    return {k: coupled_condition(law, factors, plant_set.couplings, plant_set.coupling_times_s)
+    return {k: (coupled_condition(law, factors, plant_set.couplings, plant_set.coupling_times_s)
+                if all(isinstance(x, LearningLaw) for x in law) else _coupled_not_evaluated(k, law))
             for k, law in laws.items() if all(x is not None for x in law)}
+
+
+def _coupled_not_evaluated(kind: str, laws: list[Any]) -> CoupledCondition:
+    """Fail closed: the coupled condition needs filter laws K = z^m H (not gradient / norm-optimal)."""
+    return CoupledCondition(kind, float("nan"), float("inf"), False, float("nan"), float("nan"), 0, (),
+                            f"not evaluated for ilc.law = {laws[0].name!r} (the coupled condition needs a filter "
+                            "law K = z^m H): fails closed")
 
 
 def analyze(config: Config, *, plant_set: PlantSet | None = None) -> Analysis:

@@ -118,14 +118,33 @@ ANALYSIS_SCHEMA: dict[str, dict[str, Field]] = {
             "learning": Field("str", choices=("derived", "printed"),
                               doc="learning law: derived (sign-corrected, L = (zP)^-1) or as printed"),
             # Optional keys (absent from the paper's defaults, so its reports are unchanged): see ilc_analysis.laws.
-            "law": Field("str", choices=("inversion", "p", "pd"),
-                         doc="learning filter: plant inversion (the paper), P-type or PD-type", optional=True),
-            "gain": Field("float", True, check_range(*limits.ILC_GAIN), doc="P/PD-type gain gamma_p per joint", optional=True),
+            "law": Field("str", choices=("inversion", "p", "pd", "lti", "norm-optimal", "norm_optimal", "gradient"),
+                         doc="learning law: plant inversion (the paper), P-type, PD-type, any LTI L, norm-optimal "
+                             "or gradient (ilc_analysis.laws)", optional=True),
+            "gain": Field("float", True, check_range(*limits.ILC_GAIN), doc="P/PD-type gain gamma_p per joint (lti: a factor on L, default 1)", optional=True),
             "gain_d": Field("float", True, check_range(*limits.ILC_GAIN), doc="PD-type gain gamma_d per joint", optional=True),
             "gain_command": Field("float", True, check_range(*limits.ILC_GAIN), optional=True,
                                   doc="command-based P/PD-type gain per joint (default ilc.gain)"),
             "gain_d_command": Field("float", True, check_range(*limits.ILC_GAIN), optional=True,
                                     doc="command-based PD-type gain gamma_d per joint (default ilc.gain_d)"),
+            "l_num": Field("float", check=check_range(*limits.ILC_GAIN), vector=True, optional=True,
+                           doc="lti law: numerator of L's causal part, descending powers of z (every joint)"),
+            "l_den": Field("float", check=check_range(*limits.ILC_GAIN), vector=True, optional=True,
+                           doc="lti law: denominator of L's causal part, descending powers of z (every joint)"),
+            "l_num_command": Field("float", check=check_range(*limits.ILC_GAIN), vector=True, optional=True,
+                                   doc="lti law, command-based: numerator (default ilc.l_num)"),
+            "l_den_command": Field("float", check=check_range(*limits.ILC_GAIN), vector=True, optional=True,
+                                   doc="lti law, command-based: denominator (default ilc.l_den)"),
+            "beta": Field("float", True, check_above(0.0, limits.ILC_GAIN[1]), optional=True,
+                          doc="gradient law: step size beta > 0 per joint"),
+            "beta_command": Field("float", True, check_above(0.0, limits.ILC_GAIN[1]), optional=True,
+                                  doc="gradient law, command-based: step size per joint (default ilc.beta)"),
+            **{f"{w}{suffix}": Field("float", True, (check_range(0.0, limits.ILC_GAIN[1]) if w == "w_v" else
+                                                     check_above(0.0, limits.ILC_GAIN[1])), optional=True,
+                                     doc=f"norm-optimal law{', command-based' if suffix else ''}: weight {w} per "
+                                         f"joint ({'default ilc.' + w if suffix else what})")
+               for w, what in (("w_e", "of the predicted error, default 1"), ("w_dv", "of the input change, required"),
+                               ("w_v", "of the input, default 0")) for suffix in ("", "_command")},
             "advance": Field("int", check=check_range(*limits.ILC_ADVANCE),
                              doc="advance m of L (samples; default: the nominal plant's relative degree)", optional=True)},
     "plant": {"delay_samples": Field("int", check=lambda v: None if 0 <= v <= MAX_DELAY_SAMPLES else

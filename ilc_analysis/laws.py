@@ -39,45 +39,78 @@ from .operators import Advanced, delay, inverse_zpk
 from .systems import Lti, as_lti, from_zpk, series
 from .validation import as_float, as_float_array, nonneg_int, positive_float
 
-__all__ = ["LAW_NAMES", "ARM_LAWS", "configured_law", "relative_degree", "p_law", "pd_law", "lti_law", "LiftedNominal", "GradientLaw",
+__all__ = ["LAW_NAMES", "ARM_LAWS", "configured_law", "frequency_terms", "relative_degree", "p_law", "pd_law", "lti_law", "LiftedNominal", "GradientLaw",
            "gradient_law", "paraconjugate", "symbol_magnitude"]
 
 #: The laws the toolkit analyses (``ctilc ilc --law`` spells them with a hyphen).
 LAW_NAMES = ("inversion", "p", "pd", "lti", "norm_optimal", "gradient")
 
 
-#: Laws that run on the arm (``ilc.law``): the gradient and norm-optimal laws are not LTI filters, so the
-#: coupled six-joint condition and the sampled-loop validation (which need K = z^m H) do not apply to them.
-ARM_LAWS = ("inversion", "p", "pd")
+#: Laws that run on the arm (``ilc.law``; ``norm-optimal`` is accepted for ``norm_optimal``).  The gradient and
+#: norm-optimal laws are not LTI filters K = z^m H: the coupled six-joint condition of
+#: :mod:`ilc_analysis.coupled` is not evaluated for them (it fails closed in ``analyze``), while the run's
+#: validation needs only their ``update`` and applies unchanged.
+ARM_LAWS = LAW_NAMES
 
 
 def configured_law(kind: str, nominal: Any, q: RobustFilter, config: Any, joint: int, *,
-                   variant: str = "derived") -> LearningLaw:
+                   variant: str = "derived") -> Any:
     """The law of ``config``'s optional ``ilc.law`` (default: plant inversion, the paper) for one joint.
 
-    ``ilc.gain`` / ``ilc.gain_d`` are per-joint (``ilc.gain_command`` / ``ilc.gain_d_command`` for the
-    command-based law, default the same), ``ilc.advance`` defaults to the relative degree.
+    Every per-joint key has a command-based twin ``<key>_command`` (default: the control one):
+    ``ilc.gain`` / ``ilc.gain_d`` (P/PD-type; for ``lti`` an optional factor on L, default 1),
+    ``ilc.l_num`` / ``ilc.l_den`` (``lti``: one L for every joint, descending powers of z),
+    ``ilc.beta`` (``gradient``), ``ilc.w_e`` / ``ilc.w_dv`` / ``ilc.w_v`` (``norm-optimal``: defaults
+    1, required, 0).  ``ilc.advance`` defaults to the nominal plant's relative degree (``lti``: 0 is
+    not a sensible default, so it is the relative degree as well); gradient and norm-optimal use the
+    relative degree.  Returns a :class:`~ilc_analysis.ilc.LearningLaw`, :class:`GradientLaw` or
+    :class:`~ilc_analysis.norm_optimal.NormOptimalLaw`.
     """
     from .exceptions import ConfigError
     from .ilc import make_law
 
     ilc = config["ilc"]
-    name = ilc.get("law", "inversion")
+    name = ilc.get("law", "inversion").replace("-", "_")
     if name == "inversion":
         return make_law(kind, nominal, q, variant=variant)
     if variant != "derived":
         raise ConfigError(f"ilc.learning: expected 'derived' with ilc.law = {name!r}, got {variant!r}")
-    if "gain" not in ilc:
-        raise ConfigError(f"ilc.gain: expected a learning gain per joint for ilc.law = {name!r}, got none")
+    suffix = "_command" if kind == "command" else ""          # command-based keys default to the control ones
+
+    def key(k: str, default: Any = None, *, per_joint: bool = True) -> Any:
+        value = ilc.get(k + suffix, ilc.get(k))
+        if value is None:
+            if default is None:
+                raise ConfigError(f"ilc.{k}: expected a value{' per joint' if per_joint else ''} for "
+                                  f"ilc.law = {ilc['law']!r}, got none")
+            return default
+        return value[joint] if per_joint else value
+
     adv = ilc.get("advance")
-    suffix = "_command" if kind == "command" else ""          # command-based gains default to the control ones
-    gain = ilc.get("gain" + suffix, ilc["gain"])[joint]
+    if name == "gradient":
+        return gradient_law(nominal, q, beta=key("beta"), kind=kind)
+    if name == "norm_optimal":
+        from .norm_optimal import norm_optimal_law
+        return norm_optimal_law(nominal, q, w_e=key("w_e", 1.0), w_dv=key("w_dv"), w_v=key("w_v", 0.0), kind=kind)
+    if name == "lti":
+        num = np.asarray(key("l_num", per_joint=False), float) * key("gain", 1.0)
+        return lti_law(q, num=num, den=key("l_den", per_joint=False), advance=_advance_of(nominal, adv), kind=kind)
     if name == "p":
-        return p_law(nominal, q, gain=gain, advance=adv, kind=kind)
-    if "gain_d" not in ilc:
-        raise ConfigError("ilc.gain_d: expected a derivative gain per joint for ilc.law = 'pd', got none")
-    return pd_law(nominal, q, gain=gain, gain_d=ilc.get("gain_d" + suffix, ilc["gain_d"])[joint], advance=adv,
-                  kind=kind)
+        return p_law(nominal, q, gain=key("gain"), advance=adv, kind=kind)
+    return pd_law(nominal, q, gain=key("gain"), gain_d=key("gain_d"), advance=adv, kind=kind)
+
+
+def frequency_terms(law: Any, w_rad_s: Any) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """(s, b) with the law's infinite-trial symbol E = Q (s + b P) on a plant P at ``w_rad_s``.
+
+    For a filter law K = z^m H: s = 1, b = sign K(e^{jwT}); the gradient and norm-optimal laws
+    give theirs (their symbol is the Toeplitz limit of the lifted update, see ``error_symbol``).
+    """
+    w = np.asarray(w_rad_s, float)
+    if hasattr(law, "frequency_terms"):
+        return law.frequency_terms(w)
+    b = law.sign * np.asarray(law.k.freqresp(w), complex)
+    return np.ones_like(b), b
 
 
 def relative_degree(system: Any) -> int:
@@ -252,6 +285,11 @@ class GradientLaw:
         one = Advanced.of(delay(0, self.q.dt_s))
         inner = one.minus(Advanced.of(plant).then(paraconjugate(self.nominal.system).scaled(self.beta)))
         return series(inner.causal, self.q.magnitude_equivalent())
+
+    def frequency_terms(self, w_rad_s: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+        """(s, b) of the infinite-trial symbol E = Q (s + b P): s = 1, b = -beta conj(P_nom) (toolkit sign)."""
+        pn = np.asarray(self.nominal.system.freqresp(w_rad_s), complex)
+        return np.ones_like(pn), -self.beta * np.conj(pn)
 
     def to_dict(self) -> dict[str, Any]:
         """The law and its robust filter, JSON-ready."""

@@ -158,6 +158,13 @@ class NormOptimalLaw:
         num = one.scaled(self.w_dv).plus(pn.then(pt).scaled(self.w_e)).minus(Advanced.of(plant).then(pt).scaled(self.w_e))
         return symbol_magnitude(num, den, self.q)
 
+    def frequency_terms(self, w_rad_s: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+        """(s, b) of the infinite-trial symbol E = Q (s + b P), D = w_e |P_nom|^2 + w_dv + w_v:
+        s = 1 - w_v / D, b = -w_e conj(P_nom) / D (toolkit sign)."""
+        pn = np.asarray(self.nominal.system.freqresp(w_rad_s), complex)
+        d = self.w_e * np.abs(pn) ** 2 + self.w_dv + self.w_v
+        return 1.0 - self.w_v / d, -self.w_e * np.conj(pn) / d
+
     def to_dict(self) -> dict[str, Any]:
         """The law and its robust filter, JSON-ready."""
         return law_dict(self.name, {"w_e": self.w_e, "w_dv": self.w_dv, "w_v": self.w_v}, self.q, self.advance,

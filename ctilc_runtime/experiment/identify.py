@@ -53,6 +53,7 @@ from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.ilc import LearningLaw
+from ilc_analysis.laws import frequency_terms
 from ilc_analysis.systems import Lti
 
 __all__ = ["FrfEstimate", "IdentifiedCondition", "default_fir_samples", "identify_frf", "condition_on_identified",
@@ -224,8 +225,8 @@ def condition_on_identified(law: LearningLaw, est: FrfEstimate, *, model: Lti | 
     below ``below_hz`` (default: all) where ``model`` lies inside the confidence circle."""
     w = 2.0 * np.pi * est.f_hz
     q = law.q.freqresp(w)
-    k = law.k.freqresp(w)
-    centre = np.abs(1.0 + law.sign * k * est.h)
+    s, k = frequency_terms(law, w)                          # E = Q (s + k H); filter laws: s = 1, k = sign zL
+    centre = np.abs(s + k * est.h)
     with np.errstate(invalid="ignore"):                    # 0 * inf where |Q| underflows: bounded by |Q| = 0
         upper = np.nan_to_num(np.abs(q) * (centre + np.abs(k) * est.radius), nan=0.0, posinf=np.inf)
     lower = np.abs(q) * np.maximum(centre - np.abs(k) * est.radius, 0.0)

@@ -329,7 +329,7 @@ def _run_trials(arm: Arm, job: Job, out: Path | None, result: JobResult) -> None
     dist_cfg = _disturbance_for(job, s)
     snap = arm.settled(loop, dist_cfg)
     traj, n = arm.trajectory, arm.n_samples
-    v = np.zeros((n - laws[0].k.advance, len(laws))) if laws else None
+    v = np.zeros((n - laws[0].advance, len(laws))) if laws else None
     result.inputs = [] if laws else None
     logs = _log_folder(out, job)
     _write_trial_meta(arm, job, logs)

@@ -66,7 +66,7 @@ class LoggedSetup:
     @property
     def advance(self) -> int:
         """Samples the error record is longer than the input (the law's advance)."""
-        return self.laws[0].k.advance
+        return self.laws[0].advance
 
     def inputs(self) -> list[FloatArray]:
         """The logged inputs on their n - advance samples (the last ``advance`` reach no recorded error)."""

@@ -265,7 +265,7 @@ def sampling_floor(controller: ControllerSettings, q_rad: FloatArray, qd_rad_s: 
 
 
 def _advance(laws: Sequence[LearningLaw]) -> int:
-    adv = {law.k.advance for law in laws}
+    adv = {law.advance for law in laws}
     if len(adv) != 1:
         raise InvalidParameter(f"laws: expected the same advance on every joint, got {sorted(adv)}")
     return adv.pop()
@@ -283,7 +283,7 @@ def contraction_measured(errors_rad: Sequence[FloatArray]) -> FloatArray:
 
 def contraction_siso(law: LearningLaw, plant: Lti, v1: FloatArray) -> float:
     """||P M v^1|| / ||P v^1|| for one joint with the analysis's lifted operator M."""
-    adv = law.k.advance
+    adv = law.advance
     pf = lti_filter(plant)
     apply = lambda v: pf.apply(np.concatenate([v, np.zeros(adv)]))  # noqa: E731
     return float(rms(apply(lifted_operator(law, plant, v1.size).matvec(v1))) / rms(apply(v1)))
