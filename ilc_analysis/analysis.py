@@ -69,6 +69,8 @@ class IlcVerdicts:
     e_inf_gain: dict[str, float]
     worst_inertia_ratio: float = float("nan")
     sampled_over_set: dict[float, float] = field(default_factory=dict)
+    #: Lifted (finite-trial) verdicts of the configured law for the trial run (:func:`_lifted`), or None.
+    lifted: dict[str, Any] | None = None
 
     @property
     def holds(self) -> bool:
@@ -85,7 +87,8 @@ class IlcVerdicts:
         """JSON-ready dict (``nominal`` and ``sampled`` per the analyze contract)."""
         return {"nominal": self.nominal.to_dict(), "sampled": self._sampled_dict(),
                 "perturbed": {k: v.to_dict() for k, v in self.perturbed.items()},
-                "holds": self.holds, "causality": self.causality, "e_inf_gain": self.e_inf_gain}
+                "holds": self.holds, "causality": self.causality, "e_inf_gain": self.e_inf_gain,
+                **({} if self.lifted is None else {"lifted": self.lifted})}
 
 
 @dataclass(frozen=True)
@@ -240,7 +243,25 @@ def _ilc_verdicts(config: Config, joint: int, kind: str, sampled: dict[float, An
                  "causal_if_implemented_causally": bool(q_rd >= need and not law.q.zero_phase),
                  "implementation": "offline: the whole recorded trial is filtered between trials"}
     return IlcVerdicts(kind, convergence(law, nominal), worst_verdict, perturbed, causality,
-                       _e_inf_gain(law, sampled[worst].lti(inp)), worst, over)
+                       _e_inf_gain(law, sampled[worst].lti(inp)), worst, over,
+                       _lifted(config, law, {a: loop.lti(inp) for a, loop in sampled.items()}, worst, worst_verdict))
+
+
+def _lifted(config: Config, law: Any, plants: dict[float, Lti], worst: float, verdict: Convergence) -> dict | None:
+    """Lifted verdicts (:func:`ilc_analysis.law_verdicts.set_lifted_verdicts`) for the trial the runtime runs:
+    N = experiment.duration_s / T + 1 recorded samples minus the law's advance (None without the runtime's
+    ``experiment`` section)."""
+    from .law_verdicts import set_lifted_verdicts
+
+    duration = config.values.get("experiment", {}).get("duration_s")
+    if duration is None:
+        return None
+    n = int(round(duration / config.get("sampling.T_s"))) + 1 - law.advance
+    lv, plant = set_lifted_verdicts(law, plants, n, worst=worst, hinf_upper=verdict.hinf_upper,
+                                    peak_hz=verdict.peak_hz)
+    return {**lv.to_dict(), "plant": plant, "frequency_condition": {"hinf_lower": verdict.to_dict()["hinf_lower"],
+                                                                     "hinf_upper": verdict.to_dict()["hinf_upper"],
+                                                                     "holds": verdict.holds}}
 
 
 def _perturbed_loops(config: Config, joint: int, alpha: float) -> dict[str, Any]:

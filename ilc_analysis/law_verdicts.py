@@ -43,7 +43,7 @@ from .systems import as_lti
 from .validation import bounded_int
 
 __all__ = ["DENSE_MAX_N", "MAX_TRIAL_SAMPLES", "FrequencyCondition", "LiftedVerdicts", "LawVerdicts",
-           "frequency_condition", "error_domain_operator", "lifted_verdicts", "law_verdicts"]
+           "frequency_condition", "error_domain_operator", "lifted_verdicts", "law_verdicts", "set_lifted_verdicts"]
 
 #: Largest N whose lifted matrices are formed densely for a certified SVD (dense SVD and eigenvalues well under a second).
 DENSE_MAX_N = 400
@@ -258,3 +258,92 @@ def law_verdicts(law: Any, plant: Any, n: int, *, plant_label: str = "plant", se
     """Frequency-domain, monotone (error and input) and asymptotic verdicts of ``law`` on ``plant``."""
     return LawVerdicts(law.to_dict(), frequency_condition(law, plant), lifted_verdicts(law, plant, n, seed=seed),
                        plant_label)
+
+
+#: Power iterations on M^T M for the cheap Rayleigh lower bounds of :func:`set_lifted_verdicts` (a lower bound
+#: after any number of steps; 4 from the windowed sinusoid at the certified peak reach ~1e-3 of sigma_max here).
+CHEAP_POWER_STEPS = 4
+#: Relative slack on a lifted diagonal read from one mat-vec (O(N) sections round at ~1e-15 relative).
+DIAGONAL_SLACK = 1e-12
+
+
+def _rayleigh(op: spla.LinearOperator, x: NDArray[np.float64], steps: int) -> float:
+    """max ||M x_k|| / ||x_k|| over a few power steps on M^T M: a lower bound of sigma_max(M)."""
+    best = 0.0
+    for _ in range(steps):
+        nx = float(np.linalg.norm(x))
+        if not nx > 0:
+            break
+        y = op.matvec(x / nx)
+        best = max(best, float(np.linalg.norm(y)))
+        x = op.rmatvec(y)
+    return best
+
+
+def _window_sine(n: int, dt_s: float, peak_hz: float) -> NDArray[np.float64]:
+    k = np.arange(n)
+    f = peak_hz if np.isfinite(peak_hz) else 0.0
+    return np.sin(np.pi * (k + 1) / (n + 1)) * np.cos(2 * np.pi * f * dt_s * k)
+
+
+def set_lifted_verdicts(law: Any, plants: dict[float, Any], n: int, *, worst: float, hinf_upper: float,
+                        peak_hz: float, seed: int = 0) -> tuple[LiftedVerdicts, str]:
+    """Lifted verdicts over a plant set, cheap enough for ``analyze`` (a few O(N) mat-vecs per plant).
+
+    Parameters
+    ----------
+    law : LearningLaw, GradientLaw or NormOptimalLaw
+    plants : dict
+        Inertia ratio -> discrete plant v -> q~ (the sampled loops of the set).
+    n : int
+        Input samples per trial (the trial run, minus the law's advance).
+    worst : float, keyword-only
+        The ratio of ``plants`` with the largest certified ||E||_inf.
+    hinf_upper, peak_hz : float, keyword-only
+        That certified upper bound (the maximum over the set) and the frequency of its peak.
+
+    Returns
+    -------
+    (LiftedVerdicts, plant description)
+
+    Notes
+    -----
+    A filter law with a causal Q whose advance does not exceed the plants' relative degree has
+    M_v = M_e = T_N(E), lower-triangular Toeplitz: sigma_max <= ||E||_inf (certified, the maximum over
+    the set) and rho = max |diag M| read exactly from the first and last columns, on every plant of the
+    set; the reported sigma values are Rayleigh lower bounds at the worst plant.  Any other law or
+    filter is evaluated at the worst plant only: densely for N <= ``DENSE_MAX_N`` (certified), else
+    with a Rayleigh lower bound of sigma_max(M_v) and the verdicts failing closed (no certified bound;
+    ``ctilc ilc --trial-samples N`` computes the full estimates, seconds to a minute at N = 4000).
+    """
+    from .lifted import _triangular_diagonal
+
+    n = bounded_int("trial_samples", n, 2, MAX_TRIAL_SAMPLES)
+    plant_w = as_lti(plants[worst])
+    if isinstance(law, LearningLaw) and all(_commutes(law, as_lti(p)) for p in plants.values()):
+        diags = [_triangular_diagonal(law, lifted_operator(law, as_lti(p), n)) for p in plants.values()]
+        if all(d is not None for d in diags):
+            rho = max(float(np.max(np.abs(d))) for d in diags)
+            op = lifted_operator(law, plant_w, n)
+            s_low = _rayleigh(op, _window_sine(n, plant_w.dt_s, peak_hz), CHEAP_POWER_STEPS)
+            mon, why = _verdict("monotone_error", "sigma_max(M_e) = sigma_max(M_v) <= ||E||_inf", s_low, hinf_upper)
+            mon_i, why_i = _verdict("monotone_input", "sigma_max(M_v) <= ||E||_inf", s_low, hinf_upper)
+            rho_up = rho * (1 + DIAGONAL_SLACK) + DIAGONAL_SLACK
+            asym = bool(rho_up < 1.0)
+            r_a = f"asymptotic: rho(M) = max |diag M| = {rho:.10g} (lower-triangular M) {'<' if asym else '>='} 1"
+            lv = LiftedVerdicts(n, s_low, hinf_upper, s_low, hinf_upper, rho, "diagonal (lower-triangular M)",
+                                mon, mon_i, asym, ("M_v = M_e = T_N(E): causal Q, advance <= relative degree; "
+                                                   "sigma values are Rayleigh lower bounds", why, why_i, r_a))
+            return lv, ("sampled PD + DOB loop at every inertia ratio evaluated (bounds: the worst case; "
+                        f"sigma estimates at the worst ratio {worst:.6g})")
+    where = f"sampled PD + DOB loop at the worst inertia ratio {worst:.6g} of the frequency condition"
+    if n <= DENSE_MAX_N:
+        return lifted_verdicts(law, plant_w, n, seed=seed), where
+    op = lifted_operator(law, plant_w, n)
+    rng = np.random.default_rng(seed)
+    s_in = _rayleigh(op, _window_sine(n, plant_w.dt_s, peak_hz) + 1e-3 * rng.standard_normal(n), CHEAP_POWER_STEPS)
+    no = f"fails closed: no certified bound for this law/filter at N = {n} > {DENSE_MAX_N} (dense limit)"
+    lv = LiftedVerdicts(n, float("nan"), float("inf"), s_in, float("inf"), float("nan"), "not computed", False,
+                        False, False, (f"monotone_error: {no}", f"monotone_input: {no} (Rayleigh lower bound "
+                                       f"{s_in:.6g})", f"asymptotic: {no}; rho not computed in analyze"))
+    return lv, where

@@ -315,8 +315,9 @@ def paraconjugate(system: Any) -> Advanced:
     adv = p.size - z.size
     extra = max(0, zn.size - pn.size)
     poles = np.concatenate([1.0 / pn, np.zeros(extra)])
-    causal = from_zpk(1.0 / zn, poles, gain, dt_s=sys.dt_s, label="P~", method="paraconjugate")
-    return Advanced(causal, adv + extra)
+    # unit gain first, scaled in state space after: a small gain (T^2-sized) would trip scipy's tf normalisation
+    causal = from_zpk(1.0 / zn, poles, 1.0, dt_s=sys.dt_s, label="P~", method="paraconjugate")
+    return Advanced(causal, adv + extra).scaled(gain)
 
 
 def symbol_magnitude(numerator: Advanced, denominator: Advanced, q: RobustFilter) -> Lti:
