@@ -94,7 +94,13 @@ def configured_law(kind: str, nominal: Any, q: RobustFilter, config: Any, joint:
         return norm_optimal_law(nominal, q, w_e=key("w_e", 1.0), w_dv=key("w_dv"), w_v=key("w_v", 0.0), kind=kind)
     if name == "lti":
         num = np.asarray(key("l_num", per_joint=False), float) * key("gain", 1.0)
-        return lti_law(q, num=num, den=key("l_den", per_joint=False), advance=_advance_of(nominal, adv), kind=kind)
+        try:
+            return lti_law(q, num=num, den=key("l_den", per_joint=False), advance=_advance_of(nominal, adv),
+                           kind=kind)
+        except InvalidParameter as exc:                   # name the configuration key the value came from
+            arg, _, rest = str(exc).partition(":")
+            used = arg + suffix if arg + suffix in ilc else arg
+            raise ConfigError(f"ilc.{used}:{rest}") from None
     if name == "p":
         return p_law(nominal, q, gain=key("gain"), advance=adv, kind=kind)
     return pd_law(nominal, q, gain=key("gain"), gain_d=key("gain_d"), advance=adv, kind=kind)
