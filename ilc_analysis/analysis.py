@@ -42,7 +42,8 @@ from .dob import design_q, dob_filters
 from .gain_check import GainCheck, check_gain_pair
 from .ilc import Convergence, LearningLaw, convergence, make_law
 from .ilc_filters import causality_requirement, robust_filter
-from .laws import configured_law, frequency_terms
+from .configured_law import configured_law
+from .laws import frequency_terms
 from .loops import PdGains, loop_G, loop_Gr
 from .properties import Verdict, system_properties
 from .plant_set import PlantSet

@@ -26,7 +26,7 @@ def test_report_keys_and_verdicts(two_runs):
     assert {"lemma", "audit", "analysis", "runs", "config"} <= set(d)
     s = d["summary"]
     assert s["complete"] and not s["all_pass"] and d["missing"] == []
-    assert s["sections"] == {"lemma": True, "dob": True, "audit": True, "analysis": False, "runs": True}
+    assert s["sections"] == {"lemma": True, "dob": True, "audit": True, "analysis": False, "runs": True, "laws": True}
     assert s["stability"]["coupled"]["control"]["holds"] is False
     assert all(j["holds"] for j in s["stability"]["joints"])
     assert any(line.startswith("Coupled control-based ILC condition") and "FAILS" in line for line in s["headline"])
@@ -57,7 +57,7 @@ def test_regeneration_is_identical_apart_from_timing(two_runs):
     assert "timing" not in json.loads((a / "report.json").read_text())
     t = json.loads((a / "timing.json").read_text())
     assert set(t) == {"started_utc", "sections_wall_s"}
-    assert set(t["sections_wall_s"]) == {"lemma", "dob", "audit", "analysis", "runs"}
+    assert set(t["sections_wall_s"]) == {"lemma", "dob", "audit", "analysis", "runs", "laws"}
     assert all(v > 0 for v in t["sections_wall_s"].values())
     assert (a / "report.json").read_text() == (b / "report.json").read_text()
     assert (a / "report.md").read_text() == (b / "report.md").read_text()
@@ -79,7 +79,7 @@ def test_interrupted_run_keeps_completed_sections(tmp_path, monkeypatch):
     out = io.StringIO()
     assert main(["reproduce", "--quick", "--out", str(tmp_path)], out=out) == 1
     d = json.loads((tmp_path / "report.json").read_text())
-    assert d["missing"] == ["runs"] and "joint 3" in d["error"]
+    assert d["missing"] == ["runs", "laws"] and "joint 3" in d["error"]
     assert {p.name for p in (tmp_path / "sections").iterdir()} == {"lemma.json", "dob.json", "audit.json",
                                                                    "analysis.json"}
     assert "missing sections: runs" in out.getvalue()

@@ -42,7 +42,7 @@ from ilc_analysis import paper
 from ilc_analysis.discretize import impulse_invariant
 from ilc_analysis.exceptions import ILCDiverged, InvalidParameter, SimulationDiverged
 from ilc_analysis.ilc import LearningLaw
-from ilc_analysis.laws import configured_law
+from ilc_analysis.configured_law import configured_law
 from ilc_analysis.ilc_filters import robust_filter
 from ilc_analysis.loops import loop_G, loop_Gr
 

@@ -31,7 +31,7 @@ __all__ = ["Section", "Report", "build_report", "write_report", "SECTION_ORDER",
 #: The file (beside report.json) with the wall times of the sections and the time of the run.
 TIMING_NAME = "timing.json"
 
-SECTION_ORDER = ("lemma", "dob", "audit", "analysis", "runs")
+SECTION_ORDER = ("lemma", "dob", "audit", "analysis", "runs", "laws")
 #: The reduced experiment of ``--quick``: a short trajectory and few iterations.
 QUICK_OVERRIDES = ("experiment.iterations=3", "experiment.duration_s=2.0")
 
@@ -242,7 +242,15 @@ def _reconciliation(config: Config, confs: dict[str, Any]) -> list[str]:
     return md
 
 
-_BUILDERS: dict[str, Callable[..., Section]] = {"lemma": _lemma, "dob": _dob, "audit": _audit, "analysis": _analysis}
+def _laws(config: Config) -> Section:
+    from ctilc_runtime.report.laws import laws_section      # every ILC law on the arm (issue 13)
+
+    data, md, figures = laws_section(config)
+    return Section("laws", data, md, figures, passed=True)       # a comparison: decides no exit status
+
+
+_BUILDERS: dict[str, Callable[..., Section]] = {"lemma": _lemma, "dob": _dob, "audit": _audit, "analysis": _analysis,
+                                                "laws": _laws}
 
 
 def _save_section(section: Section, out_dir: Path) -> None:

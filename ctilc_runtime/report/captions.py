@@ -36,6 +36,11 @@ CAPTIONS: dict[str, str] = {
         "Paper Fig. 8: tracking error against time at the table's iteration, one panel per joint. CT (grey) is "
         "largest; CT+DOB (dash-dotted) removes most of it; the two ILC laws (Cmd-ILC dashed, Ctrl-ILC dotted, "
         "drawn on top) remove most of the rest and nearly coincide."),
+    "laws_rms_vs_iteration.png": (
+        "Every ILC law on the simulated arm (section laws): RMS tracking error against the iteration, top row "
+        "control-based, bottom row command-based ILC, one column per joint, log scale; the dotted grey line is "
+        "the joint's non-repetitive floor. Gains come from stated rules on the nominal model (not tuned on these "
+        "runs); a law whose curve flattens higher leaves more repetitive error, one that rises is not monotone."),
     "table1.png": "Paper Table 1 as computed here: RMS and maximum tracking error per joint and configuration.",
     "region.png": (
         "Stability region of the ILC condition over the gain plane: colour is the certified upper bound of "

@@ -23,7 +23,7 @@ from typing import Any, Mapping
 
 __all__ = ["render_html", "markdown_to_html", "inline_to_html"]
 
-HTML_ORDER = ("lemma", "audit", "analysis", "dob", "runs")
+HTML_ORDER = ("lemma", "audit", "analysis", "dob", "runs", "laws")
 STYLE = """body{font-family:system-ui,sans-serif;max-width:1180px;margin:2em auto;padding:0 1em;color:#222}
 table{border-collapse:collapse;margin:.6em 0;font-size:.86em}td,th{border:1px solid #bbb;padding:3px 6px;
 vertical-align:top}th{background:#eee}.pass{color:#1a7f37;font-weight:600}.fail{color:#c62828;font-weight:600}

@@ -1,0 +1,164 @@
+"""The report's ``laws`` section: every ILC law on the simulated arm, compared in one table and one figure.
+
+Setup (a pure function of the configuration; no shared state, so the section may run in its own
+process): for each law of :data:`ilc_analysis.law_rules.RULE_LAWS` the configured arm runs the
+paper's experiment (:func:`ctilc_runtime.experiment.run.run_experiment`, both ILC types, with the
+same seeded disturbances and the same validation as the ``runs`` section) with
+
+* the law's gains from the stated rules of :mod:`ilc_analysis.law_rules` (from the nominal model,
+  never tuned on a result; the paper's robust filter Q is kept for every law; ``inversion`` is the
+  paper's law);
+* fewer and shorter trials than the ``runs`` section, to keep ``ctilc reproduce`` reasonable:
+  ``min(experiment.iterations, LAWS_ITERATIONS)`` trials of ``min(LAWS_DURATION_S,
+  experiment.duration_s / 2)`` seconds (``--quick`` reduces both through its own overrides).
+
+Figures per law and ILC type (RMS over the trial, per joint, in degrees; the plant is the MuJoCo arm):
+
+* converged RMS / floor: the last trial's RMS over the non-repetitive floor (the RMS of the CT+DOB
+  error's trial-to-trial part, which no ILC removes; the validation's ``converged_over_floor``);
+* iterations to converge: the first trial j whose RMS has made REDUCTION_REACHED (90 %) of the
+  run's best reduction RMS_0 - min_j RMS_j (0: trial 0 is the best), and last / best: the last
+  trial's RMS over the smallest (> 1: the error grew again after its best trial, not monotone);
+* the validation verdicts (validated / refuted / inconclusive joints), and the certified ||E||_inf
+  of each joint's sampled loop at the arm's inertia ratio (``hinf_siso``, the run's own plant).
+
+The comparison decides no exit status (``passed`` is True): it compares alternatives to the
+configured law; a law that diverges is reported with its failure, not raised.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ilc_analysis.config import Config, load_config
+from ilc_analysis.exceptions import SimulationDiverged
+from ilc_analysis.law_rules import EPS, KAPPA, LTI_POLE_HZ, RULE_LAWS, rule_overrides
+
+__all__ = ["LAWS_ITERATIONS", "LAWS_DURATION_S", "REDUCTION_REACHED", "laws_setup", "law_config", "compare_laws",
+           "iterations_to_converge", "laws_markdown", "laws_section"]
+
+#: Most trials per law and ILC type (the paper's ILC settles within 1-2 iterations; 5 show the plateau).
+LAWS_ITERATIONS = 5
+#: Longest trial of the comparison (s); at most half the runs section's trial.
+LAWS_DURATION_S = 2.0
+#: A joint has converged at the first trial that made this fraction of the run's best RMS reduction.
+REDUCTION_REACHED = 0.9
+KINDS = {"control": "CT+DOB+Ctrl-ILC", "command": "CT+DOB+Cmd-ILC"}
+
+
+def laws_setup(config: Config) -> dict[str, Any]:
+    """Trials and trial length of the comparison for ``config`` (module docstring)."""
+    t_s = config.get("sampling.T_s")
+    duration = min(LAWS_DURATION_S, config.get("experiment.duration_s") / 2.0)
+    duration = max(round(duration / t_s) * t_s, 2.0 * config.get("trajectory.ramp_s"))
+    return {"iterations": int(min(config.get("experiment.iterations"), LAWS_ITERATIONS)),
+            "duration_s": float(duration)}
+
+
+def law_config(config: Config, law: str) -> Config:
+    """``config`` with ``law`` and its rule gains, and the comparison's trials (re-validated)."""
+    from ctilc_runtime.experiment.config import RUNTIME_SCHEMA
+
+    setup = laws_setup(config)
+    overrides = ["ilc.law=inversion"] if law == "inversion" else rule_overrides(config, law)
+    overrides += [f"experiment.iterations={setup['iterations']}", f"experiment.duration_s={setup['duration_s']!r}"]
+    return load_config(None, overrides, schema=RUNTIME_SCHEMA, defaults=[config.to_dict()],
+                       n_joints=config.n_joints)
+
+
+def iterations_to_converge(rms_deg: Any) -> list[int]:
+    """Per joint: the first trial whose RMS has made REDUCTION_REACHED of the run's best reduction
+    (RMS_0 - min RMS); 0 when trial 0 is the best."""
+    rms = np.asarray(rms_deg, dtype=np.float64)
+    best = np.min(rms, axis=0)
+    target = best + (1.0 - REDUCTION_REACHED) * (rms[0] - best)
+    return [int(np.argmax(rms[:, i] <= target[i])) for i in range(rms.shape[1])]
+
+
+def _kind_summary(conf: Any) -> dict[str, Any]:
+    val = conf.validation.to_dict()
+    verdicts = val["verdict"]
+    return {"rms_deg": conf.rms_deg, "floor_rms_deg": val["floor_rms_deg"],
+            "converged_over_floor": val["converged_over_floor"],
+            "iterations_to_converge": iterations_to_converge(conf.rms_deg),
+            "last_over_best": (np.asarray(conf.rms_deg)[-1] / np.min(conf.rms_deg, axis=0)).tolist(),
+            "hinf_siso": val["hinf_siso"], "verdict": verdicts,
+            "counts": {v: verdicts.count(v) for v in ("validated", "refuted", "inconclusive")},
+            "contraction_predicted": val["contraction_predicted"],
+            "contraction_measured": val["contraction_measured"]}
+
+
+def _run_law(config: Config, law: str) -> dict[str, Any]:
+    from ctilc_runtime.experiment.config import run_settings
+    from ctilc_runtime.experiment.jobs import learning_laws
+    from ctilc_runtime.experiment.run import run_experiment
+
+    cfg = law_config(config, law)
+    settings = run_settings(cfg)
+    out: dict[str, Any] = {"overrides": [] if law == "inversion" else rule_overrides(config, law),
+                           "laws": {k: [x.to_dict() for x in learning_laws(settings, k)] for k in KINDS}}
+    try:
+        res = run_experiment(settings, workers=1)
+    except SimulationDiverged as exc:                  # ILCDiverged included: a finding of this law, reported
+        out["failure"] = f"{type(exc).__name__}: {exc}"
+        return out
+    out.update({k: _kind_summary(res.configurations[name]) for k, name in KINDS.items()})
+    return out
+
+
+def compare_laws(config: Config) -> dict[str, Any]:
+    """Every law of :data:`RULE_LAWS` on the arm of ``config`` (module docstring): JSON-ready."""
+    rules = {"p": f"gamma = {KAPPA:g} / P_nom(1)",
+             "pd": f"gamma_p, gamma_d = {KAPPA:g} x first-order expansion of (z^m P_nom)^-1 at z = 1",
+             "lti": f"P-type gain through a first-order low-pass at {LTI_POLE_HZ:g} Hz",
+             "gradient": "beta = 1 / ||P_nom||_inf^2", "norm_optimal": f"w_e = 1, w_v = 0, w_dv = {EPS:g} ||P_nom||_inf^2",
+             "inversion": "L = (z P_nom)^-1 (the paper's law)"}
+    return {"setup": {**laws_setup(config), "reduction_reached": REDUCTION_REACHED, "rules": rules,
+                      "plant": "the simulated arm (MuJoCo plant, Pinocchio nominal); P_nom = G_bar (control) or "
+                               "Gr_bar (command) per joint; hinf_siso: sampled loop at the arm's alpha_i"},
+            "laws": {law: _run_law(config, law) for law in RULE_LAWS}}
+
+
+def _row(law: str, kind: str, s: dict[str, Any]) -> str:
+    cof = np.asarray(s["converged_over_floor"])
+    c = s["counts"]
+    its = s["iterations_to_converge"]
+    per = " ".join(f"{x:.2f}" for x in cof)
+    return (f"| {law} | {kind} | {np.max(cof):.2f} (J{int(np.argmax(cof)) + 1}) | {per} | {max(its)} | "
+            f"{np.max(s['last_over_best']):.2f} | {c['validated']}/{c['refuted']}/{c['inconclusive']} | "
+            f"{np.max(s['hinf_siso']):.3f} |")
+
+
+def laws_markdown(data: dict[str, Any]) -> str:
+    """The section's Markdown: setup and the laws table."""
+    st = data["setup"]
+    md = ["## ILC laws on the arm", "",
+          f"Every law on the simulated arm, {st['iterations']} trials of {st['duration_s']:g} s per ILC type "
+          "(the runs section's seeded disturbances and validation), gains by stated rules from the nominal model "
+          "(ilc_analysis/law_rules.py), the paper's robust filter Q for every law. Converged RMS / floor: the last "
+          "trial's RMS over the non-repetitive floor; iterations to converge: first trial that made "
+          f"{st['reduction_reached']:.0%} of the run's best RMS reduction (worst joint); last / best: the last trial's "
+          "RMS over the smallest (worst joint; > 1: the error grew again); verdicts: validated / refuted / "
+          "inconclusive joints; max ||E||_inf: certified, sampled loop at the arm's inertia ratio. This comparison "
+          "decides no exit status.", "",
+          "| law | type | converged RMS / floor, worst joint | per joint 1..n | iterations to converge | "
+          "last / best | verdicts v/r/i | max ||E||_inf |", "|---|---|---|---|---|---|---|---|"]
+    for law, d in data["laws"].items():
+        if "failure" in d:
+            md.append(f"| {law} | both | failed: {d['failure']} | | | | | |")
+            continue
+        md += [_row(law, kind, d[kind]) for kind in KINDS]
+    md += ["", "Rules: " + "; ".join(f"{k}: {v}" for k, v in st["rules"].items()) + "."]
+    return "\n".join(md) + "\n"
+
+
+def laws_section(config: Config) -> tuple[dict[str, Any], str, dict[str, bytes]]:
+    """The ``laws`` section's (data, Markdown, figures): :func:`ctilc_runtime.report.build` wraps them
+    in its ``Section`` (``passed`` True: the comparison decides no exit status)."""
+    from ctilc_runtime.report.figures import png_bytes
+    from ctilc_runtime.report.plots_laws import laws_rms_figure
+
+    data = compare_laws(config)
+    return data, laws_markdown(data), {"laws_rms_vs_iteration.png": png_bytes(laws_rms_figure(data))}
