@@ -270,13 +270,14 @@ DIAGONAL_SLACK = 1e-12
 def _rayleigh(op: spla.LinearOperator, x: NDArray[np.float64], steps: int) -> float:
     """max ||M x_k|| / ||x_k|| over a few power steps on M^T M: a lower bound of sigma_max(M)."""
     best = 0.0
-    for _ in range(steps):
+    for step in range(steps):
         nx = float(np.linalg.norm(x))
         if not nx > 0:
             break
         y = op.matvec(x / nx)
         best = max(best, float(np.linalg.norm(y)))
-        x = op.rmatvec(y)
+        if step + 1 < steps:
+            x = op.rmatvec(y)
     return best
 
 
@@ -313,7 +314,7 @@ def set_lifted_verdicts(law: Any, plants: dict[float, Any], n: int, *, worst: fl
     the set) and rho = max |diag M| read exactly from the first and last columns, on every plant of the
     set; the reported sigma values are Rayleigh lower bounds at the worst plant.  Any other law or
     filter is evaluated at the worst plant only: densely for N <= ``DENSE_MAX_N`` (certified), else
-    with a Rayleigh lower bound of sigma_max(M_v) and the verdicts failing closed (no certified bound;
+    with a one-vector Rayleigh lower bound of sigma_max(M_v) and the verdicts failing closed (no certified bound;
     ``ctilc ilc --trial-samples N`` computes the full estimates, seconds to a minute at N = 4000).
     """
     from .lifted import _triangular_diagonal
@@ -341,7 +342,8 @@ def set_lifted_verdicts(law: Any, plants: dict[float, Any], n: int, *, worst: fl
         return lifted_verdicts(law, plant_w, n, seed=seed), where
     op = lifted_operator(law, plant_w, n)
     rng = np.random.default_rng(seed)
-    s_in = _rayleigh(op, _window_sine(n, plant_w.dt_s, peak_hz) + 1e-3 * rng.standard_normal(n), CHEAP_POWER_STEPS)
+    # one Rayleigh quotient only: a mat-vec of norm-optimal ILC is a PCG solve, and no verdict rests on it
+    s_in = _rayleigh(op, _window_sine(n, plant_w.dt_s, peak_hz) + 1e-3 * rng.standard_normal(n), 1)
     no = f"fails closed: no certified bound for this law/filter at N = {n} > {DENSE_MAX_N} (dense limit)"
     lv = LiftedVerdicts(n, float("nan"), float("inf"), s_in, float("inf"), float("nan"), "not computed", False,
                         False, False, (f"monotone_error: {no}", f"monotone_input: {no} (Rayleigh lower bound "
