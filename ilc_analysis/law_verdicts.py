@@ -263,6 +263,8 @@ def law_verdicts(law: Any, plant: Any, n: int, *, plant_label: str = "plant", se
 #: Power iterations on M^T M for the cheap Rayleigh lower bounds of :func:`set_lifted_verdicts` (a lower bound
 #: after any number of steps; 4 from the windowed sinusoid at the certified peak reach ~1e-3 of sigma_max here).
 CHEAP_POWER_STEPS = 4
+#: Trial length on which the lifted diagonal is read (> 2 (advance + 1) for every advance <= 50).
+DIAGONAL_N = 128
 #: Relative slack on a lifted diagonal read from one mat-vec (O(N) sections round at ~1e-15 relative).
 DIAGONAL_SLACK = 1e-12
 
@@ -279,6 +281,24 @@ def _rayleigh(op: spla.LinearOperator, x: NDArray[np.float64], steps: int) -> fl
         if step + 1 < steps:
             x = op.rmatvec(y)
     return best
+
+
+def _short_diagonal(law: Any, plant: Any, n: int) -> NDArray[np.float64] | None:
+    """The diagonal of the lifted M (n x n, formed densely: n <= DIAGONAL_N) when M is lower
+    triangular, else None.  The plant acts through its Markov parameters (h_0 = D, h_k = C A^{k-1} B)."""
+    m = law.advance
+    h = np.zeros(n + m)
+    h[0] = plant.d[0, 0]
+    x = plant.b[:, 0].copy()
+    for k in range(1, n + m):
+        h[k] = plant.c[0] @ x
+        x = plant.a @ x
+    e = sla.toeplitz(h, np.zeros(n))                     # (n + m) x n: column j = P e_j
+    mat = law.update(np.eye(n), e.T).T                    # column j = M e_j
+    scale = float(np.max(np.abs(mat))) + 1e-300
+    if np.any(np.abs(np.triu(mat, 1)) > 1e-12 * scale):   # 1e-12: rounding of the sections, ~1e-15 relative
+        return None
+    return np.diag(mat).copy()
 
 
 def _window_sine(n: int, dt_s: float, peak_hz: float) -> NDArray[np.float64]:
@@ -317,12 +337,13 @@ def set_lifted_verdicts(law: Any, plants: dict[float, Any], n: int, *, worst: fl
     with a one-vector Rayleigh lower bound of sigma_max(M_v) and the verdicts failing closed (no certified bound;
     ``ctilc ilc --trial-samples N`` computes the full estimates, seconds to a minute at N = 4000).
     """
-    from .lifted import _triangular_diagonal
-
     n = bounded_int("trial_samples", n, 2, MAX_TRIAL_SAMPLES)
     plant_w = as_lti(plants[worst])
     if isinstance(law, LearningLaw) and all(_commutes(law, as_lti(p)) for p in plants.values()):
-        diags = [_triangular_diagonal(law, lifted_operator(law, as_lti(p), n)) for p in plants.values()]
+        # The diagonal of T_N(E) does not depend on N (interior: E's first Markov parameter; the last rows:
+        # their distance to the trial's end), so it is read on a short trial of DIAGONAL_N samples.
+        short = min(n, DIAGONAL_N)
+        diags = [_short_diagonal(law, as_lti(p), short) for p in plants.values()]
         if all(d is not None for d in diags):
             rho = max(float(np.max(np.abs(d))) for d in diags)
             op = lifted_operator(law, plant_w, n)
