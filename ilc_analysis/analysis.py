@@ -43,7 +43,8 @@ from .dob import design_q, dob_filters
 from .gain_check import GainCheck, check_gain_pair
 from .ilc import Convergence, LearningLaw, convergence, make_law
 from .ilc_filters import causality_requirement, robust_filter
-from .laws import configured_law
+from .configured_law import configured_law
+from .laws import frequency_terms
 from .loops import PdGains, loop_G, loop_Gr
 from .properties import Verdict, system_properties
 from .plant_set import PlantSet
@@ -70,6 +71,8 @@ class IlcVerdicts:
     e_inf_gain: dict[str, float]
     worst_inertia_ratio: float = float("nan")
     sampled_over_set: dict[float, float] = field(default_factory=dict)
+    #: Lifted (finite-trial) verdicts of the configured law for the trial run (:func:`_lifted`), or None.
+    lifted: dict[str, Any] | None = None
 
     @property
     def holds(self) -> bool:
@@ -86,7 +89,8 @@ class IlcVerdicts:
         """JSON-ready dict (``nominal`` and ``sampled`` per the analyze contract)."""
         return {"nominal": self.nominal.to_dict(), "sampled": self._sampled_dict(),
                 "perturbed": {k: v.to_dict() for k, v in self.perturbed.items()},
-                "holds": self.holds, "causality": self.causality, "e_inf_gain": self.e_inf_gain}
+                "holds": self.holds, "causality": self.causality, "e_inf_gain": self.e_inf_gain,
+                **({} if self.lifted is None else {"lifted": self.lifted})}
 
 
 @dataclass(frozen=True)
@@ -201,7 +205,8 @@ def _discrete_dob(order: int, cutoff_hz: float, dt_s: float, method: str) -> Dis
 def _e_inf_gain(law: LearningLaw, plant: Lti) -> dict[str, float]:
     w = 2 * np.pi * np.asarray(E_INF_FREQUENCIES_HZ)
     q = law.q.freqresp(w)
-    e_op = q * (1.0 + law.sign * law.k.freqresp(w) * plant.freqresp(w))
+    s, b = frequency_terms(law, w)
+    e_op = q * (s + b * plant.freqresp(w))
     return {f"{f:g}_hz": float(v) for f, v in zip(E_INF_FREQUENCIES_HZ, np.abs((1.0 - q) / (1.0 - e_op)))}
 
 
@@ -248,7 +253,25 @@ def _ilc_verdicts(config: Config, joint: int, kind: str, sampled: dict[float, An
                  "causal_if_implemented_causally": bool(q_rd >= need and not law.q.zero_phase),
                  "implementation": "offline: the whole recorded trial is filtered between trials"}
     return IlcVerdicts(kind, convergence(law, nominal), worst_verdict, perturbed, causality,
-                       _e_inf_gain(law, sampled[worst].lti(inp)), worst, over)
+                       _e_inf_gain(law, sampled[worst].lti(inp)), worst, over,
+                       _lifted(config, law, {a: loop.lti(inp) for a, loop in sampled.items()}, worst, worst_verdict))
+
+
+def _lifted(config: Config, law: Any, plants: dict[float, Lti], worst: float, verdict: Convergence) -> dict | None:
+    """Lifted verdicts (:func:`ilc_analysis.law_verdicts.set_lifted_verdicts`) for the trial the runtime runs:
+    N = experiment.duration_s / T + 1 recorded samples minus the law's advance (None without the runtime's
+    ``experiment`` section)."""
+    from .law_verdicts import set_lifted_verdicts
+
+    duration = config.values.get("experiment", {}).get("duration_s")
+    if duration is None:
+        return None
+    n = int(round(duration / config.get("sampling.T_s"))) + 1 - law.advance
+    lv, plant = set_lifted_verdicts(law, plants, n, worst=worst, hinf_upper=verdict.hinf_upper,
+                                    peak_hz=verdict.peak_hz)
+    return {**lv.to_dict(), "plant": plant, "frequency_condition": {"hinf_lower": verdict.to_dict()["hinf_lower"],
+                                                                     "hinf_upper": verdict.to_dict()["hinf_upper"],
+                                                                     "holds": verdict.holds}}
 
 
 def _perturbed_loops(config: Config, joint: int, alpha: float) -> dict[str, Any]:
@@ -296,7 +319,8 @@ def _coupled(config: Config, plant_set: PlantSet) -> dict[str, CoupledCondition]
     if inputs is None:
         return None
     laws, factors = inputs
-    return {k: coupled_condition(law, factors, plant_set.couplings, plant_set.coupling_times_s)
+    return {k: (coupled_condition(law, factors, plant_set.couplings, plant_set.coupling_times_s)
+                if all(isinstance(x, LearningLaw) for x in law) else _coupled_not_evaluated(k, law))
             for k, law in laws.items() if all(x is not None for x in law)}
 
 
@@ -318,6 +342,13 @@ def _coupled_inputs(config: Config) -> tuple[dict[str, list], list] | None:
         factors.append(loop_factor(PdGains(config.joint("pd.kp", j), config.joint("pd.kd", j)), dob, dt_s=dt,
                                    delay_samples=config.get("plant.delay_samples")))
     return laws, factors
+
+
+def _coupled_not_evaluated(kind: str, laws: list[Any]) -> CoupledCondition:
+    """Fail closed: the coupled condition needs filter laws K = z^m H (not gradient / norm-optimal)."""
+    return CoupledCondition(kind, float("nan"), float("inf"), False, float("nan"), float("nan"), 0, (),
+                            f"not evaluated for ilc.law = {laws[0].name!r} (the coupled condition needs a filter "
+                            "law K = z^m H): fails closed")
 
 
 def analyze(config: Config, *, plant_set: PlantSet | None = None) -> Analysis:

@@ -39,45 +39,31 @@ from .operators import Advanced, delay, inverse_zpk
 from .systems import Lti, as_lti, from_zpk, series
 from .validation import as_float, as_float_array, nonneg_int, positive_float
 
-__all__ = ["LAW_NAMES", "ARM_LAWS", "configured_law", "relative_degree", "p_law", "pd_law", "lti_law", "LiftedNominal", "GradientLaw",
+__all__ = ["LAW_NAMES", "ARM_LAWS", "frequency_terms", "relative_degree", "p_law", "pd_law", "lti_law", "LiftedNominal", "GradientLaw",
            "gradient_law", "paraconjugate", "symbol_magnitude"]
 
 #: The laws the toolkit analyses (``ctilc ilc --law`` spells them with a hyphen).
 LAW_NAMES = ("inversion", "p", "pd", "lti", "norm_optimal", "gradient")
 
 
-#: Laws that run on the arm (``ilc.law``): the gradient and norm-optimal laws are not LTI filters, so the
-#: coupled six-joint condition and the sampled-loop validation (which need K = z^m H) do not apply to them.
-ARM_LAWS = ("inversion", "p", "pd")
+#: Laws that run on the arm (``ilc.law``; ``norm-optimal`` is accepted for ``norm_optimal``).  The gradient and
+#: norm-optimal laws are not LTI filters K = z^m H: the coupled six-joint condition of
+#: :mod:`ilc_analysis.coupled` is not evaluated for them (it fails closed in ``analyze``), while the run's
+#: validation needs only their ``update`` and applies unchanged.
+ARM_LAWS = LAW_NAMES
 
 
-def configured_law(kind: str, nominal: Any, q: RobustFilter, config: Any, joint: int, *,
-                   variant: str = "derived") -> LearningLaw:
-    """The law of ``config``'s optional ``ilc.law`` (default: plant inversion, the paper) for one joint.
+def frequency_terms(law: Any, w_rad_s: Any) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """(s, b) with the law's infinite-trial symbol E = Q (s + b P) on a plant P at ``w_rad_s``.
 
-    ``ilc.gain`` / ``ilc.gain_d`` are per-joint (``ilc.gain_command`` / ``ilc.gain_d_command`` for the
-    command-based law, default the same), ``ilc.advance`` defaults to the relative degree.
+    For a filter law K = z^m H: s = 1, b = sign K(e^{jwT}); the gradient and norm-optimal laws
+    give theirs (their symbol is the Toeplitz limit of the lifted update, see ``error_symbol``).
     """
-    from .exceptions import ConfigError
-    from .ilc import make_law
-
-    ilc = config["ilc"]
-    name = ilc.get("law", "inversion")
-    if name == "inversion":
-        return make_law(kind, nominal, q, variant=variant)
-    if variant != "derived":
-        raise ConfigError(f"ilc.learning: expected 'derived' with ilc.law = {name!r}, got {variant!r}")
-    if "gain" not in ilc:
-        raise ConfigError(f"ilc.gain: expected a learning gain per joint for ilc.law = {name!r}, got none")
-    adv = ilc.get("advance")
-    suffix = "_command" if kind == "command" else ""          # command-based gains default to the control ones
-    gain = ilc.get("gain" + suffix, ilc["gain"])[joint]
-    if name == "p":
-        return p_law(nominal, q, gain=gain, advance=adv, kind=kind)
-    if "gain_d" not in ilc:
-        raise ConfigError("ilc.gain_d: expected a derivative gain per joint for ilc.law = 'pd', got none")
-    return pd_law(nominal, q, gain=gain, gain_d=ilc.get("gain_d" + suffix, ilc["gain_d"])[joint], advance=adv,
-                  kind=kind)
+    w = np.asarray(w_rad_s, float)
+    if hasattr(law, "frequency_terms"):
+        return law.frequency_terms(w)
+    b = law.sign * np.asarray(law.k.freqresp(w), complex)
+    return np.ones_like(b), b
 
 
 def relative_degree(system: Any) -> int:
@@ -253,6 +239,11 @@ class GradientLaw:
         inner = one.minus(Advanced.of(plant).then(paraconjugate(self.nominal.system).scaled(self.beta)))
         return series(inner.causal, self.q.magnitude_equivalent())
 
+    def frequency_terms(self, w_rad_s: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+        """(s, b) of the infinite-trial symbol E = Q (s + b P): s = 1, b = -beta conj(P_nom) (toolkit sign)."""
+        pn = np.asarray(self.nominal.system.freqresp(w_rad_s), complex)
+        return np.ones_like(pn), -self.beta * np.conj(pn)
+
     def to_dict(self) -> dict[str, Any]:
         """The law and its robust filter, JSON-ready."""
         return law_dict(self.name, {"beta": self.beta}, self.q, self.advance, self.kind)
@@ -277,8 +268,9 @@ def paraconjugate(system: Any) -> Advanced:
     adv = p.size - z.size
     extra = max(0, zn.size - pn.size)
     poles = np.concatenate([1.0 / pn, np.zeros(extra)])
-    causal = from_zpk(1.0 / zn, poles, gain, dt_s=sys.dt_s, label="P~", method="paraconjugate")
-    return Advanced(causal, adv + extra)
+    # unit gain first, scaled in state space after: a small gain (T^2-sized) would trip scipy's tf normalisation
+    causal = from_zpk(1.0 / zn, poles, 1.0, dt_s=sys.dt_s, label="P~", method="paraconjugate")
+    return Advanced(causal, adv + extra).scaled(gain)
 
 
 def symbol_magnitude(numerator: Advanced, denominator: Advanced, q: RobustFilter) -> Lti:
