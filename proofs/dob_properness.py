@@ -35,6 +35,9 @@ from typing import Any
 
 import sympy as sp
 
+from proofs.cache import cached_proof
+from proofs.recheck import recheck_dob
+
 __all__ = ["DobItem", "FilterClaim", "OrderResult", "Step", "DobProof", "butterworth_denominator", "prove", "main"]
 
 s = sp.Symbol("s")
@@ -435,6 +438,8 @@ def _items(eq3: dict[str, Any], eq5: sp.Expr, eq6: sp.Expr, eq7: sp.Expr, paper_
 
 
 @functools.lru_cache(maxsize=None)
+@cached_proof('dob_properness', modules=['proofs.dob_properness', 'ilc_analysis.symbolic'],
+              recheck=recheck_dob, inputs=lambda *, max_order=4: max_order)
 def prove(*, max_order: int = 4) -> DobProof:
     """Derive (3), (5), (6), (7) and establish the filters' properties.
 

@@ -29,6 +29,9 @@ from ilc_analysis.symbolic import relative_degree
 from proofs import appendix_lemma
 from proofs._cli import proof_main
 
+from proofs.cache import cached_proof
+from proofs.recheck import recheck_ilc
+
 __all__ = ["IlcItem", "IlcProof", "prove", "main", "trial_operator"]
 
 P, Q, L, z, d = sp.symbols("P Q L z d_prime")
@@ -160,6 +163,8 @@ def _filter_items(G_bar: sp.Expr, Gr_bar: sp.Expr, zz: sp.Symbol) -> list[IlcIte
 
 
 @functools.lru_cache(maxsize=None)
+@cached_proof('ilc_error_propagation', modules=['proofs.ilc_error_propagation', 'proofs.appendix_lemma', 'ilc_analysis.symbolic'],
+              recheck=recheck_ilc)
 def prove() -> IlcProof:
     """Derive the ILC operators and compare with the printed section.
 

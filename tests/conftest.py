@@ -12,3 +12,14 @@ settings.register_profile(
     suppress_health_check=[HealthCheck.too_slow],
 )
 settings.load_profile("ctilc")
+
+# The proof cache (proofs/cache.py) of a test session lives in a fresh temporary folder, never the
+# user's ~/.cache: tests see cold and warm caches they created themselves (CLI subprocesses inherit it).
+import atexit as _atexit  # noqa: E402
+import os as _os  # noqa: E402
+import shutil as _shutil  # noqa: E402
+import tempfile as _tempfile  # noqa: E402
+
+if "CTILC_CACHE_DIR" not in _os.environ:
+    _os.environ["CTILC_CACHE_DIR"] = _tempfile.mkdtemp(prefix="ctilc-test-cache-")
+    _atexit.register(_shutil.rmtree, _os.environ["CTILC_CACHE_DIR"], True)
