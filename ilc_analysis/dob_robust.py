@@ -171,7 +171,8 @@ def robust_stability(fac: LoopFactor, *, alpha_min: float, alpha_max: float) -> 
     """Stable for every alpha in [alpha_min, alpha_max]? (exact in alpha, module docstring)."""
     lo, hi = _alpha_range(alpha_min, alpha_max)
     b_lo, b_hi = 1.0 / hi, 1.0 / lo
-    cr = _crossing_betas(fac)
+    # A point interval needs no crossing search: stability at that alpha is the whole question.
+    cr = _crossing_betas(fac) if hi > lo else np.empty(0)
     inside = cr[(cr >= b_lo) & (cr <= b_hi)]
     if inside.size:
         return Verdict(False, f"a mode reaches |z| = 1 at alpha = {1.0 / inside[-1]:.10g} in "
@@ -248,29 +249,49 @@ class LoopMargins:
                 "delay_margin_s": self.delay_margin_s, "worst_phase_margin_deg": self.worst_phase_margin_deg}
 
 
+def _grid_response(fac: LoopFactor) -> tuple[FloatArray, NDArray[np.complex128]]:
+    theta = np.geomspace(_THETA_MIN, np.pi * (1 - 1e-9), _N_FREQ)
+    return theta, _h(fac, theta)
+
+
+def _lag_and_pm(fac: LoopFactor, th: float) -> tuple[float, float]:
+    """(phase lag arg L + pi, phase distance pi - |arg L|) at ``th`` rad/sample (beta > 0 drops out)."""
+    arg = float(np.angle(-_h(fac, np.array([th]))[0]))
+    return arg + np.pi, np.pi - abs(arg)
+
+
+def _worst_pm(fac: LoopFactor, lo: float, hi: float, theta: FloatArray, h: NDArray[np.complex128],
+              crossings: dict[float, list[float]]) -> float:
+    """Smallest phase distance (deg) where lo <= |H| <= hi; ``crossings`` caches crossovers per level."""
+    mag = np.abs(h)
+    band = (mag >= lo) & (mag <= hi)
+    dists = list(np.pi - np.abs(np.angle(-h[band])))
+    for level in sorted({lo, hi}):
+        if level not in crossings:
+            crossings[level] = _crossovers(fac, theta, mag, level)
+        dists += [_lag_and_pm(fac, th)[1] for th in crossings[level]]
+    return float(np.degrees(min(dists))) if dists else 180.0
+
+
 def _phase_figures(fac: LoopFactor, lo: float, hi: float) -> tuple[float | None, float | None, float | None, float]:
     """(pm at alpha = 1 in deg, its crossover in Hz, delay margin in s, worst pm over [lo, hi] in deg)."""
-    theta = np.geomspace(_THETA_MIN, np.pi * (1 - 1e-9), _N_FREQ)
-    h = _h(fac, theta)
-    mag = np.abs(h)
-
-    def lag_and_pm(th: float) -> tuple[float, float]:
-        arg = float(np.angle(-_h(fac, np.array([th]))[0]))        # arg L, beta > 0 drops out
-        return arg + np.pi, np.pi - abs(arg)
-
+    theta, h = _grid_response(fac)
+    crossings = {1.0: _crossovers(fac, theta, np.abs(h), 1.0)}
     pm = cross = dm = None
-    for th in _crossovers(fac, theta, mag, 1.0):
-        lag, dist = lag_and_pm(th)
+    for th in crossings[1.0]:
+        lag, dist = _lag_and_pm(fac, th)
         if pm is None or np.degrees(dist) < pm:
             pm, cross = float(np.degrees(dist)), float(th / (2 * np.pi * fac.dt_s))
         dm_here = lag / th * fac.dt_s
         dm = dm_here if dm is None else min(dm, dm_here)
-    band = (mag >= lo) & (mag <= hi)
-    dists = list(np.pi - np.abs(np.angle(-h[band])))
-    for level in (lo, hi):
-        dists += [lag_and_pm(th)[1] for th in _crossovers(fac, theta, mag, level)]
-    worst = float(np.degrees(min(dists))) if dists else 180.0
+    worst = _worst_pm(fac, lo, hi, theta, h, crossings)
     return pm, cross, (None if dm is None else float(dm)), worst
+
+
+def _worst_phase_margin(fac: LoopFactor, lo: float, hi: float) -> float:
+    """The last entry of :func:`_phase_figures` alone (the largest-cutoff criterion)."""
+    theta, h = _grid_response(fac)
+    return _worst_pm(fac, lo, hi, theta, h, {})
 
 
 def loop_margins(fac: LoopFactor, *, alpha_min: float, alpha_max: float,
@@ -357,10 +378,12 @@ class CutoffBound:
                 "critical_alpha": self.critical_alpha}
 
 
-def _first_stretch(ok: Callable[[float], bool], grid: FloatArray,
-                   rtol: float) -> tuple[float | None, tuple[float, float] | None, bool, bool]:
-    """(upper end, bracket, reaches top, regains above) of the first stretch where ``ok`` holds."""
-    flags = [ok(float(f)) for f in grid]
+def _first_stretch(ok: Callable[[float], bool], grid: FloatArray, rtol: float, *,
+                   flags: Sequence[bool] | None = None) -> tuple[float | None, tuple[float, float] | None, bool, bool]:
+    """(upper end, bracket, reaches top, regains above) of the first stretch where ``ok`` holds.
+
+    ``flags`` (optional) are ``ok`` already evaluated on ``grid`` (the batched screen)."""
+    flags = [ok(float(f)) for f in grid] if flags is None else list(flags)
     if not flags[0]:
         return None, None, False, any(flags)
     fails = [i for i, f in enumerate(flags) if not f]
@@ -380,11 +403,76 @@ def _critical_alpha(fac: LoopFactor, lo: float, hi: float) -> float:
     return max(cands, key=lambda a: _rho(fac, 1.0 / a))
 
 
+#: Inertia ratios of the unstable-witness screen: both ends and this many geometric points between.
+_SCREEN_POINTS = 7
+#: A screened spectral radius above 1 + this is a certain instability (eigenvalues are accurate to
+#: ~1e-7 at the double poles of critical damping, see CROSSING_TOL); closer to 1 the exact test decides.
+_SCREEN_MARGIN = 1e-6
+
+
+def _screen_unstable(facs: Sequence[LoopFactor], lo: float, hi: float) -> NDArray[np.bool_]:
+    """Per loop: certainly unstable somewhere in [lo, hi] (one batched eigenvalue call over loops and ratios).
+
+    A spectral radius > 1 at a sampled ratio is a witness: the exact test of :func:`robust_stability`
+    then fails too (an unstable end, or a crossing between a stable end and the witness).  False means
+    "not decided here", never "stable"."""
+    betas = 1.0 / np.geomspace(lo, hi, _SCREEN_POINTS) if hi > lo else np.array([1.0 / lo])
+    by_shape: dict[int, list[int]] = {}
+    for k, fac in enumerate(facs):
+        by_shape.setdefault(fac.a0.shape[0], []).append(k)
+    out = np.zeros(len(facs), dtype=bool)
+    for idx in by_shape.values():
+        a0 = np.stack([facs[k].a0 for k in idx])
+        m = np.stack([facs[k].b_plant[:, :1] @ facs[k].k_state[:1] for k in idx])
+        mats = a0[:, None] + betas[None, :, None, None] * m[:, None]
+        rho = np.max(np.abs(np.linalg.eigvals(mats)), axis=(1, 2))
+        out[idx] = rho > 1.0 + _SCREEN_MARGIN
+    return out
+
+
+class _CutoffMemo:
+    """Loops, exact stability verdicts and worst phase margins of one joint, per cutoff (each computed once)."""
+
+    def __init__(self, fac_at: Callable[[float], LoopFactor], lo: float, hi: float) -> None:
+        self.fac_at, self.lo, self.hi = fac_at, lo, hi
+        self.facs: dict[float, LoopFactor] = {}
+        self.stable_at: dict[float, bool] = {}
+        self.pm_at: dict[float, float] = {}
+
+    def fac(self, f: float) -> LoopFactor:
+        if f not in self.facs:
+            self.facs[f] = self.fac_at(f)
+        return self.facs[f]
+
+    def screen(self, fs: Sequence[float]) -> None:
+        """Mark the cutoffs the batched screen proves unstable (the rest stay undecided)."""
+        todo = [f for f in fs if f not in self.stable_at]
+        for f, bad in zip(todo, _screen_unstable([self.fac(f) for f in todo], self.lo, self.hi)):
+            if bad:
+                self.stable_at[f] = False
+
+    def stable(self, f: float) -> bool:
+        if f not in self.stable_at:
+            self.screen([f])
+        if f not in self.stable_at:
+            self.stable_at[f] = robust_stability(self.fac(f), alpha_min=self.lo, alpha_max=self.hi).holds
+        return self.stable_at[f]
+
+    def worst_pm(self, f: float) -> float:
+        if f not in self.pm_at:
+            self.pm_at[f] = _worst_phase_margin(self.fac(f), self.lo, self.hi)
+        return self.pm_at[f]
+
+
 def max_stable_cutoff(gains: PdGains, *, order: int = 2, dt_s: float = paper.SAMPLING_PERIOD_S,
                       alpha_min: float = 1.0, alpha_max: float = 1.0, delay_samples: int = 0,
                       phase_margin_deg: float = DEFAULT_PHASE_MARGIN_DEG, method: str = "tustin",
                       f_min_hz: float = 0.5, n_grid: int = 40, rtol: float = 1e-4) -> CutoffBound:
     """Largest Butterworth cutoff keeping the sampled loop stable for all alpha (module docstring).
+
+    The grid is first screened in one batched eigenvalue call (:func:`_screen_unstable`); only the
+    cutoffs it does not prove unstable get the exact test, and every cutoff's loop, verdict and phase
+    margin is computed once for both criteria.  The answers are those of the exact test alone.
 
     Parameters
     ----------
@@ -419,20 +507,14 @@ def max_stable_cutoff(gains: PdGains, *, order: int = 2, dt_s: float = paper.SAM
     f_top = 0.999 * 0.5 / t
     grid = np.geomspace(positive_float("f_min_hz", f_min_hz), f_top, positive_int("n_grid", n_grid))
 
-    def fac_at(f: float) -> LoopFactor:
-        return loop_factor(gains, discretize_dob(design_q(n, f), dt_s=t, method=method), dt_s=t,
-                           delay_samples=d)
-
-    def stable(f: float) -> bool:
-        return robust_stability(fac_at(f), alpha_min=lo, alpha_max=hi).holds
-
-    def with_pm(f: float) -> bool:
-        fac = fac_at(f)
-        return robust_stability(fac, alpha_min=lo, alpha_max=hi).holds and _phase_figures(fac, lo, hi)[3] >= pm_req
-
-    f_st, bracket, top, regains = _first_stretch(stable, grid, rtol)
+    memo = _CutoffMemo(lambda f: loop_factor(gains, discretize_dob(design_q(n, f), dt_s=t, method=method),
+                                             dt_s=t, delay_samples=d), lo, hi)
+    memo.screen([float(f) for f in grid])
+    with_pm = lambda f: memo.stable(f) and memo.worst_pm(f) >= pm_req  # noqa: E731
+    stable_flags = [memo.stable(float(f)) for f in grid]
+    f_st, bracket, top, regains = _first_stretch(memo.stable, grid, rtol, flags=stable_flags)
     f_pm = _first_stretch(with_pm, grid, rtol)[0]
-    crit = _critical_alpha(fac_at(bracket[1]), lo, hi) if bracket is not None else None
+    crit = _critical_alpha(memo.fac(bracket[1]), lo, hi) if bracket is not None else None
     return CutoffBound(gains.kp, gains.kd, n, t, lo, hi, d, method, f_st, bracket, pm_req, f_pm, top, regains, crit)
 
 
