@@ -557,11 +557,13 @@ class CutoffReport:
 def cutoff_report(*, gains: Sequence[PdGains] | None = None, cutoffs_hz: Sequence[float | None] | None = None,
                   order: int = 2, dt_s: float = paper.SAMPLING_PERIOD_S, alpha_min: float = 1.0,
                   alpha_max: float = 1.0, delay_samples: int = 0,
-                  phase_margin_deg: float = DEFAULT_PHASE_MARGIN_DEG, method: str = "tustin") -> CutoffReport:
+                  phase_margin_deg: float = DEFAULT_PHASE_MARGIN_DEG, method: str = "tustin",
+                  n_grid: int = 40, rtol: float = 1e-4) -> CutoffReport:
     """:func:`max_stable_cutoff` per joint, and :func:`loop_margins` at each given cutoff.
 
     With ``gains`` None the paper's six joints and (``cutoffs_hz`` None)
-    the paper's cutoffs are used.
+    the paper's cutoffs are used.  ``n_grid`` and ``rtol`` are the scan of
+    :func:`max_stable_cutoff` (``--quick`` reports use 20 and 1e-3).
     """
     if gains is None:
         gains = paper_gains()
@@ -572,7 +574,8 @@ def cutoff_report(*, gains: Sequence[PdGains] | None = None, cutoffs_hz: Sequenc
     out = []
     for j, (g, fc) in enumerate(zip(gains, cutoffs), start=1):
         bound = max_stable_cutoff(g, order=order, dt_s=dt_s, alpha_min=alpha_min, alpha_max=alpha_max,
-                                  delay_samples=delay_samples, phase_margin_deg=phase_margin_deg, method=method)
+                                  delay_samples=delay_samples, phase_margin_deg=phase_margin_deg, method=method,
+                                  n_grid=n_grid, rtol=rtol)
         margins = None
         if fc is not None:
             fac = loop_factor(g, discretize_dob(design_q(order, fc), dt_s=dt_s, method=method), dt_s=dt_s,

@@ -4,7 +4,9 @@ Runs the lemma proof, the DOB proofs, the equation audit, the stability
 analysis and the four-configuration validated runs, and writes
 ``DIR/report.html`` (self-contained), ``DIR/report.json``, ``DIR/report.md``
 and ``DIR/figures/*.png``.  ``--quick`` runs a reduced experiment (3
-iterations of a 2 s trajectory).  Progress goes to stderr on a terminal;
+iterations of a 2 s trajectory, coarser DOB cutoff scans and margin maps; every section is
+still computed).  The independent sections run in parallel processes (min(CPU count, sections);
+``CTILC_REPORT_WORKERS=1`` computes them one after the other), with identical output.  Progress goes to stderr on a terminal;
 nothing when stderr is not a TTY (``--progress`` / ``--no-progress`` force it);
 stdout stays clean (``--json`` prints only report.json).  Exit 0 when the report
 is complete and every verdict holds, 1 otherwise; after SIGINT or SIGTERM
@@ -31,7 +33,8 @@ def register(subs: argparse._SubParsersAction) -> None:
     add_config_args(p, trajectory=True)
     p.add_argument("--out", type=Path, default=None, help="output directory (default reports/<robot>, "
                                                           "reports/ra605_paper for the paper's arm)")
-    p.add_argument("--quick", action="store_true", help="reduced experiment for CI and first looks (< 1 min)")
+    p.add_argument("--quick", action="store_true", help="reduced setup for CI and first looks: 3 iterations of a 2 s trajectory, coarser "
+                                                          "DOB scans and maps (every section still computed)")
     p.add_argument("--json", action="store_true", help="print report.json on stdout")
     p.set_defaults(func=run)
 
@@ -78,7 +81,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
     try:
         with steps:
-            report = build_report(config, out_dir=args.out, progress=section)
+            report = build_report(config, out_dir=args.out, progress=section, quick=args.quick)
     finally:
         if state["progress"] is not None:
             state["progress"].__exit__(None, None, None)

@@ -1,19 +1,33 @@
 """The reference report of a setup: proofs, audit, analysis and validated runs.
 
-:func:`build_report` computes the sections in order (lemma, DOB, audit,
-analysis, runs).  Each finished section is written at once to
-``DIR/sections/<name>.json`` and its figures to ``DIR/figures/`` (atomic
-writes), so an interrupted run leaves the completed parts on disk; the
-report then lists what is missing.  ``report.json`` is deterministic: no
-timestamps, fixed float formatting, stable ordering, a deterministic
-``provenance`` block (:mod:`~ctilc_runtime.report.provenance`).  Wall
-times and the time of the run go to ``timing.json`` beside it (git-ignored
-for the committed reference report), so regenerating an unchanged checkout
-changes no tracked file.
+The sections are data (:data:`SECTIONS`: name, builder, where it runs);
+adding one is one line there.  :func:`build_report` computes them in
+parallel processes (``concurrent.futures.ProcessPoolExecutor``, workers =
+min(CPU count, pool sections)); the runs section, which has its own
+worker processes (``experiment.workers``) and the trial progress, runs in
+this process at the same time.  Each section renders its figures in the
+process that computed it.  Finished sections are written at once (by this
+process, so the output folder's manifest lists them) to
+``DIR/sections/<name>.json`` and ``DIR/figures/`` (atomic writes), so an
+interrupted run leaves the completed parts on disk; the report then lists
+what is missing.  ``report.json`` is deterministic and does not depend on
+the number of workers or the order sections finish in: no timestamps,
+fixed float formatting, stable ordering, a deterministic ``provenance``
+block (:mod:`~ctilc_runtime.report.provenance`).  Wall times and the time
+of the run go to ``timing.json`` beside it (git-ignored for the committed
+reference report), so regenerating an unchanged checkout changes no
+tracked file.
+
+``--quick`` (:data:`QUICK_OVERRIDES` and ``quick=True``): 3 iterations of
+a 2 s trajectory, the DOB cutoff scan on 20 instead of 40 grid points
+bisected to 1e-3 instead of 1e-4, and the margin-vs-cutoff figure on 16
+instead of 48 cutoffs; every section is still computed.
 """
 
 from __future__ import annotations
 
+import importlib
+import os
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -26,14 +40,55 @@ from ilc_analysis.exceptions import SimulationDiverged
 
 from ctilc_runtime.output.atomic import write_bytes, write_json, write_text
 
-__all__ = ["Section", "Report", "build_report", "write_report", "SECTION_ORDER", "QUICK_OVERRIDES", "TIMING_NAME"]
+__all__ = ["Section", "SectionSpec", "SectionContext", "Report", "build_report", "write_report", "SECTIONS",
+           "SECTION_ORDER", "QUICK_OVERRIDES", "TIMING_NAME"]
 
 #: The file (beside report.json) with the wall times of the sections and the time of the run.
 TIMING_NAME = "timing.json"
 
-SECTION_ORDER = ("lemma", "dob", "audit", "analysis", "runs")
 #: The reduced experiment of ``--quick``: a short trajectory and few iterations.
 QUICK_OVERRIDES = ("experiment.iterations=3", "experiment.duration_s=2.0")
+
+
+@dataclass(frozen=True)
+class SectionSpec:
+    """One section of the report.
+
+    Attributes
+    ----------
+    name : str
+        Key in report.json and file name under ``sections/``.
+    builder : str
+        ``"module:function"``; called as ``function(config, ctx)`` with a :class:`SectionContext`, it
+        returns a :class:`Section` (imported where it runs, so a new section needs no import here).
+    in_process : bool
+        Run in this process rather than the pool (the runs: own worker processes, trial progress,
+        trial files written under the output folder).
+    """
+
+    name: str
+    builder: str
+    in_process: bool = False
+
+
+@dataclass(frozen=True)
+class SectionContext:
+    """What a section builder gets besides the configuration."""
+
+    out_dir: Path | None = None
+    quick: bool = False
+    run_progress: Callable[[str], None] | None = None
+
+
+#: The report's sections in report order (the pool starts the first listed first).
+SECTIONS: tuple[SectionSpec, ...] = (
+    SectionSpec("lemma", "ctilc_runtime.report.build:_lemma"),
+    SectionSpec("dob", "ctilc_runtime.report.build:_dob"),
+    SectionSpec("audit", "ctilc_runtime.report.build:_audit"),
+    SectionSpec("analysis", "ctilc_runtime.report.build:_analysis"),
+    SectionSpec("runs", "ctilc_runtime.report.build:_runs", in_process=True),
+)
+SECTION_ORDER = tuple(spec.name for spec in SECTIONS)
 
 
 @dataclass(frozen=True)
@@ -48,6 +103,9 @@ class Section:
     wall_s: float = 0.0
     #: ``{LaTeX: presentation MathML}`` of the formulas in ``markdown`` (the HTML writer's lookup).
     math: dict[str, str] = field(default_factory=dict)
+    #: Python objects other sections use after this one finishes (not written anywhere): the analysis
+    #: section's ``Analysis`` and plant set, the runs' configuration dicts (the reconciliation table).
+    shared: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -96,7 +154,7 @@ class Report:
                          provenance=self.provenance)
 
 
-def _lemma(config: Config) -> Section:
+def _lemma(config: Config, _ctx: SectionContext) -> Section:
     from ilc_analysis.gain_check import check_gain_pair
     from proofs.appendix_lemma import prove
 
@@ -117,7 +175,7 @@ def _lemma(config: Config) -> Section:
                    math=dict(proof.mathml))
 
 
-def _dob(config: Config) -> Section:
+def _dob(config: Config, ctx: SectionContext) -> Section:
     from ilc_analysis.dob import design_q
     from ilc_analysis.dob_robust import cutoff_report, margin_sweep
     from ilc_analysis.loops import PdGains
@@ -129,18 +187,20 @@ def _dob(config: Config) -> Section:
     proof = prove()
     gains = [PdGains(kp=p, kd=d) for p, d in zip(config.get("pd.kp"), config.get("pd.kd"))]
     cutoffs, order, dt = config.get("dob.cutoff_hz"), config.get("dob.order"), config.get("sampling.T_s")
+    scan = dict(n_grid=20, rtol=1e-3) if ctx.quick else dict(n_grid=40, rtol=1e-4)
     reports = {f"delay_{d}": cutoff_report(gains=gains, cutoffs_hz=cutoffs, order=order, dt_s=dt, alpha_min=0.5,
-                                           alpha_max=2.0, delay_samples=d) for d in (0, 1)}
+                                           alpha_max=2.0, delay_samples=d, **scan) for d in (0, 1)}
     # The sweep runs past the largest stable cutoff of every joint, so each curve visibly ends at its limit.
     limits = [j.bound.max_stable_cutoff_hz for j in reports["delay_0"].joints if j.bound.max_stable_cutoff_hz]
     top_hz = 1.25 * max(limits + [max(cutoffs)])
-    sweeps = [margin_sweep(g, np.geomspace(1.0, top_hz, 48), order=order, dt_s=dt, alpha_min=0.5, alpha_max=2.0)
-              for g in gains]
+    sweep_hz = np.geomspace(1.0, top_hz, 16 if ctx.quick else 48)
+    sweeps = [margin_sweep(g, sweep_hz, order=order, dt_s=dt, alpha_min=0.5, alpha_max=2.0) for g in gains]
     figures = {"dob_sensitivity.png": png_bytes(sensitivity_figure([design_q(order, c) for c in cutoffs])),
                "dob_margins.png": png_bytes(margin_figure(sweeps, bounds=[j.bound for j in reports["delay_0"].joints],
                                                           cutoffs_hz=list(cutoffs),
                                                           phase_margin_deg=reports["delay_0"].joints[0].bound.phase_margin_deg))}
-    data = {"proof": proof.to_dict(), "max_cutoff": {k: r.to_dict() for k, r in reports.items()}}
+    data = {"proof": proof.to_dict(), "max_cutoff": {k: r.to_dict() for k, r in reports.items()},
+            "scan": {**scan, "margin_sweep_points": int(sweep_hz.size)}}
     md = ["## DOB", "", f"Proof of properness for orders 1..4 (sympy): **{proof.proven}**", "",
           "Largest cutoff (Hz) keeping the sampled loop stable for every inertia ratio in [0.5, 2]:", "",
           "| joint | cutoff (Hz) | max stable, d = 0 | with PM >= 30 deg, d = 0 | max stable, d = 1 | "
@@ -152,7 +212,7 @@ def _dob(config: Config) -> Section:
     return Section("dob", data, "\n".join(md) + "\n", figures, passed)
 
 
-def _audit(_config: Config) -> Section:
+def _audit(_config: Config, _ctx: SectionContext) -> Section:
     from dataclasses import asdict
 
     from proofs.audit import audit, math_of, to_markdown
@@ -179,23 +239,26 @@ def _arm_analysis(config: Config) -> tuple[Any, Any]:
     return _ARM_ANALYSIS["value"]
 
 
-def _analysis(config: Config) -> Section:
+def _analysis(config: Config, _ctx: SectionContext) -> Section:
     from ctilc_runtime.report.analysis import analysis_figures, analysis_markdown
 
     plant_set, result = _arm_analysis(config)
     md = analysis_markdown(result).replace("# Stability analysis", "## Stability analysis", 1)
-    return Section("analysis", result.to_dict(), md, analysis_figures(config, plant_set=plant_set), result.holds)
+    return Section("analysis", result.to_dict(), md, analysis_figures(config, plant_set=plant_set), result.holds,
+                   shared={"arm_analysis": (plant_set, result)})
 
 
-def _runs(config: Config, out_dir: Path | None, progress: Callable[[str], None] | None) -> Section:
+def _runs(config: Config, ctx: SectionContext) -> Section:
+    """The validated runs; the reconciliation table is appended by :func:`_finish_runs` (it needs the analysis)."""
     from ctilc_runtime.experiment.run import run_experiment, table1_markdown
     from ctilc_runtime.report.figures import png_bytes
     from ctilc_runtime.report.plots_runs import error_vs_time_figure, rms_vs_iteration_figure, table1_figure
     from ctilc_runtime.experiment.config import run_settings
 
     settings = run_settings(config)
+    out_dir = ctx.out_dir
     result = run_experiment(settings, out=None if out_dir is None else out_dir / "runs", figures=None,
-                            progress=progress)
+                            progress=ctx.run_progress)
     data = result.to_dict()
     data.pop("config", None)                 # the report's config section holds it
     data["figures"] = []
@@ -207,8 +270,16 @@ def _runs(config: Config, out_dir: Path | None, progress: Callable[[str], None] 
                "fig8_error_vs_time.png": png_bytes(error_vs_time_figure(result.time_s, result.errors_rad,
                                                                          iteration=result.table_trial)),
                "table1.png": png_bytes(table1_figure(result.table))}
-    md = ["## Runs on the simulated arm", "", table1_markdown(result.table), "", *_reconciliation(config, confs)]
-    return Section("runs", data, "\n".join(md) + "\n", figures, result.passed)
+    md = ["## Runs on the simulated arm", "", table1_markdown(result.table), ""]
+    return Section("runs", data, "\n".join(md) + "\n", figures, result.passed, shared={"confs": confs})
+
+
+def _finish_runs(runs: Section, config: Config, analysis: Section | None) -> Section:
+    """The runs' Markdown with the reconciliation table (the analysis section's result, else computed here)."""
+    if analysis is not None and "arm_analysis" in analysis.shared:
+        _ARM_ANALYSIS.update(config=config, value=analysis.shared["arm_analysis"])
+    md = runs.markdown + "\n".join(_reconciliation(config, runs.shared["confs"])) + "\n"
+    return replace(runs, markdown=md)
 
 
 def _reconciliation(config: Config, confs: dict[str, Any]) -> list[str]:
@@ -242,7 +313,12 @@ def _reconciliation(config: Config, confs: dict[str, Any]) -> list[str]:
     return md
 
 
-_BUILDERS: dict[str, Callable[..., Section]] = {"lemma": _lemma, "dob": _dob, "audit": _audit, "analysis": _analysis}
+def _compute(spec: SectionSpec, config: Config, ctx: SectionContext) -> Section:
+    """Build one section (in a pool worker or here) and time it."""
+    mod, _, func = spec.builder.partition(":")
+    t0 = time.perf_counter()
+    sec = getattr(importlib.import_module(mod), func)(config, ctx)
+    return replace(sec, wall_s=time.perf_counter() - t0)
 
 
 def _save_section(section: Section, out_dir: Path) -> None:
@@ -251,10 +327,44 @@ def _save_section(section: Section, out_dir: Path) -> None:
         write_bytes(out_dir / "figures" / name, png)
 
 
+def section_workers(n_sections: int) -> int:
+    """Pool processes for ``n_sections`` pool sections: min(CPU count, sections); ``CTILC_REPORT_WORKERS``
+    overrides (1: every section in this process, one after the other)."""
+    env = os.environ.get("CTILC_REPORT_WORKERS", "").strip()
+    if env:
+        from ilc_analysis.validation import bounded_int
+
+        return bounded_int("CTILC_REPORT_WORKERS", env, 1, 64)
+    return max(1, min(os.cpu_count() or 1, n_sections))
+
+
+def _pool(workers: int):
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    # fork: the workers start with this process's imports and configuration (spawn elsewhere).
+    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+    return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method))
+
+
+def _stop_pool(pool) -> None:
+    """Cancel what has not started and end the workers now (after an interrupt)."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.terminate()
+
+
+def _failure(name: str, exc: BaseException) -> str:
+    if isinstance(exc, KeyboardInterrupt):
+        return f"interrupted during {name}"
+    return f"{name}: {type(exc).__name__}: {exc}"
+
+
 def build_report(config: Config, *, out_dir: str | Path | None = None,
                  progress: Callable[[str], None] | None = None,
-                 run_progress: Callable[[str], None] | None = None) -> Report:
-    """Compute every section, writing each as it completes when ``out_dir`` is given.
+                 run_progress: Callable[[str], None] | None = None, quick: bool = False,
+                 workers: int | None = None) -> Report:
+    """Compute every section, in parallel processes, writing each as it completes when ``out_dir`` is given.
 
     Parameters
     ----------
@@ -266,12 +376,17 @@ def build_report(config: Config, *, out_dir: str | Path | None = None,
         Called with a section name as it starts.
     run_progress : callable, keyword-only, optional
         Receives the runtime's progress messages.
+    quick : bool, keyword-only
+        The coarser scans of ``--quick`` (module docstring).
+    workers : int, keyword-only, optional
+        Pool processes (default :func:`section_workers`); 1 computes every section here, in order.
 
     Returns
     -------
     Report
         With ``missing`` naming the sections that did not complete (after an
         interrupt or a simulation failure, whose message is in ``error``).
+        The same report.json whatever ``workers`` is.
     """
     from datetime import datetime, timezone
 
@@ -280,25 +395,84 @@ def build_report(config: Config, *, out_dir: str | Path | None = None,
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     out = None if out_dir is None else Path(out_dir)
     say = progress or (lambda _m: None)
+    ctx = SectionContext(out_dir=out, quick=quick, run_progress=run_progress)
+    pooled = [spec for spec in SECTIONS if not spec.in_process]
+    n_workers = section_workers(len(pooled)) if workers is None else int(workers)
     done: dict[str, Section] = {}
-    error = ""
-    for name in SECTION_ORDER:
-        say(name)
-        t0 = time.perf_counter()
-        try:
-            sec = _runs(config, out, run_progress) if name == "runs" else _BUILDERS[name](config)
-        except KeyboardInterrupt:
-            error = f"interrupted during {name}"
-            break
-        except SimulationDiverged as exc:        # includes ILCDiverged: keep what was computed
-            error = f"{name}: {type(exc).__name__}: {exc}"
-            break
-        sec = replace(sec, wall_s=time.perf_counter() - t0)
-        done[name] = sec
+    errors: list[str] = []
+
+    def finished(sec: Section) -> None:
+        done[sec.name] = sec
         if out is not None:
             _save_section(sec, out)
+
+    if n_workers <= 1 or not pooled:
+        for spec in SECTIONS:
+            say(spec.name)
+            try:
+                finished(_compute(spec, config, ctx))
+            except (KeyboardInterrupt, SimulationDiverged) as exc:   # includes ILCDiverged: keep what was computed
+                errors.append(_failure(spec.name, exc))
+                break
+    else:
+        errors = _build_parallel(config, ctx, pooled, n_workers, say, finished)
+    if "runs" in done:
+        done["runs"] = _finish_runs(done["runs"], config, done.get("analysis"))
     missing = tuple(n for n in SECTION_ORDER if n not in done)
-    return Report(done, config.to_dict(), missing, error, provenance(config.to_dict()), started)
+    sections = {n: done[n] for n in SECTION_ORDER if n in done}
+    return Report(sections, config.to_dict(), missing, "; ".join(errors), provenance(config.to_dict()), started)
+
+
+def _build_parallel(config: Config, ctx: SectionContext, pooled: list[SectionSpec], n_workers: int,
+                    say: Callable[[str], None], finished: Callable[[Section], None]) -> list[str]:
+    """Pool sections in worker processes while the in-process ones run here; returns the failures."""
+    from concurrent.futures import FIRST_COMPLETED, wait
+
+    errors: list[str] = []
+    pool = _pool(n_workers)
+    futures = {}
+    consumed: set[str] = set()
+    current = ""
+
+    def take(fut) -> None:
+        consumed.add(futures[fut].name)
+        exc = fut.exception()
+        if exc is None:
+            say(futures[fut].name)
+            finished(fut.result())
+        elif isinstance(exc, SimulationDiverged):         # includes ILCDiverged: keep what was computed
+            errors.append(_failure(futures[fut].name, exc))
+        else:
+            raise exc
+
+    try:
+        for spec in pooled:
+            # Callables stay here: the pool sections get the picklable part of the context.
+            futures[pool.submit(_compute, spec, config, replace(ctx, run_progress=None))] = spec
+        for spec in SECTIONS:
+            if spec.in_process:
+                current = spec.name
+                say(spec.name)
+                try:
+                    finished(_compute(spec, config, ctx))
+                except SimulationDiverged as exc:
+                    errors.append(_failure(spec.name, exc))
+        current = ""
+        pending = set(futures)
+        while pending:
+            ready, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in sorted(ready, key=lambda f: SECTION_ORDER.index(futures[f].name)):
+                take(fut)
+    except KeyboardInterrupt:
+        for fut, spec in sorted(futures.items(), key=lambda kv: SECTION_ORDER.index(kv[1].name)):
+            if spec.name not in consumed and fut.done() and not fut.cancelled():
+                take(fut)                                 # keep what finished before the interrupt
+        running = [current] * bool(current) + [s.name for f, s in futures.items() if s.name not in consumed]
+        errors.insert(0, f"interrupted during {', '.join(running)}")
+        _stop_pool(pool)
+        return errors
+    pool.shutdown(wait=True)
+    return errors
 
 
 def report_markdown(report: Report) -> str:

@@ -24,7 +24,10 @@ __all__ = ["save_png", "png_bytes"]
 def png_bytes(fig: Figure, *, dpi: int = 110) -> bytes:
     """Render ``fig`` to PNG bytes without time-dependent metadata."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, bbox_inches="tight")
+    # A figure with a layout engine (constrained / tight) already fits its canvas; bbox_inches="tight"
+    # would draw it a second time only to measure it (half of the rendering time of the report).
+    tight = None if fig.get_layout_engine() is not None else "tight"
+    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, bbox_inches=tight)
     plt.close(fig)
     return buf.getvalue()
 
