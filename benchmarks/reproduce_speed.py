@@ -1,16 +1,20 @@
-"""Benchmark `ctilc reproduce` (full, not quick): simulated seconds per wall second.
+"""Benchmark `ctilc reproduce`: simulated seconds per wall second (cold and warm proof cache), and --quick.
 
-Target (issue 6): >= 20.  Reported two ways, both measured in one run:
-the whole command (proofs, audit and analysis included) and the runs
-section alone (the simulation phase, from the report's timing entry).
-Simulated time counts the recorded trials times the trial length (the
-settling hold before each job is not counted).
+Targets (issue 17), measured in one run of this script, each command once:
+
+- the whole command, warm proof cache (the second run into a fresh cache folder): >= 20 simulated
+  seconds per wall second; the cold-cache figure (first run) is printed beside it;
+- ``--quick`` (warm) <= 1/3 of the full command's (warm) wall time.
+
+Simulated time counts the recorded trials times the trial length (the settling hold before each job
+is not counted).  The per-section wall times come from ``timing.json`` (report.json has none).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -18,21 +22,35 @@ import time
 from pathlib import Path
 
 
+def _reproduce(out: Path, cache: Path, *extra: str) -> tuple[float, dict, dict, int]:
+    env = {**os.environ, "CTILC_CACHE_DIR": str(cache)}
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "ctilc_runtime.cli", "reproduce", "--no-progress", "--out", str(out),
+                           *extra], capture_output=True, text=True, env=env)
+    wall = time.perf_counter() - t0
+    if proc.returncode not in (0, 1):          # 1: a verdict fails (the paper's coupled condition), a finding
+        raise SystemExit(f"ctilc reproduce {' '.join(extra)} failed ({proc.returncode}): {proc.stderr[-400:]}")
+    report = json.loads((out / "report.json").read_text())
+    timing = json.loads((out / "timing.json").read_text())
+    trials = len(list((out / "runs").glob("**/trial_*.npz")))
+    return wall, report, timing, trials
+
+
 def measure() -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-m", "ctilc_runtime.cli", "reproduce", "--out", tmp],
-                              capture_output=True, text=True)
-        wall = time.perf_counter() - t0
-        if proc.returncode != 0:
-            raise SystemExit(f"ctilc reproduce failed: {proc.stderr[-400:]}")
-        report = json.loads((Path(tmp) / "report.json").read_text())
-        trials = len(list((Path(tmp) / "runs").glob("**/trial_*.npz")))
+        root = Path(tmp)
+        cold_wall, report, _, trials = _reproduce(root / "cold", root / "cache")
+        warm_wall, _, timing, _ = _reproduce(root / "warm", root / "cache")
+        quick_wall, _, _, _ = _reproduce(root / "quick", root / "cache", "--quick")
     simulated = trials * float(report["config"]["experiment"]["duration_s"])
-    runs_wall = float(report["timing"]["runs"])
-    return {"simulated_s": simulated, "wall_s": wall, "runs_wall_s": runs_wall,
-            "sim_per_wall_whole_command": simulated / wall, "sim_per_wall_runs_section": simulated / runs_wall,
-            **{f"section_{k}_s": v for k, v in report["timing"].items()}}
+    sections = timing["sections_wall_s"]
+    return {"simulated_s": simulated, "wall_s_cold_cache": cold_wall, "wall_s_warm_cache": warm_wall,
+            "quick_wall_s": quick_wall,
+            "sim_per_wall_whole_command_warm": simulated / warm_wall,
+            "sim_per_wall_whole_command_cold": simulated / cold_wall,
+            "sim_per_wall_runs_section": simulated / sections["runs"],
+            "quick_over_full": quick_wall / warm_wall,
+            **{f"section_{k}_s": v for k, v in sections.items()}}
 
 
 def main() -> int:
@@ -40,14 +58,16 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     res = measure()
-    res["targets"] = {k: {"op": ">=", "value": 20.0, "met": bool(res[k] >= 20.0)}
-                      for k in ("sim_per_wall_whole_command", "sim_per_wall_runs_section")}
+    targets = {"sim_per_wall_whole_command_warm": (">=", 20.0), "quick_over_full": ("<=", 1 / 3)}
+    res["targets"] = {k: {"op": op, "value": v, "met": bool(res[k] >= v if op == ">=" else res[k] <= v)}
+                      for k, (op, v) in targets.items()}
+    res["printed"] = ["sim_per_wall_whole_command_cold", "wall_s_warm_cache", "wall_s_cold_cache", "quick_wall_s"]
     if args.json:
         print(json.dumps(res))
     else:
         for k, v in res.items():
-            if k != "targets":
-                print(f"{k:32s} {v:.4g}")
+            if k not in ("targets", "printed"):
+                print(f"{k:34s} {v:.4g}")
     return 0
 
 

@@ -1,7 +1,9 @@
 """Run every benchmark script in this folder and print one table.
 
 Each script accepts ``--json`` and prints one JSON object whose
-``targets`` entry lists ``{name: {"op", "value", "met"}}``.  Scripts run
+``targets`` entry lists ``{name: {"op", "value", "met"}}`` (and an optional
+``printed`` list of further figures shown without a target, e.g. the
+cold-cache reproduce figure).  Scripts run
 one after the other with single-threaded BLAS; run ``make bench`` on an
 otherwise idle machine.
 """
@@ -31,12 +33,15 @@ def main() -> int:
         res = json.loads(proc.stdout.strip().splitlines()[-1])
         notes.extend([res["note"]] if "note" in res else [])           # e.g. the campaign's scaling model
         for name, tgt in res.get("targets", {}).items():
-            rows.append((script.stem, name, f"{res[name]:.4g}", f"{tgt['op']} {tgt['value']:g}: "
+            rows.append((script.stem, name, f"{res[name]:.4g}", f"{tgt['op']} {tgt['value']:.4g}: "
                          f"{'met' if tgt['met'] else 'MISSED'}"))
+        for name in res.get("printed", []):                            # figures shown beside the targets
+            rows.append((script.stem, name, f"{res[name]:.4g}", "(printed, no target)"))
     width = max(len(r[1]) for r in rows) if rows else 10
-    print(f"{'benchmark':16s} {'figure':{width}s} {'measured':>12s}  target")
+    bench_w = max([16] + [len(r[0]) for r in rows])
+    print(f"{'benchmark':{bench_w}s} {'figure':{width}s} {'measured':>12s}  target")
     for bench, name, value, target in rows:
-        print(f"{bench:16s} {name:{width}s} {str(value):>12s}  {target}")
+        print(f"{bench:{bench_w}s} {name:{width}s} {str(value):>12s}  {target}")
     for note in notes:
         print(note)
     return 0
