@@ -49,6 +49,7 @@ stretch where stability returns is flagged (``regains_above``), not used.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
@@ -124,8 +125,21 @@ def _candidate_betas_scan(fac: LoopFactor) -> FloatArray:
                      for i in idx])
 
 
+#: (weak reference to the last loop asked, its crossing betas): loop_margins asks twice per loop.
+_LAST_CROSSINGS: list[Any] = [None, None]
+
+
 def _crossing_betas(fac: LoopFactor) -> FloatArray:
-    """Candidates at which A(beta) really has an eigenvalue on the unit circle."""
+    """Candidates at which A(beta) really has an eigenvalue on the unit circle (last loop's answer reused)."""
+    ref = _LAST_CROSSINGS[0]
+    if ref is not None and ref() is fac:
+        return _LAST_CROSSINGS[1].copy()
+    out = _crossing_betas_of(fac)
+    _LAST_CROSSINGS[:] = [weakref.ref(fac), out]
+    return out.copy()
+
+
+def _crossing_betas_of(fac: LoopFactor) -> FloatArray:
     keep: list[float] = []
     for b in np.sort(_candidate_betas(fac)):
         if keep and b - keep[-1] <= 1e-7 * b:
