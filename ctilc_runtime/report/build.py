@@ -425,30 +425,52 @@ def build_report(config: Config, *, out_dir: str | Path | None = None,
 
 def _build_parallel(config: Config, ctx: SectionContext, pooled: list[SectionSpec], n_workers: int,
                     say: Callable[[str], None], finished: Callable[[Section], None]) -> list[str]:
-    """Pool sections in worker processes while the in-process ones run here; returns the failures."""
+    """Pool sections in worker processes while the in-process ones run here; returns the failures.
+
+    A collector thread takes each pool section as it completes (written at once, as in a serial
+    build); this thread runs the in-process sections and alone receives SIGINT / SIGTERM."""
+    import threading
     from concurrent.futures import FIRST_COMPLETED, wait
 
     errors: list[str] = []
     pool = _pool(n_workers)
-    futures = {}
+    futures: dict[Any, SectionSpec] = {}
     consumed: set[str] = set()
+    lock = threading.Lock()
+    stop = threading.Event()
+    crash: list[BaseException] = []
+
+    def take(fut: Any) -> None:
+        with lock:
+            if futures[fut].name in consumed:
+                return
+            consumed.add(futures[fut].name)
+            exc = fut.exception()
+            if exc is None:
+                say(futures[fut].name)
+                finished(fut.result())
+            elif isinstance(exc, SimulationDiverged):     # includes ILCDiverged: keep what was computed
+                errors.append(_failure(futures[fut].name, exc))
+            else:
+                raise exc
+
+    def collect() -> None:
+        pending = set(futures)
+        try:
+            while pending and not stop.is_set():
+                ready, pending = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                for fut in sorted(ready, key=lambda f: SECTION_ORDER.index(futures[f].name)):
+                    take(fut)
+        except BaseException as exc:                      # noqa: BLE001 - re-raised in the main thread
+            crash.append(exc)
+
+    for spec in pooled:
+        # Callables stay here: the pool sections get the picklable part of the context.
+        futures[pool.submit(_compute, spec, config, replace(ctx, run_progress=None))] = spec
+    collector = threading.Thread(target=collect, name="ctilc-report-sections", daemon=True)
+    collector.start()
     current = ""
-
-    def take(fut) -> None:
-        consumed.add(futures[fut].name)
-        exc = fut.exception()
-        if exc is None:
-            say(futures[fut].name)
-            finished(fut.result())
-        elif isinstance(exc, SimulationDiverged):         # includes ILCDiverged: keep what was computed
-            errors.append(_failure(futures[fut].name, exc))
-        else:
-            raise exc
-
     try:
-        for spec in pooled:
-            # Callables stay here: the pool sections get the picklable part of the context.
-            futures[pool.submit(_compute, spec, config, replace(ctx, run_progress=None))] = spec
         for spec in SECTIONS:
             if spec.in_process:
                 current = spec.name
@@ -458,19 +480,21 @@ def _build_parallel(config: Config, ctx: SectionContext, pooled: list[SectionSpe
                 except SimulationDiverged as exc:
                     errors.append(_failure(spec.name, exc))
         current = ""
-        pending = set(futures)
-        while pending:
-            ready, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for fut in sorted(ready, key=lambda f: SECTION_ORDER.index(futures[f].name)):
-                take(fut)
+        while collector.is_alive():
+            collector.join(timeout=0.2)
     except KeyboardInterrupt:
-        for fut, spec in sorted(futures.items(), key=lambda kv: SECTION_ORDER.index(kv[1].name)):
-            if spec.name not in consumed and fut.done() and not fut.cancelled():
+        stop.set()
+        collector.join()
+        for fut in sorted(futures, key=lambda f: SECTION_ORDER.index(futures[f].name)):
+            if fut.done() and not fut.cancelled() and fut.exception() is None:
                 take(fut)                                 # keep what finished before the interrupt
-        running = [current] * bool(current) + [s.name for f, s in futures.items() if s.name not in consumed]
+        running = [current] * bool(current) + [s.name for s in futures.values() if s.name not in consumed]
         errors.insert(0, f"interrupted during {', '.join(running)}")
         _stop_pool(pool)
         return errors
+    if crash:
+        _stop_pool(pool)
+        raise crash[0]
     pool.shutdown(wait=True)
     return errors
 
