@@ -8,6 +8,7 @@ The ``plots_*`` modules beside this one return matplotlib ``Figure`` objects;
 from __future__ import annotations
 
 import io
+import math
 import os
 
 import matplotlib
@@ -21,8 +22,24 @@ from ctilc_runtime.output.atomic import write_bytes  # noqa: E402
 __all__ = ["save_png", "png_bytes"]
 
 
+#: Log axes spanning more than this many decades are drawn without minor ticks: the unlabelled marks
+#: between decades were about half of the report's rendering time (measured, issue 17).
+MINOR_TICK_MAX_DECADES = 3.0
+
+
+def _thin_log_axes(fig: Figure) -> None:
+    from matplotlib.ticker import NullLocator
+
+    for ax in fig.axes:
+        for axis, scale, lim in ((ax.xaxis, ax.get_xscale(), ax.get_xlim()), (ax.yaxis, ax.get_yscale(), ax.get_ylim())):
+            lo, hi = sorted(abs(v) for v in lim)
+            if scale == "log" and lo > 0 and math.log10(hi / lo) > MINOR_TICK_MAX_DECADES:
+                axis.set_minor_locator(NullLocator())
+
+
 def png_bytes(fig: Figure, *, dpi: int = 110) -> bytes:
-    """Render ``fig`` to PNG bytes without time-dependent metadata."""
+    """Render ``fig`` to PNG bytes without time-dependent metadata (Agg, one figure per call)."""
+    _thin_log_axes(fig)
     buf = io.BytesIO()
     # A figure with a layout engine (constrained / tight) already fits its canvas; bbox_inches="tight"
     # would draw it a second time only to measure it (half of the rendering time of the report).
