@@ -200,13 +200,29 @@ def robust_stability(fac: LoopFactor, *, alpha_min: float, alpha_max: float) -> 
 
 
 # ------------------------------------------------------------------ margins
+#: (weak reference to the last loop, its complex Schur form (T, c = k U, r = U^H b)).
+_LAST_SCHUR: list[Any] = [None, None]
+
+
+def _schur_form(fac: LoopFactor) -> tuple[NDArray[np.complex128], NDArray[np.complex128], NDArray[np.complex128]]:
+    ref = _LAST_SCHUR[0]
+    if ref is None or ref() is not fac:
+        t, u = sla.schur(fac.a0.astype(complex), output="complex")
+        _LAST_SCHUR[:] = [weakref.ref(fac), (t, fac.k_state[0] @ u, u.conj().T @ fac.b_plant[:, 0])]
+    return _LAST_SCHUR[1]
+
+
 def _h(fac: LoopFactor, theta: FloatArray) -> NDArray[np.complex128]:
-    """H(e^{j theta}) by batched solves (accurate near z = 1, no polynomials)."""
-    n = fac.a0.shape[0]
-    z = np.exp(1j * np.atleast_1d(theta))
-    mats = z[:, None, None] * np.eye(n)[None] - fac.a0[None]
-    rhs = np.broadcast_to(fac.b_plant.astype(complex), (z.size, n, 1))
-    return (fac.k_state[0] @ np.linalg.solve(mats, rhs)[..., 0].T).ravel()
+    """H(e^{j theta}) = c (zI - T)^-1 r in the complex Schur form a0 = U T U^H (backward stable, no
+    eigenvectors, so the double poles of critical damping are harmless; accurate near z = 1, no
+    polynomials): one back substitution vectorised over the frequencies."""
+    t, c, r = _schur_form(fac)
+    z = np.exp(1j * np.atleast_1d(np.asarray(theta, dtype=np.float64)))
+    n = t.shape[0]
+    y = np.empty((n, z.size), dtype=complex)
+    for i in range(n - 1, -1, -1):
+        y[i] = (r[i] + t[i, i + 1:] @ y[i + 1:]) / (z - t[i, i])      # (zI - T) y = r, T upper
+    return c @ y
 
 
 def _crossovers(fac: LoopFactor, theta: FloatArray, mag: FloatArray, level: float) -> list[float]:
