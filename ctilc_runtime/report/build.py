@@ -154,7 +154,7 @@ class Report:
                          provenance=self.provenance)
 
 
-def _lemma(config: Config, _ctx: SectionContext) -> Section:
+def _lemma(config: Config, _ctx: SectionContext | None = None) -> Section:
     from ilc_analysis.gain_check import check_gain_pair
     from proofs.appendix_lemma import prove
 
@@ -175,7 +175,7 @@ def _lemma(config: Config, _ctx: SectionContext) -> Section:
                    math=dict(proof.mathml))
 
 
-def _dob(config: Config, ctx: SectionContext) -> Section:
+def _dob(config: Config, ctx: SectionContext | None = None) -> Section:
     from ilc_analysis.dob import design_q
     from ilc_analysis.dob_robust import cutoff_report, margin_sweep
     from ilc_analysis.loops import PdGains
@@ -187,6 +187,7 @@ def _dob(config: Config, ctx: SectionContext) -> Section:
     proof = prove()
     gains = [PdGains(kp=p, kd=d) for p, d in zip(config.get("pd.kp"), config.get("pd.kd"))]
     cutoffs, order, dt = config.get("dob.cutoff_hz"), config.get("dob.order"), config.get("sampling.T_s")
+    ctx = ctx or SectionContext()
     scan = dict(n_grid=20, rtol=1e-3) if ctx.quick else dict(n_grid=40, rtol=1e-4)
     reports = {f"delay_{d}": cutoff_report(gains=gains, cutoffs_hz=cutoffs, order=order, dt_s=dt, alpha_min=0.5,
                                            alpha_max=2.0, delay_samples=d, **scan) for d in (0, 1)}
@@ -212,7 +213,7 @@ def _dob(config: Config, ctx: SectionContext) -> Section:
     return Section("dob", data, "\n".join(md) + "\n", figures, passed)
 
 
-def _audit(_config: Config, _ctx: SectionContext) -> Section:
+def _audit(_config: Config, _ctx: SectionContext | None = None) -> Section:
     from dataclasses import asdict
 
     from proofs.audit import audit, math_of, to_markdown
@@ -239,7 +240,7 @@ def _arm_analysis(config: Config) -> tuple[Any, Any]:
     return _ARM_ANALYSIS["value"]
 
 
-def _analysis(config: Config, _ctx: SectionContext) -> Section:
+def _analysis(config: Config, _ctx: SectionContext | None = None) -> Section:
     from ctilc_runtime.report.analysis import analysis_figures, analysis_markdown
 
     plant_set, result = _arm_analysis(config)
@@ -248,7 +249,7 @@ def _analysis(config: Config, _ctx: SectionContext) -> Section:
                    shared={"arm_analysis": (plant_set, result)})
 
 
-def _runs(config: Config, ctx: SectionContext) -> Section:
+def _runs(config: Config, ctx: SectionContext | None = None) -> Section:
     """The validated runs; the reconciliation table is appended by :func:`_finish_runs` (it needs the analysis)."""
     from ctilc_runtime.experiment.run import run_experiment, table1_markdown
     from ctilc_runtime.report.figures import png_bytes
@@ -256,6 +257,7 @@ def _runs(config: Config, ctx: SectionContext) -> Section:
     from ctilc_runtime.experiment.config import run_settings
 
     settings = run_settings(config)
+    ctx = ctx or SectionContext()
     out_dir = ctx.out_dir
     result = run_experiment(settings, out=None if out_dir is None else out_dir / "runs", figures=None,
                             progress=ctx.run_progress)
