@@ -6,8 +6,9 @@ Targets (issue 17), measured in one run of this script, each command once:
   seconds per wall second; the cold-cache figure (first run) is printed beside it;
 - ``--quick`` (warm) <= 1/3 of the full command's (warm) wall time.
 
-Simulated time counts the recorded trials times the trial length (the settling hold before each job
-is not counted).  The per-section wall times come from ``timing.json`` (report.json has none).
+Simulated time counts the recorded trials of the runs section times the trial length, plus the ILC
+trials of the laws section (every law, both types, times its trial length; its CT and CT+DOB
+baselines and every settling hold are not counted: a lower bound of what the command simulates).  The per-section wall times come from ``timing.json`` (report.json has none).
 """
 
 from __future__ import annotations
@@ -36,13 +37,21 @@ def _reproduce(out: Path, cache: Path, *extra: str) -> tuple[float, dict, dict, 
     return wall, report, timing, trials
 
 
+def _laws_simulated_s(report: dict) -> float:
+    """ILC trials of the laws section times its trial length (0 without the section)."""
+    laws = report.get("laws") or {}
+    dur = float(laws.get("setup", {}).get("duration_s", 0.0))
+    return dur * sum(len(res[k]["rms_deg"]) for res in laws.get("laws", {}).values()
+                     for k in ("control", "command") if isinstance(res.get(k), dict))
+
+
 def measure() -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         cold_wall, report, _, trials = _reproduce(root / "cold", root / "cache")
         warm_wall, _, timing, _ = _reproduce(root / "warm", root / "cache")
         quick_wall, _, _, _ = _reproduce(root / "quick", root / "cache", "--quick")
-    simulated = trials * float(report["config"]["experiment"]["duration_s"])
+    simulated = trials * float(report["config"]["experiment"]["duration_s"]) + _laws_simulated_s(report)
     sections = timing["sections_wall_s"]
     return {"simulated_s": simulated, "wall_s_cold_cache": cold_wall, "wall_s_warm_cache": warm_wall,
             "quick_wall_s": quick_wall,
