@@ -49,6 +49,7 @@ from .properties import Verdict, system_properties
 from .plant_set import PlantSet
 from .sampled import DiscreteDob, discretize_dob, loop_factor, sampled_loop_ss
 from .systems import Lti
+from .workers import run_tasks
 
 __all__ = ["IlcVerdicts", "JointAnalysis", "Analysis", "analyze", "joint_plants", "E_INF_FREQUENCIES_HZ"]
 
@@ -292,12 +293,30 @@ def analyze_joint(config: Config, joint: int, *, plant_set: PlantSet | None = No
 
 
 def _coupled(config: Config, plant_set: PlantSet) -> dict[str, CoupledCondition] | None:
+    out = {k: _coupled_kind(config, plant_set, k) for k in KINDS}
+    return None if any(v is _NO_DOB for v in out.values()) else {k: v for k, v in out.items() if v is not None}
+
+
+#: Marker of :func:`_coupled_kind`: a DOB is improper, so there is no coupled condition at all.
+_NO_DOB = "improper DOB"
+
+
+def _coupled_kind(config: Config, plant_set: PlantSet, kind: str) -> CoupledCondition | str | None:
+    """The coupled condition of one ILC type; None when a joint's law cannot be built, _NO_DOB when a DOB is improper."""
     inputs = _coupled_inputs(config)
     if inputs is None:
-        return None
+        return _NO_DOB
     laws, factors = inputs
-    return {k: coupled_condition(law, factors, plant_set.couplings, plant_set.coupling_times_s)
-            for k, law in laws.items() if all(x is not None for x in law)}
+    if any(x is None for x in laws[kind]):
+        return None
+    return coupled_condition(laws[kind], factors, plant_set.couplings, plant_set.coupling_times_s)
+
+
+def _analysis_task(task: str, config: Config, plant_set: PlantSet | None, arg: Any) -> Any:
+    """One independent part of :func:`analyze` (module level: run by :func:`ilc_analysis.workers.run_tasks`)."""
+    if task == "coupled":
+        return _coupled_kind(config, plant_set, arg)
+    return analyze_joint(config, arg, plant_set=plant_set)
 
 
 def _coupled_inputs(config: Config) -> tuple[dict[str, list], list] | None:
@@ -320,7 +339,7 @@ def _coupled_inputs(config: Config) -> tuple[dict[str, list], list] | None:
     return laws, factors
 
 
-def analyze(config: Config, *, plant_set: PlantSet | None = None) -> Analysis:
+def analyze(config: Config, *, plant_set: PlantSet | None = None, workers: int | None = None) -> Analysis:
     """The stability report for every joint of ``config``.
 
     Parameters
@@ -331,6 +350,11 @@ def analyze(config: Config, *, plant_set: PlantSet | None = None) -> Analysis:
         runtime, :func:`ctilc_runtime.experiment.plant_set.arm_plant_set`);
         ``None`` analyses the configured ``plant.inertia_ratio`` alone and
         no coupled condition.
+    workers : int, keyword-only, optional
+        Processes for the independent parts (each joint, each type's
+        coupled condition): ``None`` uses up to ``os.cpu_count()``, 1 runs
+        serially; serial inside a worker process or without ``fork``
+        (:mod:`ilc_analysis.workers`).  The result does not depend on it.
 
     Examples
     --------
@@ -340,7 +364,13 @@ def analyze(config: Config, *, plant_set: PlantSet | None = None) -> Analysis:
     (6, True)
     """
     n = len(config.get("pd.kp"))
-    joints = [analyze_joint(config, j, plant_set=plant_set) for j in range(n)]
+    # the coupled conditions first: the longest tasks, so that the pool's last tasks are short joints
+    tasks = [("coupled", config, plant_set, k) for k in (KINDS if plant_set is not None else ())]
+    tasks += [("joint", config, plant_set, j) for j in range(n)]
+    results = run_tasks(_analysis_task, tasks, workers=workers)
+    coupled, joints = dict(zip(KINDS, results[:len(tasks) - n])), results[len(tasks) - n:]
     if plant_set is None:
         return Analysis(joints, config.to_dict())
-    return Analysis(joints, config.to_dict(), _coupled(config, plant_set), plant_set.source)
+    if any(v is _NO_DOB for v in coupled.values()):
+        return Analysis(joints, config.to_dict(), None, plant_set.source)
+    return Analysis(joints, config.to_dict(), {k: v for k, v in coupled.items() if v is not None}, plant_set.source)
