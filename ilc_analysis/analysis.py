@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from .blas_threads import single_threaded_blas
 from .config import Config
 from .coupled import CoupledCondition, coupled_condition
 from .discretize import impulse_invariant
@@ -367,7 +368,8 @@ def analyze(config: Config, *, plant_set: PlantSet | None = None, workers: int |
     # the coupled conditions first: the longest tasks, so that the pool's last tasks are short joints
     tasks = [("coupled", config, plant_set, k) for k in (KINDS if plant_set is not None else ())]
     tasks += [("joint", config, plant_set, j) for j in range(n)]
-    results = run_tasks(_analysis_task, tasks, workers=workers)
+    with single_threaded_blas():       # small matrices: BLAS threads only contend (ilc_analysis/blas_threads.py)
+        results = run_tasks(_analysis_task, tasks, workers=workers)
     coupled, joints = dict(zip(KINDS, results[:len(tasks) - n])), results[len(tasks) - n:]
     if plant_set is None:
         return Analysis(joints, config.to_dict())
