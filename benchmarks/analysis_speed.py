@@ -7,7 +7,9 @@ Targets (issue 6): certified ||.||_inf per joint <= 10 ms; the whole
 computes on the default configuration (the arm's plant set, the per-joint
 verdicts, the coupled condition, the JSON text), timed in a fresh process
 after the imports the command needs (``analyze_imports_s``, reported
-beside it); best of three processes.  With ``--json`` one JSON object with
+beside it); best of three processes, with the CPU time of the process and
+its workers, the serial (``workers=1``) figures and the load average beside
+it.  With ``--json`` one JSON object with
 a ``targets`` entry.
 """
 
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -43,31 +46,47 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # What `ctilc analyze --json` runs (ctilc_runtime/cli/analyze.py), imports timed apart from the computation.
 _CLI_ANALYZE = """
-import json, sys, time
+import json, os, sys, time
 t0 = time.perf_counter()
 from ilc_analysis.analysis import analyze
 from ctilc_runtime.experiment.arm_config import load_arm_config
 from ctilc_runtime.experiment.plant_set import arm_plant_set
 from ctilc_runtime.output.atomic import dumps_json
 t1 = time.perf_counter()
+c1, k1 = time.process_time(), os.times()
 config = load_arm_config(None, [])
-text = dumps_json(analyze(config, plant_set=arm_plant_set(config)).to_dict())
+text = dumps_json(analyze(config, plant_set=arm_plant_set(config), workers=int(sys.argv[1])).to_dict())
 t2 = time.perf_counter()
-print(json.dumps({"imports_s": t1 - t0, "compute_s": t2 - t1, "pyplot": "matplotlib.pyplot" in sys.modules,
-                  "mujoco": "mujoco" in sys.modules}))
+c2, k2 = time.process_time(), os.times()
+children = (k2.children_user + k2.children_system) - (k1.children_user + k1.children_system)
+print(json.dumps({"imports_s": t1 - t0, "compute_s": t2 - t1, "cpu_s": c2 - c1 + children,
+                  "pyplot": "matplotlib.pyplot" in sys.modules, "mujoco": "mujoco" in sys.modules}))
 """
 
 
 def cli_analyze(repeats: int = 3) -> dict[str, float]:
-    """Imports and compute of ``ctilc analyze --json`` in fresh processes: best of ``repeats``."""
-    runs = []
+    """Imports and compute of ``ctilc analyze --json`` in fresh processes: best of ``repeats``.
+
+    The default (up to ``os.cpu_count()`` forked workers) and ``workers=1``
+    are timed interleaved; CPU time is the parent's plus its children's
+    (``time.process_time`` + ``os.times().children_*``).  The 1-minute load
+    average before and after is reported: the machine may be shared.
+    """
+    runs: dict[int, list[dict]] = {0: [], 1: []}
+    load = [os.getloadavg()[0]]
     for _ in range(repeats):
-        proc = subprocess.run([sys.executable, "-c", _CLI_ANALYZE], cwd=ROOT, capture_output=True, text=True,
-                              check=True)
-        runs.append(json.loads(proc.stdout.strip().splitlines()[-1]))
-    return {"analyze_compute_after_imports_s": min(r["compute_s"] for r in runs),
-            "analyze_imports_s": min(r["imports_s"] for r in runs),
-            "analyze_imports_pyplot": float(runs[0]["pyplot"])}
+        for workers in (0, 1):
+            arg = str(workers or (os.cpu_count() or 1))
+            proc = subprocess.run([sys.executable, "-c", _CLI_ANALYZE, arg], cwd=ROOT, capture_output=True,
+                                  text=True, check=True)
+            runs[workers].append(json.loads(proc.stdout.strip().splitlines()[-1]))
+    load.append(os.getloadavg()[0])
+    best = {w: min(r, key=lambda x: x["compute_s"]) for w, r in runs.items()}
+    return {"analyze_compute_after_imports_s": best[0]["compute_s"], "analyze_cpu_s": best[0]["cpu_s"],
+            "analyze_serial_compute_s": best[1]["compute_s"], "analyze_serial_cpu_s": best[1]["cpu_s"],
+            "analyze_imports_s": min(r["imports_s"] for r in runs[0]),
+            "analyze_imports_pyplot": float(runs[0][0]["pyplot"]),
+            "load_average_1min_before": load[0], "load_average_1min_after": load[1], "cpu_count": float(os.cpu_count() or 1)}
 
 
 def measure() -> dict[str, float]:
