@@ -56,7 +56,8 @@ from .systems import Lti
 from .validation import positive_float
 
 __all__ = ["Spectra", "CutoffPoint", "JointQDesign", "repetitive_gain", "noise_amplification", "predicted_rms",
-           "cutoff_grid", "design_cutoff", "cap_hz_of", "configured_joint_design", "DEFAULT_MARGIN", "F_MIN_HZ",
+           "cutoff_grid", "design_cutoff", "cap_hz_of", "configured_joint_design",
+           "configured_joint_point", "DEFAULT_MARGIN", "F_MIN_HZ",
            "N_GRID", "N_BISECT"]
 
 FloatArray = NDArray[np.float64]
@@ -338,16 +339,9 @@ def cap_hz_of(kp: float) -> float:
     return 4.0 * math.sqrt(kp) / (2.0 * math.pi)
 
 
-def configured_joint_design(config: Any, joint: int, kind: str, *, spectra: Spectra, predict_alpha: float,
-                            set_alphas: Sequence[float], margin: float = DEFAULT_MARGIN,
-                            f_min_hz: float = F_MIN_HZ, n_grid: int = N_GRID) -> JointQDesign:
-    """:func:`design_cutoff` for 0-based ``joint`` of ``config`` with the plants ``analyze`` uses.
-
-    The law is the configured one (:func:`ilc_analysis.analysis._law_of`:
-    ``ilc.law``, ``ilc.learning``, the impulse-invariant nominal); the plants
-    are the sampled PD + DOB loops (:func:`ilc_analysis.analysis.joint_plants`)
-    at ``predict_alpha`` (predictions) and at each of ``set_alphas`` (robust condition).
-    """
+def _configured_plants(config: Any, joint: int, kind: str, predict_alpha: float,
+                       set_alphas: Sequence[float]) -> tuple[Any, Lti, list[Lti], float]:
+    """(law, prediction plant, set plants, kp) of 0-based ``joint`` as ``analyze`` builds them."""
     from .analysis import _law_of, joint_plants     # deferred: analysis imports most of the package
     from .loops import PdGains
 
@@ -360,5 +354,29 @@ def configured_joint_design(config: Any, joint: int, kind: str, *, spectra: Spec
     inp = "u_ilc" if kind == "control" else "r"
     predict = joint_plants(config, joint, alpha=float(predict_alpha))[0].lti(inp)
     plants = [joint_plants(config, joint, alpha=float(a))[0].lti(inp) for a in set_alphas]
+    return law, predict, plants, float(gains.kp)
+
+
+def configured_joint_design(config: Any, joint: int, kind: str, *, spectra: Spectra, predict_alpha: float,
+                            set_alphas: Sequence[float], margin: float = DEFAULT_MARGIN,
+                            f_min_hz: float = F_MIN_HZ, n_grid: int = N_GRID) -> JointQDesign:
+    """:func:`design_cutoff` for 0-based ``joint`` of ``config`` with the plants ``analyze`` uses.
+
+    The law is the configured one (:func:`ilc_analysis.analysis._law_of`:
+    ``ilc.law``, ``ilc.learning``, the impulse-invariant nominal); the plants
+    are the sampled PD + DOB loops (:func:`ilc_analysis.analysis.joint_plants`)
+    at ``predict_alpha`` (predictions) and at each of ``set_alphas`` (robust condition).
+    """
+    law, predict, plants, kp = _configured_plants(config, joint, kind, predict_alpha, set_alphas)
     return design_cutoff(law, joint=joint + 1, predict_plant=predict, set_plants=plants, spectra=spectra,
-                         cap_hz=cap_hz_of(gains.kp), margin=margin, f_min_hz=f_min_hz, n_grid=n_grid)
+                         cap_hz=cap_hz_of(kp), margin=margin, f_min_hz=f_min_hz, n_grid=n_grid)
+
+
+def configured_joint_point(config: Any, joint: int, kind: str, cutoff_hz: float, *, spectra: Spectra,
+                           predict_alpha: float, set_alphas: Sequence[float],
+                           margin: float = DEFAULT_MARGIN) -> CutoffPoint:
+    """The :class:`CutoffPoint` at ``cutoff_hz`` of 0-based ``joint`` (same plants as :func:`configured_joint_design`)."""
+    law, predict, plants, _kp = _configured_plants(config, joint, kind, predict_alpha, set_alphas)
+    if getattr(law, "q", None) is None or law.q.order == 0:
+        raise InvalidParameter("ilc.robust_order: expected a Butterworth robust filter (order >= 1), got Q = 1")
+    return _Evaluator(law, predict, plants, spectra, float(margin)).point(float(cutoff_hz))

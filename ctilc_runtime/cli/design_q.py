@@ -1,17 +1,24 @@
 """``ctilc design-q [--robot X] [--config F] [--set K=V ...] [--type control|command|both] [--margin M]
-[--no-measure] [--iterations N] [--duration S] [--json] [--out DIR]``: design the ILC robust-filter cutoffs.
+[--coupled] [--no-measure] [--iterations N] [--duration S] [--json] [--out DIR]``: design the ILC robust-filter
+cutoffs.
 
 Per joint and ILC type: the predicted converged RMS (repetitive residual plus
 amplified non-repetitive part, from the spectra of CT+DOB measured on the
 simulated arm) and the certified robust condition hinf_upper over the plant
 set, as functions of Q's cutoff; the designed cutoff minimises the
-predicted RMS subject to hinf_upper <= 1 - margin.  Then (unless
+predicted RMS subject to hinf_upper <= 1 - margin.  The coupled n-joint
+condition (what ``analyze`` reports as "coupled") is evaluated at the
+configured and at the designed cutoffs; --coupled scales the designed
+cutoffs towards the configured ones, f(s) = f_c^(1-s) f_d^s with one
+common s in [0, 1] (bisection), so that its certified bound is no worse
+than at the configured cutoffs (ilc_analysis/q_coupled.py).  Then (unless
 --no-measure) the ILC runs on the arm with the configured and with the
 designed cutoffs, and the measured converged RMS and floor are reported.
 --no-measure still runs the CT+DOB trials the spectra come from.
 
 Exit 0 when every joint has a feasible cutoff, 1 when some joint has none,
-2 for bad input.  --out writes design_q.json.
+2 for bad input (the coupled condition is reported, it does not change the
+exit status).  --out writes design_q.json.
 """
 
 from __future__ import annotations
@@ -30,8 +37,10 @@ def register(subs: argparse._SubParsersAction) -> None:
     add_config_args(p)
     p.add_argument("--type", default="both", dest="kind", help="control, command or both (default)")
     p.add_argument("--margin", default=None, help="feasible when hinf_upper <= 1 - margin (default 0.05)")
+    p.add_argument("--coupled", action="store_true",
+                   help="restrict the design: coupled condition no worse than at the configured cutoffs")
     p.add_argument("--no-measure", action="store_true", dest="no_measure",
-                   help="do not run the ILC with the paper's and the designed cutoffs")
+                   help="do not run the ILC with the configured and the designed cutoffs")
     p.add_argument("--iterations", default=None, help="trials per run (>= 2; experiment.iterations)")
     p.add_argument("--duration", default=None, help="trial length in s (experiment.duration_s)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -87,7 +96,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     config = load_arm_config(args.config, _overrides(args), robot=args.robot)
     check_budget(run_settings(config))
     result = design_q_on_arm(config, kinds=kinds, margin=margin, measure=not args.no_measure,
-                             workers=int(config.get("experiment.workers")))
+                             coupled=args.coupled, workers=int(config.get("experiment.workers")))
     data = result.to_dict()
     if args.out is not None:
         write_json(Path(args.out) / "design_q.json", data)
@@ -103,19 +112,44 @@ def _f(x: Any, fmt: str) -> str:
     return "-" if x is None else format(x, fmt)
 
 
+def _holds(ok: bool) -> str:
+    return "holds" if ok else "FAILS"
+
+
+def _coupled_lines(c: dict[str, Any] | None) -> list[str]:
+    if c is None:
+        return []
+    conf, des = c["configured_hinf_upper"], c["designed_hinf_upper"]
+    lines = [f"  coupled ({c['mode']} design, scale {c['scale']:.4g}): hinf_upper configured {_f(conf, '.4f')} "
+             f"({_holds(c['configured_holds'])}), designed {_f(des, '.4f')} ({_holds(c['designed_holds'])})",
+             f"    plant: {c['plant']}"]
+    if not c["configured_holds"]:
+        lines.append("    the CONFIGURED cutoffs already fail the coupled condition")
+    if not c["designed_holds"]:
+        worse = conf is None or des is None or des > conf
+        lines.append("    the DESIGNED cutoffs FAIL the coupled condition" + (
+            " and make it WORSE than the configured ones" if worse else ""))
+    return lines
+
+
 def _text(data: dict[str, Any]) -> str:
     lines = [f"robust-filter design for {data['robot']} (law {data['law']}, feasible when hinf_upper <= "
              f"{1 - data['margin']:g})", data["plant"], ""]
     for kind, t in data["types"].items():
-        lines.append(f"{kind}-based ILC: cutoff Hz (paper -> designed), predicted / measured / floor RMS (deg), "
+        lines.append(f"{kind}-based ILC: cutoff Hz (configured -> designed), predicted / measured / floor RMS (deg), "
                      "hinf_upper")
         for j in t["joints"]:
             p, d = j["paper"], j["designed"] or {}
             lines.append(f"  J{j['joint']}: {j['paper_cutoff_hz']:6.3g} -> {_f(j['designed_cutoff_hz'], '6.3g')}  "
-                         f"paper {_f(p['predicted_rms_deg'], '.4g')} / {_f(p['measured_rms_deg'], '.4g')} / "
+                         f"configured {_f(p['predicted_rms_deg'], '.4g')} / {_f(p['measured_rms_deg'], '.4g')} / "
                          f"{_f(p['floor_rms_deg'], '.4g')} h {_f(p['hinf_upper'], '.3f')}   designed "
                          f"{_f(d.get('predicted_rms_deg'), '.4g')} / {_f(d.get('measured_rms_deg'), '.4g')} "
                          f"h {_f(d.get('hinf_upper'), '.3f')}" + ("" if j["feasible"] else f"  ({j['reason']})"))
+        lines += _coupled_lines(t.get("coupled"))
     ok = all(j["feasible"] for t in data["types"].values() for j in t["joints"])
     lines.append(f"verdict: {'every joint has a feasible cutoff' if ok else 'SOME JOINT HAS NO FEASIBLE CUTOFF'}")
+    bad = [k for k, t in data["types"].items() if t.get("coupled") and not t["coupled"]["designed_holds"]]
+    lines.append("coupled: " + (f"the designed cutoffs FAIL the coupled n-joint condition ({', '.join(bad)}); "
+                                "per-joint feasibility does not certify the coupled arm" if bad
+                                else "the designed cutoffs satisfy the coupled n-joint condition"))
     return "\n".join(lines) + "\n"

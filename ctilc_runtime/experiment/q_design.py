@@ -11,7 +11,14 @@
    ratio alpha_i = 1/(M^-1 M0)_ii at q_d(0) (the validation's ``siso`` plant),
    robust condition worst case over the joint's plant-set ratios (``analyze``'s
    :data:`~ilc_analysis.analysis.N_ALPHA_POINTS` over the range along q_d).
-3. **Measurement** (unless ``measure=False``): the ILC of each type run for N
+3. **Coupled condition** (:mod:`ilc_analysis.q_coupled`): the n-joint
+   condition ``analyze`` reports as ``coupled`` at the configured and at the
+   designed cutoffs; with ``coupled=True`` the designed cutoffs are scaled
+   towards the configured ones along the log-f segment between them until
+   that condition's certified bound is no worse than at the configured
+   cutoffs (the rule of :mod:`ilc_analysis.q_coupled`), and each joint's
+   point is re-evaluated at its scaled cutoff.
+4. **Measurement** (unless ``measure=False``): the ILC of each type run for N
    trials with the configured cutoffs and with the designed ones (a joint
    without a feasible cutoff keeps the configured one); the measured converged
    RMS is the last trial's, the floor the RMS of the non-repetitive parts.
@@ -32,7 +39,10 @@ import numpy as np
 from ilc_analysis.analysis import N_ALPHA_POINTS
 from ilc_analysis.config import Config
 from ilc_analysis.exceptions import ILCDiverged, SimulationDiverged
-from ilc_analysis.q_design import DEFAULT_MARGIN, JointQDesign, Spectra, configured_joint_design
+from ilc_analysis.plant_set import PlantSet
+from ilc_analysis.q_coupled import CoupledQDesign, coupled_design
+from ilc_analysis.q_design import (DEFAULT_MARGIN, JointQDesign, Spectra, configured_joint_design,
+                                   configured_joint_point)
 
 from ctilc_runtime.experiment.config import RunSettings, run_settings
 from ctilc_runtime.experiment.jobs import Arm, Job, run_jobs
@@ -47,7 +57,8 @@ ILC_CONFIGURATION = {"control": "CT+DOB+Ctrl-ILC", "command": "CT+DOB+Cmd-ILC"}
 PLANT_NOTE = ("predicted_rms_deg: the per-joint sampled PD + DOB loop (nominal structure) at the arm's inertia "
               "ratio 1/(M^-1 M0)_ii at q_d(0), driven by the spectra measured on the simulated arm (CT+DOB, no ILC); "
               "hinf_upper: certified upper bound of ||Q(1 - zLP)||_inf, worst case over the joint's inertia-ratio "
-              "range of the plant set (per joint, the coupled condition is not part of it); measured_rms_deg / "
+              "range of the plant set (per joint; the coupled n-joint condition is the type's 'coupled' object); "
+              "measured_rms_deg / "
               "floor_rms_deg: measured on the simulated arm (last ILC trial / non-repetitive part of CT+DOB)")
 
 
@@ -89,6 +100,7 @@ class QDesignResult:
     designs: dict[str, tuple[JointQDesign, ...]]
     floor_rms_deg: tuple[float, ...]
     measured: dict[str, dict[str, Measured]]
+    coupled: dict[str, CoupledQDesign] = dataclasses.field(default_factory=dict)
 
     @property
     def feasible(self) -> bool:
@@ -121,6 +133,8 @@ class QDesignResult:
                               | {"paper": self._entry(kind, "paper", i, d),
                                  "designed": self._entry(kind, "designed", i, d)})
             types[kind] = {"joints": joints}
+            if kind in self.coupled:
+                types[kind]["coupled"] = self.coupled[kind].to_dict()
         return {"robot": self.robot, "law": self.law, "margin": self.margin, "types": types, "plant": PLANT_NOTE}
 
 
@@ -150,8 +164,32 @@ def measure_ilc(settings: RunSettings, kind: str, cutoffs_hz: Sequence[float], *
     return Measured(tuple(s.ilc_robust_cutoff_hz), tuple(float(x) for x in result.rms_deg[-1]))
 
 
+def _restricted(config: Config, kind: str, designs: tuple[JointQDesign, ...], cutoffs_hz: Sequence[float],
+                ms: MeasuredSpectra, plant_set: PlantSet, margin: float) -> tuple[JointQDesign, ...]:
+    """The per-joint designs with their designed point moved to ``cutoffs_hz`` (re-evaluated; fail closed)."""
+    out = []
+    for j, (d, f) in enumerate(zip(designs, cutoffs_hz)):
+        if d.designed is None or f == d.designed.cutoff_hz:
+            out.append(d)
+            continue
+        p = configured_joint_point(config, j, kind, f, spectra=ms.spectra[j], predict_alpha=ms.alpha[j],
+                                   set_alphas=plant_set.ratios(j, N_ALPHA_POINTS), margin=margin)
+        why = "" if p.feasible else f"the coupled-restricted cutoff {f:.4g} Hz is not per-joint feasible: {p.reason}"
+        out.append(dataclasses.replace(d, designed=p if p.feasible else None, reason=why))
+    return tuple(out)
+
+
+def _joint_ok(config: Config, kind: str, designs: tuple[JointQDesign, ...], ms: MeasuredSpectra,
+              plant_set: PlantSet, margin: float) -> Any:
+    def ok(cutoffs_hz: Sequence[float]) -> bool:
+        return all(configured_joint_point(config, j, kind, f, spectra=ms.spectra[j], predict_alpha=ms.alpha[j],
+                                          set_alphas=plant_set.ratios(j, N_ALPHA_POINTS), margin=margin).feasible
+                   for j, (d, f) in enumerate(zip(designs, cutoffs_hz)) if d.designed is not None)
+    return ok
+
+
 def design_q_on_arm(config: Config, *, kinds: Sequence[str] = ("control", "command"), margin: float = DEFAULT_MARGIN,
-                    measure: bool = True, workers: int = 1) -> QDesignResult:
+                    measure: bool = True, coupled: bool = False, workers: int = 1) -> QDesignResult:
     """Design the robust-filter cutoffs of every joint on the configured arm (module docstring).
 
     Parameters
@@ -163,24 +201,33 @@ def design_q_on_arm(config: Config, *, kinds: Sequence[str] = ("control", "comma
         Feasible when hinf_upper <= 1 - margin.
     measure : bool, keyword-only
         Run the ILC with the configured and the designed cutoffs (else only the spectra are measured).
+    coupled : bool, keyword-only
+        Restrict the design so that the coupled condition's certified bound is
+        no worse than at the configured cutoffs (:mod:`ilc_analysis.q_coupled`).
     workers : int, keyword-only
         Worker processes for the trial jobs.
     """
     settings = run_settings(config)
-    measured_spectra = measure_spectra(settings, workers=workers)
+    ms = measure_spectra(settings, workers=workers)
     plant_set = arm_plant_set(config)
     n = settings.n_joints
     designs: dict[str, tuple[JointQDesign, ...]] = {}
     measured: dict[str, dict[str, Measured]] = {}
+    couplings: dict[str, CoupledQDesign] = {}
+    paper = tuple(settings.ilc_robust_cutoff_hz)
     for kind in kinds:
-        designs[kind] = tuple(configured_joint_design(
-            config, j, kind, spectra=measured_spectra.spectra[j], predict_alpha=measured_spectra.alpha[j],
+        ds = tuple(configured_joint_design(
+            config, j, kind, spectra=ms.spectra[j], predict_alpha=ms.alpha[j],
             set_alphas=plant_set.ratios(j, N_ALPHA_POINTS), margin=margin) for j in range(n))
+        per_joint = tuple(d.designed.cutoff_hz if d.designed is not None else paper[i] for i, d in enumerate(ds))
+        couplings[kind] = coupled_design(config, plant_set, kind, per_joint, coupled=coupled,
+                                         joint_ok=_joint_ok(config, kind, ds, ms, plant_set, margin),
+                                         robot=settings.robot_model)
+        designs[kind] = _restricted(config, kind, ds, couplings[kind].designed_cutoffs_hz, ms, plant_set, margin)
         if measure:
-            paper = tuple(settings.ilc_robust_cutoff_hz)
             designed = tuple(d.designed.cutoff_hz if d.designed is not None else paper[i]
                              for i, d in enumerate(designs[kind]))
             measured[kind] = {"paper": measure_ilc(settings, kind, paper, workers=workers),
                               "designed": measure_ilc(settings, kind, designed, workers=workers)}
     return QDesignResult(settings.robot_model, str(config["ilc"].get("law", "inversion")), float(margin), designs,
-                         measured_spectra.floor_rms_deg, measured)
+                         ms.floor_rms_deg, measured, couplings)
