@@ -5,7 +5,12 @@ ratio of the two reported figures; the designed cutoff is inside the grid
 and its hinf_upper satisfies the stated margin; the repetitive error of the
 runtime's spectra reproduces, by Parseval, the RMS of the record (the arm's
 CT+DOB trial); the exit status follows feasibility (a margin no cutoff can
-meet gives exit 1).
+meet gives exit 1); the "coupled" object equals the coupled condition of
+ilc_analysis.coupled called here on laws and loop factors built here (the
+documented construction: plant inversion of the impulse-invariant nominal,
+Butterworth Q at the cutoffs, the arm's couplings), and with --coupled
+the designed bound is no worse than the configured one and the cutoffs lie
+on the stated log-f segment (worked here in numpy).
 """
 
 from __future__ import annotations
@@ -19,6 +24,9 @@ import pytest
 from ctilc_runtime.cli import main
 
 JOINT_KEYS = {"joint", "paper_cutoff_hz", "designed_cutoff_hz", "feasible", "reason", "curve", "paper", "designed"}
+COUPLED_KEYS = {"configured_hinf_upper", "designed_hinf_upper", "configured_holds", "designed_holds", "plant", "mode",
+                "scale", "per_joint_cutoff_hz", "designed_cutoff_hz"}
+SHORT = ["--iterations", "2", "--duration", "1"]
 POINT_KEYS = {"predicted_rms_deg", "hinf_upper", "measured_rms_deg", "floor_rms_deg", "measured_over_floor"}
 
 
@@ -54,6 +62,8 @@ def test_contract_and_measured_figures(measured):
             assert point["measured_rms_deg"] > 0 and point["floor_rms_deg"] > 0
             assert point["measured_over_floor"] == pytest.approx(point["measured_rms_deg"] / point["floor_rms_deg"],
                                                                  rel=1e-9)
+    assert set(data["types"]["control"]) == {"joints", "coupled"}
+    assert set(data["types"]["control"]["coupled"]) == COUPLED_KEYS
     assert json.loads((folder / "design_q.json").read_text()) == data
     assert (folder / ".ctilc-manifest").exists()
 
@@ -84,3 +94,81 @@ def test_no_feasible_cutoff_exits_1(capsys):
     for j in data["types"]["command"]["joints"]:
         assert not j["feasible"] and j["designed_cutoff_hz"] is None and j["designed"] is None
         assert "no cutoff" in j["reason"] and j["paper"]["measured_rms_deg"] is None
+
+
+def _independent_coupled(kind: str, cutoffs_hz):
+    """The coupled condition of ilc_analysis.coupled on laws and factors built here from the configuration."""
+    from ctilc_runtime.experiment.arm_config import load_arm_config
+    from ctilc_runtime.experiment.plant_set import arm_plant_set
+    from ilc_analysis.coupled import coupled_condition
+    from ilc_analysis.discretize import impulse_invariant
+    from ilc_analysis.dob import design_q
+    from ilc_analysis.ilc import make_law
+    from ilc_analysis.ilc_filters import robust_filter
+    from ilc_analysis.loops import PdGains, loop_G, loop_Gr
+    from ilc_analysis.sampled import discretize_dob, loop_factor
+
+    cfg = load_arm_config(None, ["experiment.iterations=2", "experiment.duration_s=1.0"])
+    ps = arm_plant_set(cfg)
+    dt = cfg.get("sampling.T_s")
+    laws, factors = [], []
+    for j, f in enumerate(cutoffs_hz):
+        gains = PdGains(cfg.joint("pd.kp", j), cfg.joint("pd.kd", j))
+        nominal = impulse_invariant((loop_G if kind == "control" else loop_Gr)(gains), dt)
+        q = robust_filter(cfg.get("ilc.robust_order"), f, dt, zero_phase=cfg.get("ilc.zero_phase"))
+        laws.append(make_law(kind, nominal, q, variant=cfg.get("ilc.learning")))
+        dob = discretize_dob(design_q(cfg.get("dob.order"), cfg.joint("dob.cutoff_hz", j)), dt_s=dt,
+                             method=cfg.get("dob.method"))
+        factors.append(loop_factor(gains, dob, dt_s=dt, delay_samples=cfg.get("plant.delay_samples")))
+    return coupled_condition(laws, factors, ps.couplings, ps.coupling_times_s)
+
+
+@pytest.mark.slow
+def test_coupled_key_is_the_coupled_condition_at_the_cutoffs(measured):
+    _code, data, _folder = measured
+    c = data["types"]["control"]["coupled"]
+    joints = data["types"]["control"]["joints"]
+    designed = [j["designed_cutoff_hz"] for j in joints]
+    assert c["designed_cutoff_hz"] == designed and c["scale"] == 1.0 and c["mode"] == "per-joint"
+    for which, cutoffs in (("configured", [j["paper_cutoff_hz"] for j in joints]), ("designed", designed)):
+        ref = _independent_coupled("control", cutoffs)
+        # the JSON prints 12 significant digits (ctilc_runtime.output.atomic.dumps_json)
+        assert c[f"{which}_hinf_upper"] == pytest.approx(ref.hinf_upper, rel=1e-10)
+        assert c[f"{which}_holds"] == ref.holds == (ref.hinf_upper < 1.0)
+    assert "W = M^-1 M0" in c["plant"] and "ra605" in c["plant"]
+
+
+@pytest.mark.slow
+def test_text_output_states_the_coupled_verdict(measured):
+    from ctilc_runtime.cli.design_q import _text
+
+    _code, data, _folder = measured
+    text = _text(data)
+    c = data["types"]["control"]["coupled"]
+    assert "(configured -> designed)" in text and "paper" not in text.split("\n", 2)[2]
+    coupled_line = [ln for ln in text.splitlines() if ln.startswith("coupled: ")]
+    assert len(coupled_line) == 1
+    assert ("FAIL" in coupled_line[0]) == (not c["designed_holds"])
+    if not c["configured_holds"]:
+        assert "CONFIGURED cutoffs already fail the coupled condition" in text
+
+
+@pytest.mark.slow
+def test_coupled_mode_is_never_worse_than_configured():
+    out = io.StringIO()
+    code = main(["design-q", "--type", "control", "--coupled", "--no-measure", *SHORT, "--json", "--no-progress"],
+                out=out)
+    data = json.loads(out.getvalue())
+    c = data["types"]["control"]["coupled"]
+    assert c["mode"] == "coupled" and 0.0 <= c["scale"] <= 1.0
+    # the accepted point is compared with the same certified number; 1e-10 covers the 12-digit JSON print only
+    assert c["designed_hinf_upper"] <= c["configured_hinf_upper"] * (1 + 1e-10)
+    joints = data["types"]["control"]["joints"]
+    f_c = np.array([j["paper_cutoff_hz"] for j in joints])
+    f_d = np.array(c["per_joint_cutoff_hz"])
+    seg = np.exp((1 - c["scale"]) * np.log(f_c) + c["scale"] * np.log(f_d))
+    assert np.allclose(c["designed_cutoff_hz"], seg, rtol=1e-10, atol=0)
+    for j, f in zip(joints, c["designed_cutoff_hz"]):
+        if j["feasible"]:
+            assert j["designed_cutoff_hz"] == pytest.approx(f, rel=1e-10) and j["designed"]["hinf_upper"] <= 0.95
+    assert code == (0 if all(j["feasible"] for j in joints) else 1)

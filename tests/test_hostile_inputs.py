@@ -198,6 +198,8 @@ CASES: list[tuple[list[str], str]] = [
     (["design-q", "--duration", "1e6"], "experiment.duration_s: expected a value in (0, 600] s"),
     (["design-q", "--set", "ilc.robust_cutoff_hz=600"], "ilc.robust_cutoff_hz"),
     (["design-q", "--robot", "PRISMATIC"], "expected revolute joints only"),
+    (["design-q", "--coupled=yes"], "argument --coupled: ignored explicit argument 'yes'"),
+    (["design-q", "--coupled", "--margin", "-0.1"], "--margin: expected a number in [0, 1), got '-0.1'"),
     # run
     (["run", "--duration-s", "1e6"], "experiment.duration_s: expected a value in (0, 600] s"),
     (["run", "--robot", "PRISMATIC"], "expected revolute joints only, got slide joint 's'"),
