@@ -113,6 +113,8 @@ class CoupledQDesign:
     restricted : bool
         The coupled rule was applied.
     plant : str
+    tried : tuple of (float, float, bool)
+        The bisection's (s, coupled hinf_upper at f(s), accepted), in order.
     """
 
     kind: str
@@ -124,6 +126,7 @@ class CoupledQDesign:
     designed: CoupledCondition
     restricted: bool
     plant: str
+    tried: tuple[tuple[float, float, bool], ...] = ()
 
     @property
     def worse(self) -> bool:
@@ -138,7 +141,8 @@ class CoupledQDesign:
                "configured_holds": self.configured.holds, "designed_holds": self.designed.holds,
                "plant": self.plant, "mode": "coupled" if self.restricted else "per-joint",
                "scale": self.scale, "per_joint_cutoff_hz": list(self.per_joint_cutoffs_hz),
-               "designed_cutoff_hz": list(self.designed_cutoffs_hz)}
+               "designed_cutoff_hz": list(self.designed_cutoffs_hz),
+               "tried": [{"scale": a, "coupled_hinf_upper": fin(h), "accepted": ok} for a, h, ok in self.tried]}
         reasons = {w: c.reason for w, c in (("configured", self.configured), ("designed", self.designed)) if c.reason}
         if reasons:
             out["reason"] = reasons
@@ -177,17 +181,21 @@ def coupled_design(config: Config, plant_set: PlantSet, kind: str, per_joint_cut
     at_c = coupled_at(config, plant_set, kind, f_c)
     plant = COUPLED_PLANT.format(n=config.n_joints, robot=robot or "configured",
                                  samples=len(plant_set.coupling_times_s))
-    at_d, scale = coupled_at(config, plant_set, kind, f_d), 1.0
+    at_d, scale, tried = coupled_at(config, plant_set, kind, f_d), 1.0, []
     if coupled and not at_d.hinf_upper <= at_c.hinf_upper:
         ok = joint_ok or (lambda _f: True)
         lo, hi, best = 0.0, 1.0, at_c
+        tried = [(1.0, at_d.hinf_upper, False)]
         for _ in range(int(n_bisect)):
             mid = 0.5 * (lo + hi)
             cand = coupled_at(config, plant_set, kind, _segment(f_c, f_d, mid))
-            if cand.hinf_upper <= at_c.hinf_upper and ok(_segment(f_c, f_d, mid)):
+            accepted = bool(cand.hinf_upper <= at_c.hinf_upper and ok(_segment(f_c, f_d, mid)))
+            tried.append((mid, cand.hinf_upper, accepted))
+            if accepted:
                 lo, best = mid, cand
             else:
                 hi = mid
         at_d, scale = best, lo
     designed = _segment(f_c, f_d, scale) if scale < 1.0 else f_d
-    return CoupledQDesign(kind, f_c, f_d, designed, float(scale), at_c, at_d, bool(coupled), plant)
+    return CoupledQDesign(kind, f_c, f_d, designed, float(scale), at_c, at_d, bool(coupled), plant,
+                          tuple(tried) if coupled and scale < 1.0 else ())

@@ -375,7 +375,7 @@ def configured_joint_design(config: Any, joint: int, kind: str, *, spectra: Spec
 def configured_joint_point(config: Any, joint: int, kind: str, cutoff_hz: float, *, spectra: Spectra,
                            predict_alpha: float, set_alphas: Sequence[float],
                            margin: float = DEFAULT_MARGIN) -> CutoffPoint:
-    """The :class:`CutoffPoint` at ``cutoff_hz`` of 0-based ``joint`` (same plants as :func:`configured_joint_design`)."""
+    """The :class:`CutoffPoint` at ``cutoff_hz`` of 0-based ``joint`` (plants of :func:`configured_joint_design`)."""
     law, predict, plants, _kp = _configured_plants(config, joint, kind, predict_alpha, set_alphas)
     if getattr(law, "q", None) is None or law.q.order == 0:
         raise InvalidParameter("ilc.robust_order: expected a Butterworth robust filter (order >= 1), got Q = 1")

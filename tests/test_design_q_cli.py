@@ -25,7 +25,7 @@ from ctilc_runtime.cli import main
 
 JOINT_KEYS = {"joint", "paper_cutoff_hz", "designed_cutoff_hz", "feasible", "reason", "curve", "paper", "designed"}
 COUPLED_KEYS = {"configured_hinf_upper", "designed_hinf_upper", "configured_holds", "designed_holds", "plant", "mode",
-                "scale", "per_joint_cutoff_hz", "designed_cutoff_hz"}
+                "scale", "per_joint_cutoff_hz", "designed_cutoff_hz", "tried"}
 SHORT = ["--iterations", "2", "--duration", "1"]
 POINT_KEYS = {"predicted_rms_deg", "hinf_upper", "measured_rms_deg", "floor_rms_deg", "measured_over_floor"}
 
@@ -168,6 +168,9 @@ def test_coupled_mode_is_never_worse_than_configured():
     f_d = np.array(c["per_joint_cutoff_hz"])
     seg = np.exp((1 - c["scale"]) * np.log(f_c) + c["scale"] * np.log(f_d))
     assert np.allclose(c["designed_cutoff_hz"], seg, rtol=1e-10, atol=0)
+    for t in c["tried"]:            # every accepted factor is no worse; the reported one is the largest accepted
+        if t["accepted"]:
+            assert t["coupled_hinf_upper"] <= c["configured_hinf_upper"] * (1 + 1e-10) and t["scale"] <= c["scale"]
     for j, f in zip(joints, c["designed_cutoff_hz"]):
         if j["feasible"]:
             assert j["designed_cutoff_hz"] == pytest.approx(f, rel=1e-10) and j["designed"]["hinf_upper"] <= 0.95

@@ -123,6 +123,13 @@ def _coupled_lines(c: dict[str, Any] | None) -> list[str]:
     lines = [f"  coupled ({c['mode']} design, scale {c['scale']:.4g}): hinf_upper configured {_f(conf, '.4f')} "
              f"({_holds(c['configured_holds'])}), designed {_f(des, '.4f')} ({_holds(c['designed_holds'])})",
              f"    plant: {c['plant']}"]
+    if c["mode"] == "coupled" and c["scale"] < 1.0:
+        tried = ", ".join(f"s={t['scale']:.4g}: {_f(t['coupled_hinf_upper'], '.4f')}"
+                          + ("" if t["accepted"] else " rejected") for t in c.get("tried", []))
+        lines.append("    --coupled: " + ("no factor s in (0, 1] tried was accepted: the designed cutoffs are the "
+                                         "configured ones" if c["scale"] == 0.0 else
+                                         f"designed cutoffs f_c^(1-s) f_d^s at s = {c['scale']:.4g}")
+                     + f" (coupled hinf_upper {tried})")
     if not c["configured_holds"]:
         lines.append("    the CONFIGURED cutoffs already fail the coupled condition")
     if not c["designed_holds"]:
