@@ -196,6 +196,6 @@ def coupled_design(config: Config, plant_set: PlantSet, kind: str, per_joint_cut
             else:
                 hi = mid
         at_d, scale = best, lo
-    designed = _segment(f_c, f_d, scale) if scale < 1.0 else f_d
+    designed = f_d if scale == 1.0 else f_c if scale == 0.0 else _segment(f_c, f_d, scale)
     return CoupledQDesign(kind, f_c, f_d, designed, float(scale), at_c, at_d, bool(coupled), plant,
                           tuple(tried) if coupled and scale < 1.0 else ())
