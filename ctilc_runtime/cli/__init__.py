@@ -10,8 +10,16 @@ one fails, 2 for bad input (a one-line message, never a traceback).
 
 from __future__ import annotations
 
-import argparse
-import importlib
+import os
+
+# Before numpy/scipy load their BLAS: the toolkit's matrices are small (<= ~100 states), where OpenBLAS
+# threads only contend; on a loaded 2-core machine the default threading made `ctilc analyze` take
+# 18-73 s instead of ~2 s.  A value the user set is kept.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402  (after the BLAS thread settings)
+import importlib  # noqa: E402
 import re
 import sys
 import warnings
