@@ -64,11 +64,15 @@ class SectionSpec:
     in_process : bool
         Run in this process rather than the pool (the runs: own worker processes, trial progress,
         trial files written under the output folder).
+    cost : float
+        Relative expected wall time (a scheduling hint only: the pool starts the costliest first, so
+        the longest section does not start last; the report's order and content do not depend on it).
     """
 
     name: str
     builder: str
     in_process: bool = False
+    cost: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -80,14 +84,15 @@ class SectionContext:
     run_progress: Callable[[str], None] | None = None
 
 
-#: The report's sections in report order (the pool starts the first listed first).
+#: The report's sections in report order (the pool starts the costliest first; costs: measured wall
+#: times of the paper's report, rounded).
 SECTIONS: tuple[SectionSpec, ...] = (
-    SectionSpec("lemma", "ctilc_runtime.report.build:_lemma"),
-    SectionSpec("dob", "ctilc_runtime.report.build:_dob"),
-    SectionSpec("audit", "ctilc_runtime.report.build:_audit"),
-    SectionSpec("analysis", "ctilc_runtime.report.build:_analysis"),
-    SectionSpec("runs", "ctilc_runtime.report.build:_runs", in_process=True),
-    SectionSpec("laws", "ctilc_runtime.report.build:_laws"),
+    SectionSpec("lemma", "ctilc_runtime.report.build:_lemma", cost=0.5),
+    SectionSpec("dob", "ctilc_runtime.report.build:_dob", cost=6.0),
+    SectionSpec("audit", "ctilc_runtime.report.build:_audit", cost=0.3),
+    SectionSpec("analysis", "ctilc_runtime.report.build:_analysis", cost=6.0),
+    SectionSpec("runs", "ctilc_runtime.report.build:_runs", in_process=True, cost=9.0),
+    SectionSpec("laws", "ctilc_runtime.report.build:_laws", cost=15.0),
 )
 SECTION_ORDER = tuple(spec.name for spec in SECTIONS)
 
@@ -406,7 +411,7 @@ def build_report(config: Config, *, out_dir: str | Path | None = None,
     out = None if out_dir is None else Path(out_dir)
     say = progress or (lambda _m: None)
     ctx = SectionContext(out_dir=out, quick=quick, run_progress=run_progress)
-    pooled = [spec for spec in SECTIONS if not spec.in_process]
+    pooled = sorted((spec for spec in SECTIONS if not spec.in_process), key=lambda spec: -spec.cost)
     n_workers = section_workers(len(pooled)) if workers is None else int(workers)
     done: dict[str, Section] = {}
     errors: list[str] = []
