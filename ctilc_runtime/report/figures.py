@@ -1,8 +1,12 @@
-"""PNG output shared by every figure family: Agg backend, deterministic bytes.
+"""PNG output and layout shared by every figure family: Agg backend, fixed layouts, deterministic bytes.
 
 The ``plots_*`` modules beside this one return matplotlib ``Figure`` objects;
 :func:`png_bytes` renders and :func:`save_png` writes them deterministically
-(no timestamps in metadata).
+(no timestamps in metadata).  :func:`fixed_grid` lays a grid of panels out
+once, from margins in inches chosen per figure family, so rendering draws
+each figure exactly once (no constrained/tight layout pass, no
+``bbox_inches="tight"`` measuring draw); :func:`envelope` decimates a line
+to a min/max envelope when it has more points than pixel columns.
 """
 
 from __future__ import annotations
@@ -10,16 +14,22 @@ from __future__ import annotations
 import io
 import math
 import os
+from dataclasses import dataclass
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.layout_engine import PlaceHolderLayoutEngine  # noqa: E402
 
 from ctilc_runtime.output.atomic import write_bytes  # noqa: E402
 
-__all__ = ["save_png", "png_bytes"]
+__all__ = ["save_png", "png_bytes", "Margins", "fixed_grid", "envelope", "DPI"]
+
+#: Resolution of every report figure (dots per inch).
+DPI = 110
 
 
 #: Log axes spanning more than this many decades are drawn without minor ticks: the unlabelled marks
@@ -37,7 +47,70 @@ def _thin_log_axes(fig: Figure) -> None:
                 axis.set_minor_locator(NullLocator())
 
 
-def png_bytes(fig: Figure, *, dpi: int = 110) -> bytes:
+@dataclass(frozen=True)
+class Margins:
+    """Space around and between the panels of a :func:`fixed_grid`, in inches.
+
+    ``left_in`` / ``wspace_in`` hold the y tick labels and y label of a
+    panel, ``bottom_in`` / ``hspace_in`` its x tick labels and x label (and,
+    at the bottom, a figure legend), ``top_in`` / ``hspace_in`` the titles.
+    """
+
+    left_in: float = 0.8
+    right_in: float = 0.2
+    bottom_in: float = 0.6
+    top_in: float = 0.5
+    wspace_in: float = 0.8
+    hspace_in: float = 0.8
+
+
+def fixed_grid(rows: int, cols: int, *, panel_w_in: float, panel_h_in: float, margins: Margins = Margins(),
+               sharex: bool = False, sharey: bool = False) -> tuple[Figure, np.ndarray]:
+    """A figure of ``rows`` x ``cols`` panels of a fixed size (inches) with fixed margins.
+
+    The figure size follows from the panels and margins; the layout is set
+    once here (a place-holder layout engine marks it as laid out, so
+    :func:`png_bytes` draws it once, on its full canvas).
+
+    Returns
+    -------
+    fig : Figure
+        Not registered with pyplot (no global state).
+    axes : ndarray of Axes, shape (rows, cols)
+    """
+    m = margins
+    width_in = m.left_in + cols * panel_w_in + (cols - 1) * m.wspace_in + m.right_in
+    height_in = m.bottom_in + rows * panel_h_in + (rows - 1) * m.hspace_in + m.top_in
+    fig = Figure(figsize=(width_in, height_in), dpi=DPI)
+    fig.set_layout_engine(PlaceHolderLayoutEngine(adjust_compatible=True, colorbar_gridspec=True))
+    axes = fig.subplots(rows, cols, sharex=sharex, sharey=sharey, squeeze=False, gridspec_kw=dict(
+        left=m.left_in / width_in, right=1.0 - m.right_in / width_in, bottom=m.bottom_in / height_in,
+        top=1.0 - m.top_in / height_in, wspace=m.wspace_in / panel_w_in, hspace=m.hspace_in / panel_h_in))
+    return fig, axes
+
+
+def envelope(x: np.ndarray, y: np.ndarray, *, n_columns: int) -> tuple[np.ndarray, np.ndarray]:
+    """Decimate a line of sorted ``x`` to at most 2 points per pixel column, keeping every peak.
+
+    Each of ``n_columns`` equal-width bins of ``x`` keeps its minimum and
+    maximum of ``y`` in their original order, so the drawn envelope touches
+    every extreme the full line reaches.  Lines with at most
+    ``2 * n_columns`` points are returned unchanged.
+    """
+    x, y = np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)
+    if x.size <= 2 * n_columns:
+        return x, y
+    span = x[-1] - x[0]
+    col = np.minimum(((x - x[0]) / span * n_columns).astype(np.intp), n_columns - 1) if span > 0 else \
+        np.zeros(x.size, dtype=np.intp)
+    order = np.lexsort((y, col))                     # by column, then by value within the column
+    first = np.flatnonzero(np.diff(col[order], prepend=-1))
+    last = np.append(first[1:] - 1, order.size - 1)
+    idx = np.unique(np.concatenate((order[first], order[last])))    # sorted: the original order of the line
+    return x[idx], y[idx]
+
+
+def png_bytes(fig: Figure, *, dpi: int = DPI) -> bytes:
     """Render ``fig`` to PNG bytes without time-dependent metadata (Agg, one figure per call)."""
     _thin_log_axes(fig)
     buf = io.BytesIO()

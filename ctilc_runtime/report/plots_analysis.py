@@ -2,10 +2,6 @@
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
@@ -16,6 +12,8 @@ from ilc_analysis.ilc import error_operator, make_law  # noqa: E402
 from ilc_analysis.ilc_filters import robust_filter  # noqa: E402
 from ilc_analysis.loops import loop_G, loop_Gr  # noqa: E402
 from ilc_analysis.plant_set import PlantSet  # noqa: E402
+
+from ctilc_runtime.report.figures import Margins, fixed_grid  # noqa: E402
 
 
 __all__ = ["ilc_condition_figure", "robust_filter_figure", "pole_zero_figure"]
@@ -38,12 +36,19 @@ def _law(config: Config, joint: int, kind: str, gains):
 AXIS_FLOOR = 1e-6
 
 
-def _grid(n: int, *, width: float = 4.3, height: float = 3.2, **kwargs):
-    """A constrained-layout grid of ``n`` panels (at most 3 per row); unused panels hidden."""
+#: Margins (inches) of the per-joint grids: y tick labels + a mathtext y label left of each panel, x label
+#: and the panel title between rows, the suptitle on top, a 2-row figure legend at the bottom.
+_GRID_MARGINS = Margins(left_in=0.85, right_in=0.15, bottom_in=1.05, top_in=0.7, wspace_in=0.8, hspace_in=0.8)
+#: Pole-zero grid: shorter tick labels (no mathtext powers), no figure legend.
+_PZ_MARGINS = Margins(left_in=0.75, right_in=0.15, bottom_in=0.6, top_in=0.75, wspace_in=0.85, hspace_in=0.8)
+
+
+def _grid(n: int, *, width: float = 3.6, height: float = 2.45, margins: Margins = _GRID_MARGINS,
+          sharex: bool = False):
+    """A fixed-layout grid of ``n`` panels (at most 3 per row); unused panels hidden."""
     cols = min(3, n)
     rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows + 0.8), squeeze=False,
-                             layout="constrained", **kwargs)
+    fig, axes = fixed_grid(rows, cols, panel_w_in=width, panel_h_in=height, margins=margins, sharex=sharex)
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
     return fig, list(axes.flat)[:n]
@@ -69,9 +74,10 @@ def ilc_condition_figure(config: Config, *, plant_set: PlantSet | None = None) -
         base = float(config.joint("plant.inertia_ratio", j))
         ends = (base,) if plant_set is None else (plant_set.alpha_max[j], plant_set.alpha_min[j])
         for kind, color in (("control", "C0"), ("command", "C3")):
+            # The law and the nominal model depend on the joint's gains only, not on the inertia ratio: built once.
+            law, nominal = _law(config, j, kind, joint_plants(config, j)[1])
             for k, alpha in enumerate(ends):
-                loop, gains = joint_plants(config, j, alpha=alpha)
-                law, nominal = _law(config, j, kind, gains)
+                loop, _ = joint_plants(config, j, alpha=alpha)
                 sampled = loop.lti("u_ilc" if kind == "control" else "r")
                 which = "sampled" if len(ends) == 1 else ("sampled, largest ratio" if k == 0 else
                                                           "sampled, smallest ratio")
@@ -94,7 +100,7 @@ def ilc_condition_figure(config: Config, *, plant_set: PlantSet | None = None) -
         ax.set_ylabel(r"$|Q(1 - zLP)|$ (gain, -)")
         ax.grid(True, which="major", lw=0.3)
     handles["limit"] = Line2D([], [], color="k", lw=0.8, label="limit |.| = 1")
-    fig.legend(handles=list(handles.values()), loc="outside lower center", ncol=4, fontsize=8)
+    fig.legend(handles=list(handles.values()), loc="lower center", bbox_to_anchor=(0.5, 0.005), ncol=4, fontsize=8)
     fig.suptitle(r"ILC condition $|Q(1 - zLP)|$ per joint (must stay below 1 at every frequency)")
     return fig
 
@@ -114,7 +120,9 @@ def robust_filter_figure(config: Config) -> Figure:
     """|Q| and |1 - Q| of the robust filters; joints sharing a cutoff share one curve."""
     f = _freqs(config)
     w = 2 * np.pi * f
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    fig, axes = fixed_grid(1, 2, panel_w_in=4.6, panel_h_in=3.2, margins=Margins(
+        left_in=0.95, right_in=0.15, bottom_in=0.55, top_in=0.35, wspace_in=1.0, hspace_in=0.0))
+    ax = axes[0]
     n = len(config.get("pd.kp"))
     cutoffs = [config.joint("ilc.robust_cutoff_hz", j) for j in range(n)]
     styles = ["-", "--", "-.", ":"]
@@ -129,10 +137,11 @@ def robust_filter_figure(config: Config) -> Figure:
     ax[0].set_ylabel(r"$|Q(e^{j\omega T})|$ (gain, -)")
     ax[1].set_title("1 - Q: what ILC leaves of a repetitive error", fontsize=9)
     ax[1].set_ylabel(r"$|1 - Q(e^{j\omega T})|$ (gain, -)")
-    for a in ax:
+    # Fixed legend corners ("best" scans every line vertex): |Q| ~ 1 upper left, |1 - Q| small lower left.
+    for a, corner in zip(ax, ("lower left", "upper left")):
         a.set_xlabel("frequency (Hz)")
         a.grid(True, which="both", lw=0.3)
-        a.legend(fontsize=7)
+        a.legend(fontsize=7, loc=corner)
     return fig
 
 
@@ -144,7 +153,7 @@ def _pz(ax, p: np.ndarray, zz: np.ndarray, *, ms: float) -> None:
 def pole_zero_figure(config: Config) -> Figure:
     """Poles and zeros of the sampled loops u_ILC -> q~ (z-plane), each panel with a zoom inset around z = 1."""
     n = len(config.get("pd.kp"))
-    fig, axes = _grid(n, width=4.0, height=4.0)
+    fig, axes = _grid(n, width=3.3, height=3.3, margins=_PZ_MARGINS)
     t = np.linspace(0, 2 * np.pi, 400)
     for j, ax in enumerate(axes):
         loop, _ = joint_plants(config, j)
