@@ -8,15 +8,17 @@ from __future__ import annotations
 
 from typing import Sequence
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import MultipleLocator  # noqa: E402
 
 from ilc_analysis.dob import QFilter  # noqa: E402
 from ilc_analysis.dob_robust import CutoffBound, MarginSweep  # noqa: E402
+
+from ctilc_runtime.report.figures import Margins, fixed_grid  # noqa: E402
+
+#: Margin grid: tick labels and labels of each panel beside it, a small title above, the suptitle on top.
+_MARGIN_MARGINS = Margins(left_in=0.6, right_in=0.15, bottom_in=0.5, top_in=0.5, wspace_in=0.6, hspace_in=0.8)
 
 __all__ = ["sensitivity_figure", "margin_figure"]
 
@@ -47,7 +49,9 @@ def sensitivity_figure(filters: Sequence[QFilter], *, f_hz: np.ndarray | None = 
         Curve labels (default "joint(s) i, fc Hz"; no grouping then).
     """
     f = np.geomspace(0.1, 500.0, 400) if f_hz is None else np.asarray(f_hz, dtype=np.float64)
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
+    fig, axes = fixed_grid(1, 1, panel_w_in=5.5, panel_h_in=3.15, margins=Margins(
+        left_in=0.75, right_in=0.15, bottom_in=0.5, top_in=0.35))
+    ax = axes[0, 0]
     groups: list[list[int]] = []
     for i, q in enumerate(filters):
         for g in groups:
@@ -70,7 +74,7 @@ def sensitivity_figure(filters: Sequence[QFilter], *, f_hz: np.ndarray | None = 
     ax.set_title("Disturbance sensitivity of the DOB, eq. (6)" + (" (dashed: sampled loop)" if sampled else ""),
                  fontsize=9)
     ax.grid(True, which="both", lw=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="lower right")      # |1 - Q| -> 0 dB at high frequency: lower right is free
     return fig
 
 
@@ -86,7 +90,7 @@ def margin_figure(sweeps: Sequence[MarginSweep], *, bounds: Sequence[CutoffBound
     n = len(sweeps)
     cols = min(3, n)
     rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(4.3 * cols, 3.3 * rows + 0.8), squeeze=False, layout="constrained")
+    fig, axes = fixed_grid(rows, cols, panel_w_in=3.6, panel_h_in=2.7, margins=_MARGIN_MARGINS)
     for i, (ax, sw) in enumerate(zip(axes.flat, sweeps)):
         for values, ls, label in ((sw.phase_margin_deg, "-", r"PM at $\alpha$ = 1"),
                                   (sw.worst_phase_margin_deg, "--",
@@ -103,10 +107,11 @@ def margin_figure(sweeps: Sequence[MarginSweep], *, bounds: Sequence[CutoffBound
             ax.axvline(bounds[i].max_stable_cutoff_hz, color="r", lw=0.9,
                        label=f"max stable {bounds[i].max_stable_cutoff_hz:.3g} Hz")
         ax.set_ylim(0, 90)
+        ax.yaxis.set_major_locator(MultipleLocator(10))      # the range is fixed: no tick search
         ax.set_title(f"joint {i + 1}: kp = {sw.kp:g}, kd = {sw.kd:g}, delay {sw.delay_samples}", fontsize=8)
         ax.set_xlabel("DOB cutoff (Hz)")
         ax.set_ylabel("phase margin (deg)")
-        ax.grid(True, which="both", lw=0.3)
+        ax.grid(True, which="both", lw=0.3)           # < 3 decades: the minor grid reads cutoffs, kept
         ax.legend(fontsize=6, loc="lower left")
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
