@@ -7,14 +7,15 @@ from __future__ import annotations
 
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from ctilc_runtime.report.figures import Margins, fixed_grid  # noqa: E402
+
 __all__ = ["laws_rms_figure"]
+
+#: Small panels: 7-pt log tick labels beside each, titles between rows, x labels and a 1-row legend below.
+_MARGINS = Margins(left_in=0.75, right_in=0.1, bottom_in=0.8, top_in=0.3, wspace_in=0.55, hspace_in=0.35)
 
 _STYLE = {"inversion": ("k", "-", "o"), "p": ("tab:blue", "--", "s"), "pd": ("tab:orange", "-.", "^"),
           "lti": ("tab:green", ":", "v"), "gradient": ("tab:red", "--", "D"), "norm_optimal": ("tab:purple", "-", "x")}
@@ -26,7 +27,7 @@ def laws_rms_figure(data: dict[str, Any]) -> Figure:
     laws = {k: v for k, v in data["laws"].items() if "failure" not in v}
     first = next(iter(laws.values()), None)
     n_joints = len(first["control"]["rms_deg"][0]) if first else 1
-    fig, axes = plt.subplots(2, n_joints, figsize=(2.3 * n_joints, 5.2), sharex=True, squeeze=False)
+    fig, axes = fixed_grid(2, n_joints, panel_w_in=1.75, panel_h_in=1.9, margins=_MARGINS, sharex=True)
     for r, kind in enumerate(("control", "command")):
         for j in range(n_joints):
             ax = axes[r][j]
@@ -43,6 +44,6 @@ def laws_rms_figure(data: dict[str, Any]) -> Figure:
             if r == 1:
                 ax.set_xlabel("iteration", fontsize=8)
     handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.005), ncol=len(labels), fontsize=8,
+               frameon=False)
     return fig

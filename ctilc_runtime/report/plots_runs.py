@@ -10,14 +10,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Sequence
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from ctilc_runtime.report.figures import save_png  # noqa: E402
+from ctilc_runtime.report.figures import DPI, Margins, envelope, fixed_grid, save_png  # noqa: E402
 
 __all__ = ["rms_vs_iteration_figure", "error_vs_time_figure", "table1_figure", "write_run_figures"]
 
@@ -29,6 +26,13 @@ _ILC_STYLE = {"CT+DOB+Ctrl-ILC": ("-", "o", -0.08, "full"), "CT+DOB+Cmd-ILC": ("
 #: Line style per configuration in Fig. 8 (drawn CT first, Ctrl-ILC last and thickest, so none hides another).
 _TIME_STYLE = {"CT": ("-", 0.7, 1), "CT+DOB": ("-.", 0.8, 2), "CT+DOB+Cmd-ILC": ("--", 1.0, 3),
                "CT+DOB+Ctrl-ILC": (":", 1.4, 4)}
+
+
+#: Fig. 7 grid: log tick labels + y label beside each panel, x label + title between rows, 3-row legend below.
+_FIG7_MARGINS = Margins(left_in=1.05, right_in=0.15, bottom_in=1.05, top_in=0.55, wspace_in=1.05, hspace_in=0.8)
+#: Fig. 8 column: two-line y label, shared time axis, 1-row legend below.
+_FIG8_MARGINS = Margins(left_in=0.9, right_in=0.15, bottom_in=0.85, top_in=0.4, wspace_in=0.0, hspace_in=0.15)
+_FIG8_PANEL_W_IN = 7.9
 
 
 def _n_joints(configurations: dict[str, Any]) -> int:
@@ -46,7 +50,7 @@ def rms_vs_iteration_figure(configurations: dict[str, Any]) -> Figure:
     n = _n_joints(configurations)
     cols = min(3, n)
     rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(3.9 * cols, 3.0 * rows + 0.9), squeeze=False, layout="constrained")
+    fig, axes = fixed_grid(rows, cols, panel_w_in=3.2, panel_h_in=2.3, margins=_FIG7_MARGINS)
     for j, ax in enumerate(axes.flat[:n]):
         for name, (ls, marker, dx, fill) in _ILC_STYLE.items():
             c = configurations[name]
@@ -62,6 +66,7 @@ def rms_vs_iteration_figure(configurations: dict[str, Any]) -> Figure:
         floor = configurations["CT+DOB+Ctrl-ILC"]["validation"]["floor_rms_deg"][j]
         ax.axhline(floor, color="k", lw=0.7, ls="-.", label="non-repetitive floor")
         ax.set_yscale("log")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))       # iterations are integers
         ax.set_title(f"joint {j + 1}", fontsize=9)
         ax.set_xlabel("ILC iteration")
         ax.set_ylabel("RMS tracking error (deg)")
@@ -69,7 +74,7 @@ def rms_vs_iteration_figure(configurations: dict[str, Any]) -> Figure:
     for ax in list(axes.flat)[n:]:
         ax.set_visible(False)
     handles, labels = axes.flat[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8)
+    fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.005), ncol=4, fontsize=8)
     fig.suptitle("RMS tracking error vs iteration (cf. the paper's Fig. 7)", fontsize=10)
     return fig
 
@@ -81,17 +86,20 @@ def error_vs_time_figure(time_s: np.ndarray, errors_rad: dict[str, np.ndarray], 
     drawn last, so it cannot hide under Cmd-ILC where the two coincide.
     """
     n = next(iter(errors_rad.values())).shape[1]
-    fig, axes = plt.subplots(n, 1, figsize=(9.0, 1.7 * n + 1.0), sharex=True, squeeze=False, layout="constrained")
+    fig, axes = fixed_grid(n, 1, panel_w_in=_FIG8_PANEL_W_IN, panel_h_in=1.3, margins=_FIG8_MARGINS, sharex=True)
+    columns = int(_FIG8_PANEL_W_IN * DPI)
     order = sorted(errors_rad, key=lambda k: _TIME_STYLE.get(k, ("-", 0.7, 0))[2])
     for j, ax in enumerate(axes[:, 0]):
         for name in order:
             ls, lw, z = _TIME_STYLE.get(name, ("-", 0.7, 0))
-            ax.plot(time_s, np.degrees(errors_rad[name][:, j]), ls=ls, lw=lw, zorder=z, color=_COLORS.get(name),
+            # Min/max envelope at 2 points per pixel column: every peak drawn, a tenth of the vertices.
+            t_plot, e_plot = envelope(time_s, np.degrees(errors_rad[name][:, j]), n_columns=columns)
+            ax.plot(t_plot, e_plot, ls=ls, lw=lw, zorder=z, color=_COLORS.get(name),
                     label=name)
         ax.set_ylabel(f"joint {j + 1}\nerror (deg)", fontsize=8)
         ax.grid(True, lw=0.3)
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8)
+    fig.legend(handles, labels, loc="lower center", bbox_to_anchor=(0.5, 0.005), ncol=4, fontsize=8)
     axes[-1, 0].set_xlabel("time (s)")
     fig.suptitle(f"Tracking error vs time, ILC at iteration {iteration} (cf. the paper's Fig. 8)", fontsize=10)
     return fig
@@ -108,7 +116,9 @@ def table1_figure(table: dict[str, Any]) -> Figure:
             if table.get("paper") is not None:
                 rows.append([f"{x:.3f}" for x in table["paper"][name][metric]])
                 labels.append(f"{name} {tag} (paper)")
-    fig, ax = plt.subplots(figsize=(10.0, 0.2 * len(rows) + 0.5))
+    fig, axes = fixed_grid(1, 1, panel_w_in=8.6, panel_h_in=0.2 * len(rows), margins=Margins(
+        left_in=1.9, right_in=0.2, bottom_in=0.1, top_in=0.45))
+    ax = axes[0, 0]
     ax.axis("off")
     tab = ax.table(cellText=rows, rowLabels=labels, colLabels=[f"joint {i}" for i in range(1, len(rows[0]) + 1)],
                    bbox=[0.0, 0.0, 1.0, 1.0])
