@@ -21,6 +21,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.layout_engine import PlaceHolderLayoutEngine  # noqa: E402
 
@@ -75,13 +76,14 @@ def fixed_grid(rows: int, cols: int, *, panel_w_in: float, panel_h_in: float, ma
     Returns
     -------
     fig : Figure
-        Not registered with pyplot (no global state).
+        On an Agg canvas, not registered with pyplot (no global state).
     axes : ndarray of Axes, shape (rows, cols)
     """
     m = margins
     width_in = m.left_in + cols * panel_w_in + (cols - 1) * m.wspace_in + m.right_in
     height_in = m.bottom_in + rows * panel_h_in + (rows - 1) * m.hspace_in + m.top_in
     fig = Figure(figsize=(width_in, height_in), dpi=DPI)
+    FigureCanvasAgg(fig)                                 # the Agg canvas, without pyplot's figure registry
     fig.set_layout_engine(PlaceHolderLayoutEngine(adjust_compatible=True, colorbar_gridspec=True))
     axes = fig.subplots(rows, cols, sharex=sharex, sharey=sharey, squeeze=False, gridspec_kw=dict(
         left=m.left_in / width_in, right=1.0 - m.right_in / width_in, bottom=m.bottom_in / height_in,

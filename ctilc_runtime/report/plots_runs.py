@@ -117,7 +117,7 @@ def table1_figure(table: dict[str, Any]) -> Figure:
                 rows.append([f"{x:.3f}" for x in table["paper"][name][metric]])
                 labels.append(f"{name} {tag} (paper)")
     fig, axes = fixed_grid(1, 1, panel_w_in=8.6, panel_h_in=0.2 * len(rows), margins=Margins(
-        left_in=1.9, right_in=0.2, bottom_in=0.1, top_in=0.45))
+        left_in=2.1, right_in=0.2, bottom_in=0.1, top_in=0.45))
     ax = axes[0, 0]
     ax.axis("off")
     tab = ax.table(cellText=rows, rowLabels=labels, colLabels=[f"joint {i}" for i in range(1, len(rows[0]) + 1)],
