@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from ctilc_runtime.report.figures import Margins, envelope, fixed_grid, png_bytes
+from ctilc_runtime.report.figures import FixedLayoutFigure, Margins, envelope, fixed_grid, png_bytes
 
 
 def _inside(bb, w: int, h: int) -> bool:
@@ -90,7 +90,8 @@ def _report_figures(config):
 def test_report_figures_have_unclipped_non_overlapping_labels_and_stable_bytes(config, name):
     make = _report_figures(config)[name]
     fig = make()
-    assert fig.get_layout_engine() is not None      # laid out once (fixed): no bbox_inches="tight" second draw
+    # Laid out once: no layout engine (savefig would draw once more for it), no bbox_inches="tight" measuring draw.
+    assert isinstance(fig, FixedLayoutFigure) and fig.get_layout_engine() is None
     _check_layout(fig)
     assert png_bytes(make()) == png_bytes(make())   # deterministic: no time-dependent metadata
 
@@ -102,6 +103,7 @@ def test_laws_figure_layout():
     per_kind = {"rms_deg": rms, "floor_rms_deg": [0.001] * 6}
     data = {"laws": {law: {"control": per_kind, "command": per_kind} for law in ("inversion", "p", "pd")}}
     fig = laws_rms_figure(data)
+    assert isinstance(fig, FixedLayoutFigure)
     _check_layout(fig)
 
 

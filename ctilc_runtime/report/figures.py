@@ -23,11 +23,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.layout_engine import PlaceHolderLayoutEngine  # noqa: E402
 
 from ctilc_runtime.output.atomic import write_bytes  # noqa: E402
 
-__all__ = ["save_png", "png_bytes", "Margins", "fixed_grid", "envelope", "DPI"]
+__all__ = ["save_png", "png_bytes", "Margins", "FixedLayoutFigure", "fixed_grid", "envelope", "DPI"]
 
 #: Resolution of every report figure (dots per inch).
 DPI = 110
@@ -65,13 +64,24 @@ class Margins:
     hspace_in: float = 0.8
 
 
+class FixedLayoutFigure(Figure):
+    """A figure laid out once by :func:`fixed_grid`: :func:`png_bytes` draws it once, on its full canvas.
+
+    It has no layout engine on purpose: with one (even a place-holder),
+    ``savefig`` draws the figure an extra time before printing it.
+    """
+
+
 def fixed_grid(rows: int, cols: int, *, panel_w_in: float, panel_h_in: float, margins: Margins = Margins(),
                sharex: bool = False, sharey: bool = False) -> tuple[Figure, np.ndarray]:
     """A figure of ``rows`` x ``cols`` panels of a fixed size (inches) with fixed margins.
 
     The figure size follows from the panels and margins; the layout is set
-    once here (a place-holder layout engine marks it as laid out, so
-    :func:`png_bytes` draws it once, on its full canvas).
+    once here (:class:`FixedLayoutFigure`, so :func:`png_bytes` draws it
+    once, on its full canvas).  Panel titles sit at a fixed height above
+    their panel (``axes.titley`` = 1): matplotlib otherwise measures every
+    x axis at each draw to move titles clear of top tick labels, which these
+    panels do not have.
 
     Returns
     -------
@@ -82,12 +92,12 @@ def fixed_grid(rows: int, cols: int, *, panel_w_in: float, panel_h_in: float, ma
     m = margins
     width_in = m.left_in + cols * panel_w_in + (cols - 1) * m.wspace_in + m.right_in
     height_in = m.bottom_in + rows * panel_h_in + (rows - 1) * m.hspace_in + m.top_in
-    fig = Figure(figsize=(width_in, height_in), dpi=DPI)
+    fig = FixedLayoutFigure(figsize=(width_in, height_in), dpi=DPI)
     FigureCanvasAgg(fig)                                 # the Agg canvas, without pyplot's figure registry
-    fig.set_layout_engine(PlaceHolderLayoutEngine(adjust_compatible=True, colorbar_gridspec=True))
-    axes = fig.subplots(rows, cols, sharex=sharex, sharey=sharey, squeeze=False, gridspec_kw=dict(
-        left=m.left_in / width_in, right=1.0 - m.right_in / width_in, bottom=m.bottom_in / height_in,
-        top=1.0 - m.top_in / height_in, wspace=m.wspace_in / panel_w_in, hspace=m.hspace_in / panel_h_in))
+    with matplotlib.rc_context({"axes.titley": 1.0}):
+        axes = fig.subplots(rows, cols, sharex=sharex, sharey=sharey, squeeze=False, gridspec_kw=dict(
+            left=m.left_in / width_in, right=1.0 - m.right_in / width_in, bottom=m.bottom_in / height_in,
+            top=1.0 - m.top_in / height_in, wspace=m.wspace_in / panel_w_in, hspace=m.hspace_in / panel_h_in))
     return fig, axes
 
 
@@ -116,9 +126,9 @@ def png_bytes(fig: Figure, *, dpi: int = DPI) -> bytes:
     """Render ``fig`` to PNG bytes without time-dependent metadata (Agg, one figure per call)."""
     _thin_log_axes(fig)
     buf = io.BytesIO()
-    # A figure with a layout engine (constrained / tight) already fits its canvas; bbox_inches="tight"
+    # A fixed layout or a layout engine (constrained / tight) already fits its canvas; bbox_inches="tight"
     # would draw it a second time only to measure it (half of the rendering time of the report).
-    tight = None if fig.get_layout_engine() is not None else "tight"
+    tight = None if isinstance(fig, FixedLayoutFigure) or fig.get_layout_engine() is not None else "tight"
     fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, bbox_inches=tight)
     plt.close(fig)
     return buf.getvalue()
