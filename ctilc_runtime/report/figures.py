@@ -30,21 +30,32 @@ __all__ = ["save_png", "png_bytes", "Margins", "FixedLayoutFigure", "fixed_grid"
 
 #: Resolution of every report figure (dots per inch).
 DPI = 110
+#: zlib level of the PNG files (deterministic for a given level; see :func:`png_bytes`).
+PNG_COMPRESS_LEVEL = 3
 
 
 #: Log axes spanning more than this many decades are drawn without minor ticks: the unlabelled marks
 #: between decades were about half of the report's rendering time (measured, issue 17).
 MINOR_TICK_MAX_DECADES = 3.0
+#: Log axes spanning at most this many decades keep every minor tick (2..9): their labels are then the
+#: axis' only numbers.  Between the two limits the minor ticks are 2 and 5 of each decade (a quarter of the
+#: tick objects, still a readable grid; the tick objects were ~40 % of a log panel's rendering time).
+MINOR_TICK_ALL_DECADES = 1.0
 
 
 def _thin_log_axes(fig: Figure) -> None:
-    from matplotlib.ticker import NullLocator
+    from matplotlib.ticker import LogLocator, NullLocator
 
     for ax in fig.axes:
         for axis, scale, lim in ((ax.xaxis, ax.get_xscale(), ax.get_xlim()), (ax.yaxis, ax.get_yscale(), ax.get_ylim())):
             lo, hi = sorted(abs(v) for v in lim)
-            if scale == "log" and lo > 0 and math.log10(hi / lo) > MINOR_TICK_MAX_DECADES:
+            if scale != "log" or lo <= 0:
+                continue
+            decades = math.log10(hi / lo)
+            if decades > MINOR_TICK_MAX_DECADES:
                 axis.set_minor_locator(NullLocator())
+            elif decades > MINOR_TICK_ALL_DECADES:
+                axis.set_minor_locator(LogLocator(base=10.0, subs=(2.0, 5.0)))
 
 
 @dataclass(frozen=True)
@@ -129,7 +140,10 @@ def png_bytes(fig: Figure, *, dpi: int = DPI) -> bytes:
     # A fixed layout or a layout engine (constrained / tight) already fits its canvas; bbox_inches="tight"
     # would draw it a second time only to measure it (half of the rendering time of the report).
     tight = None if isinstance(fig, FixedLayoutFigure) or fig.get_layout_engine() is not None else "tight"
-    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, bbox_inches=tight)
+    # zlib level 3 instead of 6: the same pixels, 28 % less encoding time for 4 % larger files (the 9 report
+    # figures: 0.207 s vs 0.288 s, 1305 kB vs 1251 kB; level 1 is no faster and 7 % larger; issue 17).
+    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, bbox_inches=tight,
+                pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     plt.close(fig)
     return buf.getvalue()
 
