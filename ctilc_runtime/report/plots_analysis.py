@@ -73,15 +73,18 @@ def ilc_condition_figure(config: Config, *, plant_set: PlantSet | None = None) -
     for j, ax in enumerate(axes):
         base = float(config.joint("plant.inertia_ratio", j))
         ends = (base,) if plant_set is None else (plant_set.alpha_max[j], plant_set.alpha_min[j])
+        # One sampled loop per distinct inertia ratio, shared by both ILC types (a joint whose range is a
+        # single ratio draws its two curves from one response).
+        loops = {float(a): joint_plants(config, j, alpha=a)[0] for a in ends}
         for kind, color in (("control", "C0"), ("command", "C3")):
             # The law and the nominal model depend on the joint's gains only, not on the inertia ratio: built once.
             law, nominal = _law(config, j, kind, joint_plants(config, j)[1])
+            mags = {a: np.abs(error_operator(law, loop.lti("u_ilc" if kind == "control" else "r")).freqresp(w))
+                    for a, loop in loops.items()}
             for k, alpha in enumerate(ends):
-                loop, _ = joint_plants(config, j, alpha=alpha)
-                sampled = loop.lti("u_ilc" if kind == "control" else "r")
                 which = "sampled" if len(ends) == 1 else ("sampled, largest ratio" if k == 0 else
                                                           "sampled, smallest ratio")
-                (line,) = ax.loglog(f, np.abs(error_operator(law, sampled).freqresp(w)), color=color,
+                (line,) = ax.loglog(f, mags[float(alpha)], color=color,
                                     ls="-" if k == 0 else "--", label=f"{kind}, {which}")
                 handles.setdefault(line.get_label(), line)
             nominal_mag = np.abs(error_operator(law, nominal).freqresp(w))
