@@ -14,6 +14,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import re
 from dataclasses import dataclass
 
 import matplotlib
@@ -23,6 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullLocator  # noqa: E402
 
 from ctilc_runtime.output.atomic import write_bytes  # noqa: E402
 
@@ -43,14 +45,41 @@ MINOR_TICK_MAX_DECADES = 3.0
 MINOR_TICK_ALL_DECADES = 1.0
 
 
-def _thin_log_axes(fig: Figure) -> None:
-    from matplotlib.ticker import LogLocator, NullLocator
+_SUPERSCRIPT = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
+_MATHDEFAULT = re.compile(r"^\$\\mathdefault\{(?:([0-9.]+)\\times)?([0-9]+)(?:\^\{(-?[0-9]+)\})?\}\$$")
 
+
+def _plain_power(label: str) -> str:
+    """``$\\mathdefault{2\\times10^{-3}}$`` -> ``2×10⁻³`` (the same number, no mathtext parse); other text as is."""
+    m = _MATHDEFAULT.match(label)
+    if m is None:
+        return label
+    mantissa, base, exponent = m.groups()
+    power = base + ("" if exponent is None else exponent.translate(_SUPERSCRIPT))
+    return power if mantissa is None else f"{mantissa}\u00d7{power}"
+
+
+class PlainLogFormatter(LogFormatterSciNotation):
+    """matplotlib's log tick labels (same ticks labelled, same numbers) as plain text with Unicode
+    superscripts: each distinct mathtext label cost ~12 ms of parsing per process, a fifth of the report's
+    rendering time (measured, issue 17)."""
+
+    def __call__(self, x: float, pos: int | None = None) -> str:
+        return _plain_power(super().__call__(x, pos))
+
+
+def _thin_log_axes(fig: Figure) -> None:
     for ax in fig.axes:
         for axis, scale, lim in ((ax.xaxis, ax.get_xscale(), ax.get_xlim()), (ax.yaxis, ax.get_yscale(), ax.get_ylim())):
             lo, hi = sorted(abs(v) for v in lim)
             if scale != "log" or lo <= 0:
                 continue
+            for which, fmt in (("major", axis.get_major_formatter()), ("minor", axis.get_minor_formatter())):
+                # matplotlib's default (not a formatter a figure chose), on a base-10 axis
+                if type(fmt) is LogFormatterSciNotation and getattr(axis.get_transform(), "base", None) == 10:
+                    plain = PlainLogFormatter(base=10.0, labelOnlyBase=fmt.labelOnlyBase,
+                                              minor_thresholds=fmt.minor_thresholds)
+                    (axis.set_major_formatter if which == "major" else axis.set_minor_formatter)(plain)
             decades = math.log10(hi / lo)
             if decades > MINOR_TICK_MAX_DECADES:
                 axis.set_minor_locator(NullLocator())
