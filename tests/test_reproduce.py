@@ -67,8 +67,12 @@ def test_regeneration_is_identical_apart_from_timing(two_runs):
     assert not list(a.glob("**/*.tmp"))          # atomic writes leave no temporary files
 
 
-def test_interrupted_run_keeps_completed_sections(tmp_path, monkeypatch):
-    """A failure in the runs keeps the finished sections on disk and lists what is missing."""
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_interrupted_run_keeps_completed_sections(tmp_path, monkeypatch, workers):
+    """A failure in the runs keeps the finished sections on disk and lists what is missing.
+
+    Serially (1 worker) the build stops at the failure, so the laws section after the runs is missing
+    too; in parallel the pool sections (the laws included) are computed anyway and kept."""
     from ctilc_runtime.report import build as rep
     from ilc_analysis.exceptions import SimulationDiverged
 
@@ -76,10 +80,11 @@ def test_interrupted_run_keeps_completed_sections(tmp_path, monkeypatch):
         raise SimulationDiverged("forced for the test", joint=3, iteration=1, time_s=0.5)
 
     monkeypatch.setattr(rep, "_runs", boom)
+    monkeypatch.setenv("CTILC_REPORT_WORKERS", workers)
     out = io.StringIO()
     assert main(["reproduce", "--quick", "--out", str(tmp_path)], out=out) == 1
     d = json.loads((tmp_path / "report.json").read_text())
-    assert d["missing"] == ["runs", "laws"] and "joint 3" in d["error"]
-    assert {p.name for p in (tmp_path / "sections").iterdir()} == {"lemma.json", "dob.json", "audit.json",
-                                                                   "analysis.json"}
+    kept = {"lemma", "dob", "audit", "analysis"} | ({"laws"} if workers == "2" else set())
+    assert d["missing"] == (["runs"] if workers == "2" else ["runs", "laws"]) and "joint 3" in d["error"]
+    assert {p.name for p in (tmp_path / "sections").iterdir()} == {f"{n}.json" for n in kept}
     assert "missing sections: runs" in out.getvalue()
