@@ -145,8 +145,13 @@ class LearningLaw:
     def update(self, v: NDArray[np.float64], e: NDArray[np.float64]) -> NDArray[np.float64]:
         """The next trial's input from this trial's input ``v`` (n samples)
         and error ``e`` (n or n + advance samples, see :meth:`learning_term`)."""
+        return self.q.apply(self.update_before_q(v, e))
+
+    def update_before_q(self, v: NDArray[np.float64], e: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The argument of Q in :meth:`update`: v + sign K e (batched over joints sharing a Q by
+        :func:`ilc_analysis.laws.update_joints`)."""
         v = np.asarray(v, float)
-        return self.q.apply(v + self.sign * self.learning_term(e, v.shape[-1]))
+        return v + self.sign * self.learning_term(e, v.shape[-1])
 
     def update_transpose(self, w: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Adjoint of (v, e) -> update(v, e) with e of n + advance samples:

@@ -26,21 +26,21 @@ Owens, Iterative Learning Control (Springer, 2016), ch. 7 (gradient ILC).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .exceptions import InvalidParameter
-from .ilc import LearningLaw, law_dict, lti_filter
+from .ilc import LearningLaw, LtiFilter, law_dict, lti_filter
 from .ilc_filters import RobustFilter
 from .operators import Advanced, delay, inverse_zpk
 from .systems import Lti, as_lti, from_zpk, series
 from .validation import as_float, as_float_array, nonneg_int, positive_float
 
 __all__ = ["LAW_NAMES", "ARM_LAWS", "frequency_terms", "relative_degree", "p_law", "pd_law", "lti_law", "LiftedNominal", "GradientLaw",
-           "gradient_law", "paraconjugate", "symbol_magnitude"]
+           "gradient_law", "paraconjugate", "symbol_magnitude", "update_joints"]
 
 #: The laws the toolkit analyses (``ctilc ilc --law`` spells them with a hyphen).
 LAW_NAMES = ("inversion", "p", "pd", "lti", "norm_optimal", "gradient")
@@ -146,11 +146,18 @@ class LiftedNominal:
 
     G is lower-triangular Toeplitz with first column the Markov parameters
     h_m, h_{m+1}, ... of P_nom (m = its relative degree).  G and G^T are
-    applied by second-order sections (forward, and in reversed time).
+    applied by second-order sections (forward, and in reversed time), built
+    once at construction (``sections``): every G and G^T of the laws' updates
+    uses the same sections, so the results are bit-for-bit those of building
+    them per call (tests/test_law_filter_cache.py).
     """
 
     system: Lti
     advance: int
+    sections: LtiFilter = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sections", lti_filter(self.system))
 
     @classmethod
     def of(cls, plant_nominal: Any) -> "LiftedNominal":
@@ -164,14 +171,14 @@ class LiftedNominal:
         """G x along the last axis."""
         x = np.asarray(x, float)
         m = self.advance
-        y = lti_filter(self.system).apply(np.concatenate([x, np.zeros(x.shape[:-1] + (m,))], axis=-1))
+        y = self.sections.apply(np.concatenate([x, np.zeros(x.shape[:-1] + (m,))], axis=-1))
         return y[..., m:]
 
     def gt(self, y: NDArray[np.float64]) -> NDArray[np.float64]:
         """G^T y along the last axis (the adjoint: the filter in reversed time)."""
         y = np.asarray(y, float)
         m = self.advance
-        x = lti_filter(self.system).apply_transpose(np.concatenate([np.zeros(y.shape[:-1] + (m,)), y], axis=-1))
+        x = self.sections.apply_transpose(np.concatenate([np.zeros(y.shape[:-1] + (m,)), y], axis=-1))
         return x[..., :y.shape[-1]]
 
 
@@ -224,8 +231,12 @@ class GradientLaw:
 
     def update(self, v: NDArray[np.float64], e: NDArray[np.float64]) -> NDArray[np.float64]:
         """The next trial's input (``e`` of n or n + advance samples)."""
+        return self.q.apply(self.update_before_q(v, e))
+
+    def update_before_q(self, v: NDArray[np.float64], e: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The argument of Q in :meth:`update`: v - beta G^T e."""
         v = np.asarray(v, float)
-        return self.q.apply(v + self.learn(_shifted(e, self.advance, v.shape[-1])))
+        return v + self.learn(_shifted(e, self.advance, v.shape[-1]))
 
     def update_transpose(self, w: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Adjoint of (v, e) -> update(v, e), e of n + advance samples."""
@@ -278,3 +289,43 @@ def symbol_magnitude(numerator: Advanced, denominator: Advanced, q: RobustFilter
     d = denominator.causal
     inv = inverse_zpk(d.zeros(), d.poles(), d.gain(), dt_s=d.dt_s)
     return series(series(numerator.causal, inv.causal), q.magnitude_equivalent())
+
+
+def _q_key(q: RobustFilter) -> tuple[Any, ...] | None:
+    """What :meth:`RobustFilter.apply` depends on (None: not a plain RobustFilter, never grouped)."""
+    if type(q) is not RobustFilter:
+        return None
+    return (q.zero_phase, q.sos.shape, np.ascontiguousarray(q.sos, dtype=float).tobytes())
+
+
+def update_joints(laws: Sequence[Any], v: NDArray[np.float64], e: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``column_stack([laws[i].update(v[:, i], e[:, i])])``, with one Q pass over all joints sharing a Q.
+
+    Parameters
+    ----------
+    laws : sequence of laws (one per joint) with ``update_before_q`` and ``q``
+    v : ndarray (n, joints)
+        This trial's input per joint.
+    e : ndarray (n or n + advance, joints)
+        This trial's error per joint.
+
+    Returns
+    -------
+    ndarray (n, joints)
+        Bit-for-bit the per-column updates: ``sosfilt`` along the last axis of a (joints, n) array runs the
+        same recursion on every row as on that row alone (same operations in the same order; checked with
+        ``np.array_equal`` in tests/test_law_filter_cache.py), so grouping changes no rounding.
+    """
+    v, e = np.asarray(v, float), np.asarray(e, float)
+    if v.ndim != 2 or e.ndim != 2 or v.shape[1] != len(laws) or e.shape[1] != len(laws):
+        raise InvalidParameter(f"v, e: expected (samples, {len(laws)}) arrays (one column per law), "
+                               f"got {v.shape} and {e.shape}")
+    out = np.empty_like(v)
+    groups: dict[Any, list[int]] = {}
+    for i, law in enumerate(laws):
+        key = _q_key(law.q)
+        groups.setdefault(key if key is not None else ("single", i), []).append(i)
+    for idx in groups.values():
+        pre = np.stack([laws[i].update_before_q(v[:, i], e[:, i]) for i in idx])
+        out[:, idx] = laws[idx[0]].q.apply(pre).T
+    return out

@@ -135,10 +135,14 @@ class NormOptimalLaw:
 
     def update(self, v: NDArray[np.float64], e: NDArray[np.float64]) -> NDArray[np.float64]:
         """The next trial's input (``e`` of n or n + advance samples)."""
+        return self.q.apply(self.update_before_q(v, e))
+
+    def update_before_q(self, v: NDArray[np.float64], e: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The argument of Q in :meth:`update`: v + dv, dv the minimiser of J."""
         v = np.asarray(v, float)
         es = _shifted(e, self.advance, v.shape[-1])
         dv = self.solve(-self.w_e * self.nominal.gt(es) - self.w_v * v)
-        return self.q.apply(v + dv)
+        return v + dv
 
     def update_transpose(self, w: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Adjoint of (v, e) -> update(v, e), e of n + advance samples."""

@@ -111,6 +111,7 @@ from numpy.typing import NDArray
 from ilc_analysis.coupled import coupled_plant
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.ilc import LearningLaw, convergence, lti_filter
+from ilc_analysis.laws import update_joints
 from ilc_analysis.lifted import lifted_operator
 from ilc_analysis.sampled import loop_factor, sampled_loop
 from ilc_analysis.systems import Lti
@@ -272,7 +273,8 @@ def _advance(laws: Sequence[LearningLaw]) -> int:
 
 
 def _update(laws: Sequence[LearningLaw], v: FloatArray, e: FloatArray) -> FloatArray:
-    return np.column_stack([law.update(v[:, i], e[:, i]) for i, law in enumerate(laws)])
+    # bit-for-bit the per-column law.update (one Q pass per shared Q; see update_joints)
+    return update_joints(laws, v, e)
 
 
 def contraction_measured(errors_rad: Sequence[FloatArray]) -> FloatArray:
