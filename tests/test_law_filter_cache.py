@@ -12,6 +12,10 @@ filter Q) with the report's rule gains (ilc_analysis/law_rules.py) for every law
 from __future__ import annotations
 
 import dataclasses
+import json
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -175,3 +179,28 @@ def test_update_joints_names_a_bad_shape():
     laws = learning_laws(_settings("inversion"), "control")
     with pytest.raises(InvalidParameter, match=r"^v, e: expected \(samples, 6\)"):
         update_joints(laws, np.zeros((10, 5)), np.zeros((11, 5)))
+
+
+REFERENCE_RUNS = Path(__file__).resolve().parents[1] / "reports" / "ra605_paper" / "sections" / "runs.json"
+
+
+@pytest.mark.slow
+def test_fresh_run_reproduces_the_committed_validation_figures(tmp_path):
+    """A fresh ``ctilc run`` of the paper's configuration prints the committed report's validation figures
+    (reports/ra605_paper/sections/runs.json, the output of an independent earlier run) to every printed digit.
+
+    ``hinf_siso`` is left out of the comparison on purpose: it is the certified ||E||_inf upper bound of
+    :func:`ilc_analysis.ilc.convergence` (ilc_analysis/norms.py bisection), which no code of this issue touches,
+    and main's later norm refinement moved its 12th printed digit on two joints since the report was generated.
+    """
+    ref = json.loads(REFERENCE_RUNS.read_text())
+    proc = subprocess.run([sys.executable, "-m", "ctilc_runtime.cli", "run", "--out", str(tmp_path / "run"), "--json"],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode in (0, 1), proc.stderr[-2000:]
+    got = json.loads(proc.stdout)
+    for name in ("CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC"):
+        new, old = got["configurations"][name]["validation"], ref["configurations"][name]["validation"]
+        assert set(new) == set(old)
+        for key in sorted(set(new) - {"hinf_siso"}):
+            assert new[key] == old[key], (name, key)
+        assert got["configurations"][name]["rms_deg"] == ref["configurations"][name]["rms_deg"]

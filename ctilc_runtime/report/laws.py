@@ -57,12 +57,25 @@ def laws_setup(config: Config) -> dict[str, Any]:
             "duration_s": float(duration)}
 
 
-def law_config(config: Config, law: str) -> Config:
-    """``config`` with ``law`` and its rule gains, and the comparison's trials (re-validated)."""
+def law_config(config: Config, law: str, *, rules: list[str] | None = None) -> Config:
+    """``config`` with ``law`` and its rule gains, and the comparison's trials (re-validated).
+
+    Parameters
+    ----------
+    config : Config
+    law : str
+        One of :data:`ilc_analysis.law_rules.RULE_LAWS`.
+    rules : list of str or None, keyword-only
+        The law's ``rule_overrides(config, law)`` when the caller has them already (they discretize
+        every joint's nominal plant: computed once per law, not once per use); None computes them.
+    """
     from ctilc_runtime.experiment.config import RUNTIME_SCHEMA
 
     setup = laws_setup(config)
-    overrides = ["ilc.law=inversion"] if law == "inversion" else rule_overrides(config, law)
+    if law == "inversion":
+        overrides = ["ilc.law=inversion"]
+    else:
+        overrides = list(rule_overrides(config, law) if rules is None else rules)
     overrides += [f"experiment.iterations={setup['iterations']}", f"experiment.duration_s={setup['duration_s']!r}"]
     return load_config(None, overrides, schema=RUNTIME_SCHEMA, defaults=[config.to_dict()],
                        n_joints=config.n_joints)
@@ -95,9 +108,9 @@ def _run_law(config: Config, law: str) -> dict[str, Any]:
     from ctilc_runtime.experiment.jobs import learning_laws
     from ctilc_runtime.experiment.run import run_experiment
 
-    cfg = law_config(config, law)
-    settings = run_settings(cfg)
-    out: dict[str, Any] = {"overrides": [] if law == "inversion" else rule_overrides(config, law),
+    rules = [] if law == "inversion" else rule_overrides(config, law)
+    settings = run_settings(law_config(config, law, rules=rules))
+    out: dict[str, Any] = {"overrides": rules,
                            "laws": {k: [x.to_dict() for x in learning_laws(settings, k)] for k in KINDS}}
     try:
         res = run_experiment(settings, workers=1)
