@@ -24,6 +24,7 @@ import pytest
 
 from ctilc_runtime.cli import main
 from ctilc_runtime.output import manifest
+from ctilc_runtime.report import build
 from ctilc_runtime.output.atomic import write_json, write_text
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,17 +50,30 @@ def test_sigterm_during_reproduce_keeps_sections_and_says_what_is_missing(tmp_pa
     proc = subprocess.Popen([sys.executable, "-c", script, "reproduce", "--quick", "--out", str(out)],
                             cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    while not (out / "sections" / "lemma.json").exists():     # the first section of the new run is on disk
+    # The first section of the new run on disk (which one depends on the pool's schedule, costliest first).
+    def new_sections() -> list[Path]:                       # not the old report's sections/runs.json
+        found = []
+        for f in sorted((out / "sections").glob("*.json")):
+            try:
+                if '"old"' not in f.read_text():
+                    found.append(f)
+            except OSError:                                   # removed by the new run meanwhile
+                pass
+        return found
+
+    while not (first := new_sections() if (out / "sections").is_dir() else []):
         assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
         time.sleep(0.05)
     proc.send_signal(signal.SIGTERM)
+    first_name = first[0].stem
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 143, stderr                     # 128 + SIGTERM (15)
     assert "Traceback" not in stderr and len(stderr.splitlines()) == 1 and "interrupted" in stderr
     data = json.loads((out / "report.json").read_text())
-    assert data["missing"] and "runs" in data["missing"] and data["summary"]["complete"] is False
-    assert "lemma" in data and "lemma" not in data["missing"]
-    assert (out / "sections" / "lemma.json").exists()
+    assert data["missing"] and data["summary"]["complete"] is False
+    assert first_name in data and first_name not in data["missing"]
+    assert (out / "sections" / f"{first_name}.json").exists()
+    assert all((out / "sections" / f"{n}.json").exists() for n in data if n in build.SECTION_ORDER)
     md = (out / "report.md").read_text()
     assert "OLD COMPLETE REPORT" not in md and "INCOMPLETE" in md.splitlines()[4]   # under "## Findings"
     assert "OLD COMPLETE REPORT" not in (out / "report.html").read_text()
