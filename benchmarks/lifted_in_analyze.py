@@ -33,10 +33,12 @@ def measure() -> dict[str, float]:
 
         analysis._lifted = timed
         try:
-            analysis.analyze(config, plant_set=plant_set)
+            analysis.analyze(config, plant_set=plant_set, workers=1)   # in this process: the timer sees every call
         finally:
             analysis._lifted = original
         best, calls = min(best, spent[0]), n[0]
+    if calls == 0:
+        raise SystemExit("lifted_in_analyze: analyze made no lifted-verdict call (nothing measured)")
     return {"lifted_verdicts_in_analyze_s": best, "pairs": float(calls)}
 
 
