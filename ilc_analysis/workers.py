@@ -33,7 +33,7 @@ def nested_worker() -> bool:
     return multiprocessing.parent_process() is not None or bool(multiprocessing.current_process().daemon)
 
 
-def resolve_workers(workers: int | None, n_tasks: int) -> int:
+def resolve_workers(workers: int | None, n_tasks: int, *, nested: bool = False) -> int:
     """Processes to use for ``n_tasks`` tasks: ``min(workers or os.cpu_count(), n_tasks)``, 1 when nested.
 
     Parameters
@@ -42,6 +42,9 @@ def resolve_workers(workers: int | None, n_tasks: int) -> int:
         Upper bound asked for (``None``: the number of CPUs).
     n_tasks : int
         Number of independent tasks.
+    nested : bool, keyword-only
+        Allow a pool inside a worker process (for a caller that is the only heavy task of its parent's
+        pool, e.g. the report's laws section; the default refuses, so nesting is never implicit).
 
     Returns
     -------
@@ -49,12 +52,14 @@ def resolve_workers(workers: int | None, n_tasks: int) -> int:
         At least 1.
     """
     asked = (os.cpu_count() or 1) if workers is None else positive_int("workers", workers)
-    if nested_worker() or "fork" not in multiprocessing.get_all_start_methods():
+    daemon = bool(multiprocessing.current_process().daemon)      # a daemon may not have children at all
+    if (nested_worker() and (daemon or not nested)) or "fork" not in multiprocessing.get_all_start_methods():
         return 1
     return max(1, min(asked, n_tasks))
 
 
-def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *, workers: int | None = None) -> list[Any]:
+def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *, workers: int | None = None,
+              nested: bool = False) -> list[Any]:
     """``[fn(*t) for t in tasks]``, computed by up to ``workers`` forked processes.
 
     ``fn`` must be a module-level function and its arguments and results
@@ -67,7 +72,7 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *, worke
     >>> run_tasks(pow, [(2, 3), (3, 2)], workers=1)
     [8, 9]
     """
-    n = resolve_workers(workers, len(tasks))
+    n = resolve_workers(workers, len(tasks), nested=nested)
     if n <= 1:
         return [fn(*t) for t in tasks]
     try:

@@ -21,18 +21,19 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from ilc_analysis import paper
+from ilc_analysis.exceptions import InvalidParameter
 
 from ctilc_runtime.output.atomic import write_json, write_text
 from ctilc_runtime.experiment.jobs import SPECS, Arm, Job, JobResult, learning_laws, run_jobs
 from ctilc_runtime.experiment.config import RunSettings
 from ctilc_runtime.experiment.validation import Validation, coupling_matrix, validate
 
-__all__ = ["plan_jobs", "ConfigurationResult", "ExperimentResult", "run_experiment", "table1", "table1_markdown"]
+__all__ = ["plan_jobs", "baseline_jobs", "ConfigurationResult", "ExperimentResult", "run_experiment", "table1", "table1_markdown"]
 
 #: Noise-free trials run per ILC type for the contraction (e^0, e^1, e^2).
 CONTRACTION_TRIALS = 3
@@ -179,9 +180,15 @@ def _configurations(results: list[JobResult], validations: dict[str, Validation]
 FigureWriter = Callable[["ExperimentResult", Path], list[str]]
 
 
+def baseline_jobs(settings: RunSettings) -> list[Job]:
+    """The jobs of :func:`plan_jobs` without ILC (CT, CT+DOB): they do not depend on the learning law."""
+    return [j for j in plan_jobs(settings) if not SPECS[j.configuration].ilc]
+
+
 def run_experiment(settings: RunSettings, *, out: str | Path | None = None, workers: int | None = None,
                    figures: FigureWriter | None = None,
-                   progress: Callable[[str], None] | None = None) -> ExperimentResult:
+                   progress: Callable[[str], None] | None = None,
+                   baselines: Sequence[JobResult] = ()) -> ExperimentResult:
     """Run the four configurations, validate both ILCs and (with ``out``) write everything.
 
     Parameters
@@ -199,6 +206,12 @@ def run_experiment(settings: RunSettings, *, out: str | Path | None = None, work
         (or ``False``) draws nothing.
     progress : callable, keyword-only, optional
         Receives one-line progress messages.
+    baselines : sequence of JobResult, keyword-only
+        Results of :func:`baseline_jobs` run with settings that differ from ``settings`` in the ILC
+        law alone (the report's laws section shares them across laws: the CT and CT+DOB trials do not
+        depend on the learning law, and each job is seeded by its own identity); a planned job equal
+        to a baseline's job is taken from it instead of being simulated again.  ILC jobs are never
+        taken.  Not written to ``out`` (use it without ``out``).
 
     Raises
     ------
@@ -210,7 +223,13 @@ def run_experiment(settings: RunSettings, *, out: str | Path | None = None, work
     jobs = plan_jobs(settings)
     n_trials = sum(j.n_trials for j in jobs)
     say(f"running {n_trials} trial{'s' if n_trials != 1 else ''} in {len(jobs)} job{'s' if len(jobs) != 1 else ''}")
-    results = run_jobs(settings, jobs, out=out_dir, workers=settings.workers if workers is None else workers)
+    given = {r.job: r for r in baselines if not SPECS[r.job.configuration].ilc}
+    if given and out_dir is not None:
+        raise InvalidParameter("baselines: expected none when writing to out (their trials are not on disk), "
+                               f"got {len(given)}")
+    todo = [j for j in jobs if j not in given]
+    ran = iter(run_jobs(settings, todo, out=out_dir, workers=settings.workers if workers is None else workers))
+    results = [given[j] if j in given else next(ran) for j in jobs]
     for r in results:
         r.raise_failure()
     arm = Arm(settings)

@@ -324,7 +324,10 @@ def _reconciliation(config: Config, confs: dict[str, Any]) -> list[str]:
 def _laws(config: Config, _ctx: SectionContext | None = None) -> Section:
     from ctilc_runtime.report.laws import laws_section      # every ILC law on the arm (issue 13)
 
-    data, md, figures = laws_section(config)
+    from ilc_analysis.law_rules import RULE_LAWS
+
+    # The longest pool section: its laws run in up to section_workers processes (1 when serial).
+    data, md, figures = laws_section(config, workers=section_workers(len(RULE_LAWS)))
     return Section("laws", data, md, figures, passed=True)       # a comparison: decides no exit status
 
 

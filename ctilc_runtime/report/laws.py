@@ -103,7 +103,7 @@ def _kind_summary(conf: Any) -> dict[str, Any]:
             "contraction_measured": val["contraction_measured"]}
 
 
-def _run_law(config: Config, law: str) -> dict[str, Any]:
+def _run_law(config: Config, law: str, baselines: tuple[Any, ...] = ()) -> dict[str, Any]:
     from ctilc_runtime.experiment.config import run_settings
     from ctilc_runtime.experiment.jobs import learning_laws
     from ctilc_runtime.experiment.run import run_experiment
@@ -113,7 +113,7 @@ def _run_law(config: Config, law: str) -> dict[str, Any]:
     out: dict[str, Any] = {"overrides": rules,
                            "laws": {k: [x.to_dict() for x in learning_laws(settings, k)] for k in KINDS}}
     try:
-        res = run_experiment(settings, workers=1)
+        res = run_experiment(settings, workers=1, baselines=baselines)
     except SimulationDiverged as exc:                  # ILCDiverged included: a finding of this law, reported
         out["failure"] = f"{type(exc).__name__}: {exc}"
         return out
@@ -121,8 +121,9 @@ def _run_law(config: Config, law: str) -> dict[str, Any]:
     return out
 
 
-def compare_laws(config: Config) -> dict[str, Any]:
-    """Every law of :data:`RULE_LAWS` on the arm of ``config`` (module docstring): JSON-ready."""
+def compare_laws(config: Config, *, workers: int | None = 1) -> dict[str, Any]:
+    """Every law of :data:`RULE_LAWS` on the arm of ``config`` (module docstring): JSON-ready; the
+    laws run by up to ``workers`` processes (``None``: the CPUs), the same result for any number."""
     rules = {"p": f"gamma = {KAPPA:g} / P_nom(1)",
              "pd": f"gamma_p, gamma_d = {KAPPA:g} x first-order expansion of (z^m P_nom)^-1 at z = 1",
              "lti": f"P-type gain through a first-order low-pass at {LTI_POLE_HZ:g} Hz",
@@ -131,7 +132,34 @@ def compare_laws(config: Config) -> dict[str, Any]:
     return {"setup": {**laws_setup(config), "reduction_reached": REDUCTION_REACHED, "rules": rules,
                       "plant": "the simulated arm (MuJoCo plant, Pinocchio nominal); P_nom = G_bar (control) or "
                                "Gr_bar (command) per joint; hinf_siso: sampled loop at the arm's alpha_i"},
-            "laws": {law: _run_law(config, law) for law in RULE_LAWS}}
+            "laws": dict(zip(RULE_LAWS, _run_laws(config, workers=workers)))}
+
+
+def _baselines(config: Config) -> tuple[Any, ...]:
+    """The CT and CT+DOB trials of the laws' setup, simulated once for every law (they do not depend
+    on the learning law: :func:`ctilc_runtime.experiment.run.run_experiment`'s ``baselines``)."""
+    from ctilc_runtime.experiment.config import run_settings
+    from ctilc_runtime.experiment.jobs import run_jobs
+    from ctilc_runtime.experiment.run import baseline_jobs
+
+    settings = run_settings(law_config(config, RULE_LAWS[0]))
+    results = run_jobs(settings, baseline_jobs(settings), workers=1)
+    for r in results:
+        r.raise_failure()
+    return tuple(results)
+
+
+def _run_laws(config: Config, *, workers: int | None) -> list[dict[str, Any]]:
+    """Each law's summary, in :data:`RULE_LAWS` order, the laws run by up to ``workers`` forked
+    processes (the section is the longest of the report's pool, so it may fork once more); the same
+    result for any ``workers`` (each law's run is deterministic; a baseline failure is raised here)."""
+    from ilc_analysis.workers import run_tasks
+
+    try:
+        base = _baselines(config)
+    except SimulationDiverged:             # each law then runs (and reports) its own failing baseline
+        base = ()
+    return run_tasks(_run_law, [(config, law, base) for law in RULE_LAWS], workers=workers, nested=True)
 
 
 def _row(law: str, kind: str, s: dict[str, Any]) -> str:
@@ -167,11 +195,11 @@ def laws_markdown(data: dict[str, Any]) -> str:
     return "\n".join(md) + "\n"
 
 
-def laws_section(config: Config) -> tuple[dict[str, Any], str, dict[str, bytes]]:
+def laws_section(config: Config, *, workers: int | None = 1) -> tuple[dict[str, Any], str, dict[str, bytes]]:
     """The ``laws`` section's (data, Markdown, figures): :func:`ctilc_runtime.report.build` wraps them
     in its ``Section`` (``passed`` True: the comparison decides no exit status)."""
     from ctilc_runtime.report.figures import png_bytes
     from ctilc_runtime.report.plots_laws import laws_rms_figure
 
-    data = compare_laws(config)
+    data = compare_laws(config, workers=workers)
     return data, laws_markdown(data), {"laws_rms_vs_iteration.png": png_bytes(laws_rms_figure(data))}
