@@ -93,6 +93,13 @@ def check_range(low: float, high: float, unit: str = "") -> Callable[[Any], str 
     return check
 
 
+def check_nonzero_range(low: float, high: float) -> Callable[[Any], str | None]:
+    """A check accepting ``low <= v <= high``, ``v != 0`` (a learning gain of 0 learns nothing)."""
+    def check(v: Any) -> str | None:
+        return None if low <= v <= high and v != 0 else f"a non-zero value in [{low:g}, {high:g}]"
+    return check
+
+
 def check_above(low: float, high: float, unit: str = "") -> Callable[[Any], str | None]:
     """A check accepting ``low < v <= high``."""
     u = f" {unit}" if unit else ""
@@ -121,9 +128,9 @@ ANALYSIS_SCHEMA: dict[str, dict[str, Field]] = {
             "law": Field("str", choices=("inversion", "p", "pd", "lti", "norm-optimal", "norm_optimal", "gradient"),
                          doc="learning law: plant inversion (the paper), P-type, PD-type, any LTI L, norm-optimal "
                              "or gradient (ilc_analysis.laws)", optional=True),
-            "gain": Field("float", True, check_range(*limits.ILC_GAIN), doc="P/PD-type gain gamma_p per joint (lti: a factor on L, default 1)", optional=True),
+            "gain": Field("float", True, check_nonzero_range(*limits.ILC_GAIN), doc="P/PD-type gain gamma_p per joint (lti: a factor on L, default 1)", optional=True),
             "gain_d": Field("float", True, check_range(*limits.ILC_GAIN), doc="PD-type gain gamma_d per joint", optional=True),
-            "gain_command": Field("float", True, check_range(*limits.ILC_GAIN), optional=True,
+            "gain_command": Field("float", True, check_nonzero_range(*limits.ILC_GAIN), optional=True,
                                   doc="command-based P/PD-type gain per joint (default ilc.gain)"),
             "gain_d_command": Field("float", True, check_range(*limits.ILC_GAIN), optional=True,
                                     doc="command-based PD-type gain gamma_d per joint (default ilc.gain_d)"),

@@ -62,6 +62,8 @@ def configured_law(kind: str, nominal: Any, q: RobustFilter, config: Any, joint:
                            kind=kind)
         except InvalidParameter as exc:                   # name the configuration key the value came from
             arg, _, rest = str(exc).partition(":")
+            if arg.startswith("ilc."):                     # already a configuration key (review finding)
+                raise
             used = arg + suffix if arg + suffix in ilc else arg
             raise ConfigError(f"ilc.{used}:{rest}") from None
     if name == "p":

@@ -144,10 +144,43 @@ def recheck_lemma(proof: Any) -> str | None:
             return "eq10: the cached z0 is not a zero of the cached Gr_bar"
         if not 0.0 < z0.real < 1.0:
             return f"eq10: z0 = {z0.real} outside (0, 1) at x = {np.sqrt(kp_v) * t_v:g}"
+        for name, key in (("G", "G_bar"), ("Gr", "Gr_bar")):
+            why = _recheck_zeros(getattr(proof, name), name, exprs[key], sub)
+            if why:
+                return why
     claims = (proof.G.relative_degree == 1, proof.Gr.relative_degree == 0, proof.G.proven, proof.Gr.proven,
+              proof.G.minimum_phase, proof.Gr.minimum_phase,
               by_id.get("poles") is not None and by_id["poles"].agrees_with_paper)
     if proof.proven != all(claims):
         return "the cached verdict is not the conjunction of its claims"
+    return None
+
+
+def _recheck_zeros(claim: Any, name: str, closed_form: Any, sub: dict) -> str | None:
+    """The cached zeros of ``name`` against its (re-verified) closed form at one sampled gain pair:
+    as many as the numerator's degree in z, each a root of it, and the minimum-phase claim consistent
+    with their moduli there (a necessary condition: a flipped claim or a substituted zero is caught)."""
+    import numpy as np
+    import sympy as sp
+
+    z = sp.Symbol("z")
+    num = sp.fraction(sp.together(closed_form))[0]
+    num_at = sp.Poly(num.subs({k: v for k, v in sub.items() if k != z}), z)
+    zeros = [parse(x) for x in claim.zeros]
+    if any(x is None for x in zeros):
+        return f"{name}: a cached zero does not parse"
+    if len(zeros) != num_at.degree():
+        return f"{name}: {len(zeros)} cached zeros, the closed form's numerator has degree {num_at.degree()}"
+    values = [complex(x.evalf(20, subs=sub)) for x in zeros]
+    scale = max(abs(complex(num_at.eval(1.0))), abs(complex(num_at.eval(2.0))), 1e-300)
+    for v in values:
+        # |num(z0)| relative to |num| near the unit circle: a root evaluated in 20-digit arithmetic
+        # leaves ~1e-15; a substituted zero leaves O(1).
+        if abs(complex(num_at.eval(v))) > 1e-8 * scale:
+            return f"{name}: the cached zero {v} is not a root of its closed form's numerator"
+    inside = all(abs(v) < 1.0 for v in values)
+    if bool(claim.minimum_phase) != inside:
+        return f"{name}: cached minimum_phase = {claim.minimum_phase} but the zeros' moduli say {inside}"
     return None
 
 

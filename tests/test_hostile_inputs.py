@@ -138,6 +138,11 @@ CASES: list[tuple[list[str], str]] = [
     (["analyze", "--set", "ilc.w_dv=0"], "ilc.w_dv[0]: expected a value in (0, "),
     (["analyze", "--set", "ilc.w_v_command=-1"], "ilc.w_v_command[0]: expected a value in [0, "),
     (["analyze", "--set", "ilc.law=lti", "--set", "ilc.l_den=[1.0]"], "ilc.l_num: expected a value"),
+    # review findings: a zero learning gain (NaN validation before) and the key named once, not "ilc.ilc."
+    (["analyze", "--set", "ilc.law=p", "--set", "ilc.gain=0"], "ilc.gain[0]: expected a non-zero value"),
+    (["analyze", "--set", "ilc.law=p", "--set", "ilc.gain=1", "--set", "ilc.gain_command=0"],
+     "ilc.gain_command[0]: expected a non-zero value"),
+    (["analyze", "--set", "ilc.law=lti", "--set", "ilc.l_num=[1.0]"], "error: ilc.l_den: expected a value"),
     (["analyze", "--set", "ilc.law=lti", "--set", "ilc.l_num=[1.0, 2.0]", "--set", "ilc.l_den=[1.0]"],
      "ilc.l_num: expected a proper transfer function"),
     (["analyze", "--set", "ilc.law=lti", "--set", "ilc.l_num=[1.0]", "--set", "ilc.l_den=[0.0]"],

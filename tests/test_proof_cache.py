@@ -110,6 +110,19 @@ def _lemma_verdict(payload):
     _field(payload, "G")["fields"]["relative_degree"] = 2
 
 
+def _lemma_zero(payload):                                       # review finding: zeros were not rechecked
+    _field(payload, "Gr")["fields"]["zeros"][0] = "(T*sqrt(k_p) + 3)*exp(-T*sqrt(k_p))/2"
+
+
+def _lemma_minimum_phase(payload):
+    _field(payload, "Gr")["fields"]["minimum_phase"] = False
+
+
+def _lemma_zero_and_flag(payload):
+    _field(payload, "G")["fields"]["zeros"] = ["0.5"]
+    _field(payload, "Gr")["fields"]["minimum_phase"] = False
+
+
 def _dob_denominator(payload):
     payload["fields"]["orders"][1]["fields"]["denominator"] = "s**2 + 2*s + 1"
 
@@ -124,6 +137,8 @@ def _ilc_operator(payload):
 
 
 TAMPERS = [("appendix_lemma", _lemma_expr), ("appendix_lemma", _lemma_flag), ("appendix_lemma", _lemma_verdict),
+           ("appendix_lemma", _lemma_zero), ("appendix_lemma", _lemma_minimum_phase),
+           ("appendix_lemma", _lemma_zero_and_flag),
            ("dob_properness", _dob_denominator), ("dob_properness", _dob_verdict),
            ("ilc_error_propagation", _ilc_operator)]
 
