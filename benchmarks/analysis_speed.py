@@ -28,6 +28,7 @@ import numpy as np
 from ilc_analysis.analysis import analyze, joint_plants
 from ilc_analysis.config import load_config
 from ilc_analysis.discretize import impulse_invariant
+from _targets import emit, judge
 from ilc_analysis.ilc import convergence, default_law
 from ilc_analysis.lifted import dense_matrix, lifted_analysis, lifted_operator
 from ilc_analysis.loops import loop_G
@@ -113,14 +114,7 @@ def main() -> int:
     res = measure()
     targets = {"analyze_compute_after_imports_s": ("<=", 1.0), "certified_norm_ms_per_joint": ("<=", 10.0), "analyze_6_joints_s": ("<=", 2.0),
                "lifted_sigma_max_N1e5_s": ("<=", 2.0), "lifted_speedup_vs_dense_N2000": (">=", 50.0)}
-    res["targets"] = {k: {"op": op, "value": v, "met": bool(res[k] >= v if op == ">=" else res[k] <= v)}
-                      for k, (op, v) in targets.items()}
-    if args.json:
-        print(json.dumps(res))
-    else:
-        for k, v in res.items():
-            if k != "targets":
-                print(f"{k:34s} {v:.4g}")
+    emit(judge(res, targets), args.json)
     return 0
 
 

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import math
 import os
 import subprocess
@@ -31,6 +30,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from _targets import emit, judge
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -103,14 +103,7 @@ def main() -> int:
     args = ap.parse_args()
     res = measure(args.points, args.workers)
     targets = {"point_cost_over_run": ("<=", 1.5)}
-    res["targets"] = {k: {"op": op, "value": v, "met": bool(res[k] <= v)} for k, (op, v) in targets.items()}
-    if args.json:
-        print(json.dumps(res))
-    else:
-        for k, v in res.items():
-            if k not in ("targets", "note"):
-                print(f"{k:28s} {v:.4g}" if isinstance(v, float) else f"{k:28s} {v}")
-        print(res["note"])
+    emit(judge(res, targets), args.json, width=28)
     return 0
 
 

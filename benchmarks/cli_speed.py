@@ -8,10 +8,10 @@ command run once here, one after the other (the same interpreter start-up and im
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
 import time
+from _targets import emit, judge
 
 COMMANDS = {"check": ["check", "--kp", "3600", "--kd", "120", "--T", "0.001"],
             "region": ["region"],
@@ -39,15 +39,9 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     res = measure()
-    res["targets"] = {k: {"op": "<=", "value": 3.0, "met": bool(res[k] <= 3.0)}
-                      for k in ("region_over_check", "dob_max_cutoff_delay5_over_check")}
+    judge(res, {k: ("<=", 3.0) for k in ("region_over_check", "dob_max_cutoff_delay5_over_check")})
     res["printed"] = [f"{k}_wall_s" for k in COMMANDS]
-    if args.json:
-        print(json.dumps(res))
-    else:
-        for k, v in res.items():
-            if k not in ("targets", "printed"):
-                print(f"{k:34s} {v:.4g}")
+    emit(res, args.json)
     return 0
 
 

@@ -9,7 +9,6 @@ impulse-invariant G_bar.  With ``--json`` one JSON object with a ``targets`` ent
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import numpy as np
@@ -23,6 +22,7 @@ from ilc_analysis.laws import gradient_law, p_law, pd_law
 from ilc_analysis.lifted import _sigma_max, lifted_operator
 from ilc_analysis.loops import loop_G
 from ilc_analysis.norm_optimal import norm_optimal_law
+from _targets import emit, judge
 
 N = 10_000
 
@@ -64,13 +64,7 @@ def main() -> int:
     args = ap.parse_args()
     res = measure()
     targets = {"norm_optimal_update_N1e4_s": ("<=", 0.5), "sigma_max_slowest_law_N1e4_s": ("<=", 2.0)}
-    res["targets"] = {k: {"op": op, "value": v, "met": bool(res[k] <= v)} for k, (op, v) in targets.items()}
-    if args.json:
-        print(json.dumps(res))
-    else:
-        for k, v in res.items():
-            if k != "targets":
-                print(f"{k:34s} {v:.4g}")
+    emit(judge(res, targets), args.json)
     return 0
 
 

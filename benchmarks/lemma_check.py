@@ -17,6 +17,7 @@ import numpy as np
 
 from ilc_analysis.second_order import check_gains_vectorized
 from ilc_analysis.gain_check import check_gain_pair
+from _targets import emit, judge
 
 
 def measure(n: int = 200_000, repeats: int = 5) -> dict[str, float]:
@@ -49,8 +50,7 @@ def main() -> int:
     args = ap.parse_args()
     res = measure()
     targets = {"vectorized_gain_sets_per_s": (">=", 1e4), "ctilc_lemma_wall_s": ("<=", 20.0)}
-    res["targets"] = {k: {"op": op, "value": v, "met": (res[k] >= v if op == ">=" else res[k] <= v)}
-                      for k, (op, v) in targets.items()}
+    judge(res, targets)
     if args.json:
         print(json.dumps(res))
     else:

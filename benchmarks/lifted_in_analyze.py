@@ -8,12 +8,12 @@ best of 2.  Target: <= 0.3 s in all.  With ``--json`` one JSON object with a ``t
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 import ilc_analysis.analysis as analysis
 from ctilc_runtime import load_runtime_config
 from ctilc_runtime.experiment.plant_set import arm_plant_set
+from _targets import emit, judge
 
 
 def measure() -> dict[str, float]:
@@ -47,15 +47,7 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     res = measure()
-    target = 0.3
-    res["targets"] = {"lifted_verdicts_in_analyze_s": {"op": "<=", "value": target,
-                                                        "met": bool(res["lifted_verdicts_in_analyze_s"] <= target)}}
-    if args.json:
-        print(json.dumps(res))
-    else:
-        for k, v in res.items():
-            if k != "targets":
-                print(f"{k:34s} {v:.4g}")
+    emit(judge(res, {"lifted_verdicts_in_analyze_s": ("<=", 0.3)}), args.json)
     return 0
 
 

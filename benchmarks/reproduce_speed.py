@@ -21,6 +21,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from _targets import emit, judge
 
 
 def _reproduce(out: Path, cache: Path, *extra: str) -> tuple[float, dict, dict, int]:
@@ -68,15 +69,8 @@ def main() -> int:
     args = ap.parse_args()
     res = measure()
     targets = {"sim_per_wall_whole_command_warm": (">=", 20.0), "quick_over_full": ("<=", 1 / 3)}
-    res["targets"] = {k: {"op": op, "value": v, "met": bool(res[k] >= v if op == ">=" else res[k] <= v)}
-                      for k, (op, v) in targets.items()}
     res["printed"] = ["sim_per_wall_whole_command_cold", "wall_s_warm_cache", "wall_s_cold_cache", "quick_wall_s"]
-    if args.json:
-        print(json.dumps(res))
-    else:
-        for k, v in res.items():
-            if k not in ("targets", "printed"):
-                print(f"{k:34s} {v:.4g}")
+    emit(judge(res, targets), args.json)
     return 0
 
 

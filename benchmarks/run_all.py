@@ -21,7 +21,7 @@ def main() -> int:
     here = Path(__file__).resolve().parent
     rows, notes = [], []
     for script in sorted(here.glob("*.py")):
-        if script.name == "run_all.py":
+        if script.name == "run_all.py" or script.name.startswith("_"):      # _targets.py: shared helpers
             continue
         # Single-threaded BLAS: on this 2-core machine idle OpenBLAS threads
         # spin and steal the core the next measurement needs (seen 2-5x).

@@ -28,6 +28,7 @@ import pinocchio as pin
 from ctilc_runtime.experiment.jobs import Arm, learning_laws
 from ctilc_runtime.sim.robot.disturbance import disturbance_trial
 from ctilc_runtime.experiment.config import load_runtime_config, run_settings
+from _targets import emit, judge
 
 
 def _bare(loop, cmd: np.ndarray, tau_d: np.ndarray) -> None:
@@ -77,7 +78,7 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     res = measure()
-    res["targets"] = {"ratio": {"op": "<=", "value": 2.0, "met": bool(res["ratio"] <= 2.0)}}
+    judge(res, {"ratio": ("<=", 2.0)})
     if args.json:
         print(json.dumps(res))
     else:

@@ -26,6 +26,7 @@ import time
 
 from ilc_analysis.sweep_spec import parse_spec
 from ctilc_runtime.experiment.sweep import run_sweep
+from _targets import emit, judge
 
 RANDOM_SPEC = {"sweep": {
     "kind": "random", "seed": 7, "samples": 3000, "shrink": False, "log": ["kp", "T_s"],
@@ -73,7 +74,7 @@ def main() -> int:
     res = {"random_points_per_min": rnd["points_per_min"], "grid_points_per_min": grid["points_per_min"],
            "random": rnd, "grid": grid, "workers": args.workers, "cpu_count": os.cpu_count()}
     targets = {"random_points_per_min": (">=", 1e4), "grid_points_per_min": (">=", 1e4)}
-    res["targets"] = {k: {"op": op, "value": v, "met": bool(res[k] >= v)} for k, (op, v) in targets.items()}
+    judge(res, targets)
     if args.json:
         print(json.dumps(res))
     else:
