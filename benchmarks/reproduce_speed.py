@@ -6,9 +6,11 @@ Targets (issue 17), measured in one run of this script, each command once:
   seconds per wall second; the cold-cache figure (first run) is printed beside it;
 - ``--quick`` (warm) <= 1/3 of the full command's (warm) wall time.
 
-Simulated time counts the recorded trials of the runs section times the trial length, plus the ILC
-trials of the laws section (every law, both types, times its trial length; its CT and CT+DOB
-baselines and every settling hold are not counted: a lower bound of what the command simulates).  The per-section wall times come from ``timing.json`` (report.json has none).
+Simulated time counts every trial the command simulates: the recorded trials of the runs section
+(noisy and noise-free) times the trial length, plus the laws section's trials (its CT and CT+DOB
+baselines once, and every law's noisy and noise-free ILC trials, both types) times its trial length.
+The settling holds before the trials are not counted.  The per-section wall times come from
+``timing.json`` (report.json has none).
 """
 
 from __future__ import annotations
@@ -39,11 +41,23 @@ def _reproduce(out: Path, cache: Path, *extra: str) -> tuple[float, dict, dict, 
 
 
 def _laws_simulated_s(report: dict) -> float:
-    """ILC trials of the laws section times its trial length (0 without the section)."""
+    """Every trial the laws section simulated times its trial length (0 without the section).
+
+    The section reports its own counts (``setup.baseline_trials``, each law's ``trials_simulated``);
+    they are checked here against the count from the experiment's plan: 1 CT + N CT+DOB baseline
+    trials once, and per law and ILC type N noisy + 3 noise-free trials."""
     laws = report.get("laws") or {}
-    dur = float(laws.get("setup", {}).get("duration_s", 0.0))
-    return dur * sum(len(res[k]["rms_deg"]) for res in laws.get("laws", {}).values()
-                     for k in ("control", "command") if isinstance(res.get(k), dict))
+    if not laws:
+        return 0.0
+    setup = laws["setup"]
+    n = int(setup["iterations"])
+    shared = int(setup["baseline_trials"])
+    reported = shared + sum(int(d["trials_simulated"]) for d in laws["laws"].values())
+    per_law = 2 * (n + 3) + (0 if shared else 1 + n)        # without shared baselines each law runs its own
+    expected = (1 + n if shared else 0) + len(laws["laws"]) * per_law
+    if not any("failure" in d for d in laws["laws"].values()) and reported != expected:
+        raise SystemExit(f"laws section: reports {reported} simulated trials, the plan has {expected}")
+    return float(setup["duration_s"]) * reported
 
 
 def measure() -> dict[str, float]:

@@ -52,6 +52,10 @@ def test_laws_section_on_the_arm(monkeypatch):
             np.testing.assert_allclose(s["converged_over_floor"],
                                        np.asarray(s["rms_deg"])[-1] / np.asarray(s["floor_rms_deg"]), rtol=1e-12)
         assert all(x["name"] == law for x in d["laws"]["control"])
+    # What was simulated, counted from the plan by hand: 1 CT + 2 CT+DOB baseline trials once; per law and
+    # ILC type 2 noisy + 3 noise-free trials.
+    assert sec.data["setup"]["baseline_trials"] == 3
+    assert [d["trials_simulated"] for d in sec.data["laws"].values()] == [10, 10]
     rows = [line for line in sec.markdown.splitlines() if line.startswith("| inversion") or line.startswith("| gradient")]
     assert len(rows) == 4
     assert sec.figures["laws_rms_vs_iteration.png"].startswith(b"\x89PNG")

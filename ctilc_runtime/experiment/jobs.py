@@ -29,6 +29,8 @@ seeded by the trial index).
 from __future__ import annotations
 
 import dataclasses
+import functools
+import json
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
@@ -175,13 +177,32 @@ def learning_laws(settings: RunSettings, kind: str, *, variant: str | None = Non
     """
     if kind not in ("control", "command"):
         raise InvalidParameter(f"kind: expected 'control' or 'command', got {kind!r}")
-    dt = settings.dt_s
+    args = (kind, variant or settings.ilc_learning, float(settings.dt_s), tuple(settings.controller.gains),
+            tuple(float(f) for f in settings.ilc_robust_cutoff_hz), int(settings.ilc_robust_order),
+            bool(settings.ilc_zero_phase))
+    try:
+        ilc_json = json.dumps(dict(settings.config["ilc"]), sort_keys=True)
+    except TypeError:                              # a value JSON cannot key: build without the cache
+        return _build_laws(*args, dict(settings.config["ilc"]))
+    return _cached_laws(*args, ilc_json)
+
+
+@functools.lru_cache(maxsize=32)
+def _cached_laws(kind: str, variant: str, dt: float, gains: tuple[Any, ...], cutoffs_hz: tuple[float, ...],
+                 order: int, zero_phase: bool, ilc_json: str) -> tuple[LearningLaw, ...]:
+    """:func:`learning_laws` keyed by everything it depends on, built once per process: a run needs
+    the same laws in every ILC job and in each validation (the laws are frozen, so sharing them is
+    safe; issue 17: 48 constructions in the report's laws section, 1.2 s)."""
+    return _build_laws(kind, variant, dt, gains, cutoffs_hz, order, zero_phase, json.loads(ilc_json))
+
+
+def _build_laws(kind: str, variant: str, dt: float, gains: tuple[Any, ...], cutoffs_hz: tuple[float, ...],
+                order: int, zero_phase: bool, ilc: dict[str, Any]) -> tuple[LearningLaw, ...]:
     loop = loop_G if kind == "control" else loop_Gr
     out = []
-    for g, fc in zip(settings.controller.gains, settings.ilc_robust_cutoff_hz):
-        q = robust_filter(settings.ilc_robust_order, fc, dt, zero_phase=settings.ilc_zero_phase)
-        out.append(configured_law(kind, impulse_invariant(loop(g), dt), q, settings.config, len(out),
-                                  variant=variant or settings.ilc_learning))
+    for g, fc in zip(gains, cutoffs_hz):
+        q = robust_filter(order, fc, dt, zero_phase=zero_phase)
+        out.append(configured_law(kind, impulse_invariant(loop(g), dt), q, {"ilc": ilc}, len(out), variant=variant))
     return tuple(out)
 
 

@@ -22,6 +22,10 @@ Figures per law and ILC type (RMS over the trial, per joint, in degrees; the pla
 * the validation verdicts (validated / refuted / inconclusive joints), and the certified ||E||_inf
   of each joint's sampled loop at the arm's inertia ratio (``hinf_siso``, the run's own plant).
 
+What was simulated: ``setup.baseline_trials`` (the CT and CT+DOB trials, once for every law) and
+each law's ``trials_simulated`` (its ILC trials, noisy and noise-free, both types), each of
+``setup.duration_s``.
+
 The comparison decides no exit status (``passed`` is True): it compares alternatives to the
 configured law; a law that diverges is reported with its failure, not raised.
 """
@@ -106,12 +110,15 @@ def _kind_summary(conf: Any) -> dict[str, Any]:
 def _run_law(config: Config, law: str, baselines: tuple[Any, ...] = ()) -> dict[str, Any]:
     from ctilc_runtime.experiment.config import run_settings
     from ctilc_runtime.experiment.jobs import learning_laws
-    from ctilc_runtime.experiment.run import run_experiment
+    from ctilc_runtime.experiment.run import plan_jobs, run_experiment
 
     rules = [] if law == "inversion" else rule_overrides(config, law)
     settings = run_settings(law_config(config, law, rules=rules))
     out: dict[str, Any] = {"overrides": rules,
                            "laws": {k: [x.to_dict() for x in learning_laws(settings, k)] for k in KINDS}}
+    given = {b.job for b in baselines}
+    # The trials this law's run simulates (the shared baselines are simulated once, by _baselines).
+    out["trials_simulated"] = sum(j.n_trials for j in plan_jobs(settings) if j not in given)
     try:
         res = run_experiment(settings, workers=1, baselines=baselines)
     except SimulationDiverged as exc:                  # ILCDiverged included: a finding of this law, reported
@@ -129,10 +136,12 @@ def compare_laws(config: Config, *, workers: int | None = 1) -> dict[str, Any]:
              "lti": f"P-type gain through a first-order low-pass at {LTI_POLE_HZ:g} Hz",
              "gradient": "beta = 1 / ||P_nom||_inf^2", "norm_optimal": f"w_e = 1, w_v = 0, w_dv = {EPS:g} ||P_nom||_inf^2",
              "inversion": "L = (z P_nom)^-1 (the paper's law)"}
+    base, results = _run_laws(config, workers=workers)
     return {"setup": {**laws_setup(config), "reduction_reached": REDUCTION_REACHED, "rules": rules,
                       "plant": "the simulated arm (MuJoCo plant, Pinocchio nominal); P_nom = G_bar (control) or "
-                               "Gr_bar (command) per joint; hinf_siso: sampled loop at the arm's alpha_i"},
-            "laws": dict(zip(RULE_LAWS, _run_laws(config, workers=workers)))}
+                               "Gr_bar (command) per joint; hinf_siso: sampled loop at the arm's alpha_i",
+                      "baseline_trials": sum(b.job.n_trials for b in base)},
+            "laws": dict(zip(RULE_LAWS, results))}
 
 
 def _baselines(config: Config) -> tuple[Any, ...]:
@@ -149,17 +158,17 @@ def _baselines(config: Config) -> tuple[Any, ...]:
     return tuple(results)
 
 
-def _run_laws(config: Config, *, workers: int | None) -> list[dict[str, Any]]:
-    """Each law's summary, in :data:`RULE_LAWS` order, the laws run by up to ``workers`` forked
-    processes (the section is the longest of the report's pool, so it may fork once more); the same
-    result for any ``workers`` (each law's run is deterministic; a baseline failure is raised here)."""
+def _run_laws(config: Config, *, workers: int | None) -> tuple[tuple[Any, ...], list[dict[str, Any]]]:
+    """(the shared baselines, each law's summary in :data:`RULE_LAWS` order), the laws run by up to
+    ``workers`` forked processes (the section is the longest of the report's pool, so it may fork once
+    more); the same result for any ``workers`` (each law's run is deterministic)."""
     from ilc_analysis.workers import run_tasks
 
     try:
         base = _baselines(config)
     except SimulationDiverged:             # each law then runs (and reports) its own failing baseline
         base = ()
-    return run_tasks(_run_law, [(config, law, base) for law in RULE_LAWS], workers=workers, nested=True)
+    return base, run_tasks(_run_law, [(config, law, base) for law in RULE_LAWS], workers=workers, nested=True)
 
 
 def _row(law: str, kind: str, s: dict[str, Any]) -> str:
