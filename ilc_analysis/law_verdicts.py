@@ -171,6 +171,17 @@ def _verdict(name: str, what: str, value: float, upper: float) -> tuple[bool, st
     return False, f"{name}: fails closed: no certified upper bound of {what} at this N (estimate {value:.10g})"
 
 
+def _rho_reason(rho: float, rho_upper: float, how: str, asym: bool) -> str:
+    """The asymptotic verdict's reason: on what it was decided (review finding: an uncertified estimate
+    below 1 was printed as ">= 1")."""
+    if not np.isfinite(rho_upper):
+        return (f"asymptotic: fails closed: no certified upper bound of rho(M) at this N "
+                f"(estimate {rho:.10g}, {how})")
+    if rho_upper != rho:
+        return f"asymptotic: rho(M) <= {rho_upper:.10g} {'<' if asym else '>='} 1 (estimate {rho:.10g}, {how})"
+    return f"asymptotic: rho(M) = {rho:.10g} ({how}) {'<' if asym else '>='} 1"
+
+
 def _dense(law: Any, plant: Any, n: int) -> tuple[float, float, float, float, float, str, list[str]]:
     mv = lifted_operator(law, plant, n).matmat(np.eye(n))
     s_in = float(np.linalg.svd(mv, compute_uv=False)[0])
@@ -231,11 +242,13 @@ def lifted_verdicts(law: Any, plant: Any, n: int, *, seed: int = 0) -> LiftedVer
             bound = convergence(law, plant).hinf_upper      # M = T_N(E): sigma_max <= ||E||_inf
         u_in = bound if np.isfinite(bound) else float("inf")
         u_err = bound if (np.isfinite(bound) and op is not None) else float("inf")
-        rho_upper = rho if how == "diagonal" else (u_in if how.startswith("upper") else rho)
+        # An Arnoldi eigenvalue is an estimate, not a bound: decided on rho <= sigma_max(M_v) <= u_in
+        # (certified) instead, so it fails closed without a certified sigma bound.
+        rho_upper = rho if how == "diagonal" else u_in
     mon_e, r_e = _verdict("monotone_error", "sigma_max(M_e)", s_err, u_err)
     mon_i, r_i = _verdict("monotone_input", "sigma_max(M_v)", s_in, u_in)
     asym = bool(rho_upper < 1.0)
-    r_a = f"asymptotic: rho(M) = {rho:.10g} ({how}) {'<' if asym else '>='} 1"
+    r_a = _rho_reason(rho, rho_upper, how, asym)
     return LiftedVerdicts(n, s_err, u_err, s_in, u_in, rho, how, mon_e, mon_i, asym, tuple(reasons + [r_e, r_i, r_a]))
 
 

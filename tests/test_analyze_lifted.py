@@ -114,6 +114,13 @@ def test_laws_without_a_certified_bound_fail_closed_above_the_dense_limit():
     lv, _ = set_lifted_verdicts(law, plants, DENSE_MAX_N + 100, worst=1.0, hinf_upper=0.5, peak_hz=1.0)
     assert not (lv.monotone_error or lv.monotone_input or lv.asymptotic)
     assert any("fails closed" in r for r in lv.reasons)
+    # `ctilc ilc` (lifted_verdicts) at the same N: rho is only estimated (ARPACK), so the asymptotic verdict
+    # fails closed, and its reason says so rather than printing the estimate as ">= 1" (review finding).
+    from ilc_analysis.law_verdicts import lifted_verdicts
+
+    lv_ilc = lifted_verdicts(law, plants[1.0], DENSE_MAX_N + 100)
+    (r_a,) = [r for r in lv_ilc.reasons if r.startswith("asymptotic")]
+    assert not lv_ilc.asymptotic and "fails closed" in r_a and ">= 1" not in r_a
     lv_small, _ = set_lifted_verdicts(law, plants, 200, worst=1.0, hinf_upper=0.5, peak_hz=1.0)
     g = sla.toeplitz(_markov(plants[1.0], 201)[1:], np.zeros(200))               # the nominal = the plant here
     dense = _q_dense(20.0, 200) @ (np.eye(200) - 1.0e7 * g.T @ g)
