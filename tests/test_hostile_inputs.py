@@ -111,13 +111,14 @@ CASES: list[tuple[list[str], str]] = [
     (["dob", "--order", "2", "--cutoff-hz", "10", "--T", "1e-320"], "T: expected 0 or a normal number"),
     (["dob", "--order", "99", "--cutoff-hz", "10"], "order: expected an integer in [1, 10]"),
     (["dob", "--order", "2.5", "--cutoff-hz", "10"], "order: expected an integer"),
-    (["dob", "--order", "2", "--cutoff-hz", "600"], "cutoff_hz"),
-    (["dob", "--order", "2", "--cutoff-hz", "1e-320"], "cutoff_hz"),
-    (["dob", "--order", "2", "--cutoff-hz", "1e-9"], "cutoff_hz: expected at least"),
+    (["dob", "--order", "2", "--cutoff-hz", "600"], "--cutoff-hz: expected a value below"),
+    (["dob", "--order", "2", "--cutoff-hz", "1e-320"], "--cutoff-hz: expected 0 or a normal"),
+    (["dob", "--order", "2", "--cutoff-hz", "1e-9"], "--cutoff-hz: expected at least"),
     (["dob", "--order", "2", "--cutoff-hz", "10", "--kd", "1e300", "--kp", "3600"], "kd: expected a value in"),
     (["dob", "--order", "2", "--cutoff-hz", "10", "--T", "10"], "T: expected a value in"),
-    (["dob", "--max-cutoff", "--delay-samples", "1000000000"], "delay_samples"),
-    (["dob", "--max-cutoff", "--alpha-max", "1e308"], "alpha_max: expected a value in"),
+    (["dob", "--max-cutoff", "--delay-samples", "1000000000"], "--delay-samples: expected an integer"),
+    (["dob", "--max-cutoff", "--alpha-min", "-1"], "--alpha-min: expected a value"),
+    (["dob", "--max-cutoff", "--alpha-max", "1e308"], "--alpha-max: expected a value in"),
     # audit
     (["audit", "--out", ""], "--out: expected a folder path"),
     (["audit", "--bogus"], "--bogus"),
@@ -257,7 +258,7 @@ CASES: list[tuple[list[str], str]] = [
     (["import-bag", "FOREIGN/../no_bag", "--ilc-input", "/v", "--trial-marker", "/m", "--kind", "both", "--dt-s",
       "0.001", "--out", "FOREIGN/../imported"], "--kind: expected 'control' or 'command'"),
     (["import-bag", "FOREIGN/../no_bag", "--ilc-input", "/v", "--trial-marker", "/m", "--kind", "control", "--dt-s",
-      "1e-320", "--out", "FOREIGN/../imported"], "dt_s"),
+      "1e-320", "--out", "FOREIGN/../imported"], "--dt-s: expected 0 or a normal"),
 ]
 
 
@@ -338,3 +339,16 @@ def test_an_unstable_sampled_dob_loop_is_a_failing_verdict(capsys: pytest.Captur
     radius = max(abs(complex(re, im)) for re, im in data["sampled_loop"]["poles"])
     assert radius > 1.0 and data["sampled_loop"]["stable"] is False and code == 1
     assert main(["dob", "--order", "2", "--cutoff-hz", "15", "--kp", "3600", "--kd", "120"], out=io.StringIO()) == 0
+
+
+def test_messages_name_the_flag_the_user_passed() -> None:
+    """A Python argument name becomes the flag only when the user passed that flag (review finding)."""
+    from ctilc_runtime.cli import _as_flag
+
+    flags = {"delay_samples": "--delay-samples", "kp": "--kp"}
+    msg = "delay_samples: expected an integer in [0, 50], got 99"
+    assert _as_flag(msg, flags, ["dob", "--delay-samples", "99"]) == "--delay-samples" + msg[len("delay_samples"):]
+    assert _as_flag(msg, flags, ["dob", "--delay-samples=99"]).startswith("--delay-samples: ")
+    assert _as_flag(msg, flags, ["dob"]) == msg                      # not passed by the flag: unchanged
+    assert _as_flag("pd.kp[0]: expected", flags, ["--kp", "1"]) == "pd.kp[0]: expected"   # a configuration key
+    assert _as_flag("no colon here", flags, ["--kp", "1"]) == "no colon here"

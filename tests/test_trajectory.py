@@ -155,7 +155,7 @@ def test_configurable_duration():
 
 @pytest.mark.parametrize("kwargs, match", [
     (dict(duration_s=4.0005), "^duration_s: expected an integer multiple of dt_s"),
-    (dict(ramp_s=3.0), r"^ramp_s: expected <= duration_s / 2"),
+    (dict(ramp_s=3.0), r"^duration_s: expected >= 2 ramp_s = 6 s .* got 4"),
     (dict(dt_s=0.0), "^dt_s: expected a finite number > 0"),
     (dict(q0_deg=(0.0,) * 5), "^q0_deg: expected 6 values"),
     (dict(amplitudes_deg=((1.0, 1.0, 1.0),) * 6), r"^amplitudes_deg: expected shape \(6, 4\)"),

@@ -138,7 +138,7 @@ def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> in
     with warnings.catch_warnings(record=True) as caught, _common.new_interrupt():
         warnings.simplefilter("default")           # once per location: a flood is one record
         try:
-            code, message = _call(args, argv, out)
+            code, message = _call(args, argv, out, _flags_of(parser, args.command))
         finally:
             manifest.release()
     if message:
@@ -151,6 +151,25 @@ def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> in
     return code
 
 
+def _flags_of(parser: argparse.ArgumentParser, command: str) -> dict[str, str]:
+    """{destination: long flag} of ``command``'s options (``delay_samples`` -> ``--delay-samples``)."""
+    for action in parser._actions:                          # noqa: SLF001 - argparse has no public accessor
+        if isinstance(action, argparse._SubParsersAction) and command in action.choices:
+            return {a.dest: a.option_strings[-1] for a in action.choices[command]._actions if a.option_strings}
+    return {}
+
+
+def _as_flag(message: str, flags: dict[str, str], argv: Sequence[str]) -> str:
+    """A message that begins with a Python argument name the user set by a flag names the flag instead
+    (``delay_samples: ...`` -> ``--delay-samples: ...``; review finding).  Configuration keys (dotted)
+    and names of values the user did not pass by that flag are left as they are."""
+    name, sep, rest = message.partition(":")
+    flag = flags.get(name) if sep and name.isidentifier() else None
+    if flag is None or flag == name or not any(a == flag or a.startswith(flag + "=") for a in argv):
+        return message
+    return flag + sep + rest
+
+
 def _warning_summary(command: str, caught: list[warnings.WarningMessage]) -> str:
     first = caught[0]
     return (f"ctilc {command}: note: {_common.plural(len(caught), 'numeric warning')} "
@@ -158,8 +177,11 @@ def _warning_summary(command: str, caught: list[warnings.WarningMessage]) -> str
             f"{Path(first.filename).name}:{first.lineno})")
 
 
-def _call(args: argparse.Namespace, argv: Sequence[str], out: IO[str]) -> tuple[int, str]:
-    """Run the subcommand; map every failure to (exit code, one-line message)."""
+def _call(args: argparse.Namespace, argv: Sequence[str], out: IO[str],
+          flags: dict[str, str] | None = None) -> tuple[int, str]:
+    """Run the subcommand; map every failure to (exit code, one-line message).
+
+    ``flags`` maps the subcommand's option destinations to their flags (:func:`_flags_of`)."""
     from ctilc_runtime.output import manifest
 
     from ctilc_runtime.output.progress import Activity
@@ -173,7 +195,7 @@ def _call(args: argparse.Namespace, argv: Sequence[str], out: IO[str]) -> tuple[
         with Activity(sys.stderr, cmd, forced=_common.progress_choice(args)):
             return int(args.func(args, out)), ""
     except (InvalidParameter, InvalidType) as exc:
-        return 2, f"{cmd}: error: {_first_line(exc, 400)}"
+        return 2, f"{cmd}: error: {_as_flag(_first_line(exc, 400), flags or {}, argv)}"
     except OSError as exc:                       # --out on a file, unreadable --config/--spec, ...
         where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
         return 2, f"{cmd}: error: expected a usable path, got{where}: {exc.strerror or _first_line(exc)}"

@@ -91,8 +91,9 @@ class TrajectoryConfig:
         dt = positive_float("dt_s", self.dt_s)
         ramp = positive_float("ramp_s", self.ramp_s)
         if ramp > duration / 2.0:
-            raise InvalidParameter(
-                f"ramp_s: expected <= duration_s / 2 = {duration / 2.0:g}, got {ramp:g}")
+            raise InvalidParameter(        # names both: either may be the value the user changed
+                f"duration_s: expected >= 2 ramp_s = {2.0 * ramp:g} s (the ramp in and out, ramp_s = {ramp:g} s), "
+                f"got {duration:g}")
         steps = duration / dt
         if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
             raise InvalidParameter(
