@@ -91,6 +91,15 @@ def test_bad_input_exit_2(args, needle):
 def test_out_dir_writes_files(tmp_path):
     assert main(["analyze", "--out", str(tmp_path)], out=io.StringIO()) == 1    # coupled condition fails (see above)
     assert (tmp_path / "analysis.json").exists() and (tmp_path / "analysis.md").exists()
+    # The text names the lifted verdicts of every joint and type (review finding: they were JSON-only),
+    # the same figures as the JSON's.
+    data, md = json.loads((tmp_path / "analysis.json").read_text()), (tmp_path / "analysis.md").read_text()
+    for j in data["joints"]:
+        for kind, v in j["ilc"].items():
+            lv = v["lifted"]
+            row = (f"| {j['joint']} | {kind} | {lv['N']} | {lv['sigma_max_error_upper']:.4g} | "
+                   f"{lv['sigma_max_input_upper']:.4g} | {lv['rho']:.3g} | {lv['monotone_error']} / ")
+            assert row in md
     for name in ("ilc_condition.png", "robust_filters.png", "pole_zero.png"):
         assert (tmp_path / "figures" / name).read_bytes()[:4] == b"\x89PNG"
 

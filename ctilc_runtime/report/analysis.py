@@ -71,7 +71,25 @@ def analysis_markdown(result: Analysis) -> str:
     for j in result.joints:
         for kind, v in j.ilc.items():
             lines.append(f"| {j.joint} | {kind} | " + " | ".join(f"{g:.3g}" for g in v.e_inf_gain.values()) + " |")
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines + lifted_markdown(result)) + "\n"
+
+
+def lifted_markdown(result: Analysis) -> list[str]:
+    """The lifted (finite-trial) verdicts of the configured law per joint and type ([] when not computed)."""
+    rows = [(j.joint, kind, v.lifted) for j in result.joints for kind, v in j.ilc.items() if v.lifted]
+    if not rows:
+        return []
+    up = lambda x: "none (fails closed)" if x is None else f"{x:.4g}"  # noqa: E731
+    lines = ["", "Lifted verdicts of the configured law for the trial the runtime runs (N samples; plant: the "
+             "sampled loop over the inertia ratios above; certified upper bounds decide, `reasons` in the JSON):", "",
+             "| joint | type | N | sigma_max(M_e) upper | sigma_max(M_v) upper | rho | monotone error / input | "
+             "asymptotic |", "|---|---|---|---|---|---|---|---|"]
+    for joint, kind, d in rows:
+        rho = "n/a" if d.get("rho") is None else f"{d['rho']:.3g}"
+        lines.append(f"| {joint} | {kind} | {d['N']} | {up(d.get('sigma_max_error_upper'))} | "
+                     f"{up(d.get('sigma_max_input_upper'))} | {rho} | {d['monotone_error']} / {d['monotone_input']} | "
+                     f"{d['asymptotic']} |")
+    return lines
 
 
 def analysis_figures(config: Config, *, plant_set: PlantSet | None = None) -> dict[str, bytes]:
