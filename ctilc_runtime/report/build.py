@@ -29,6 +29,7 @@ from __future__ import annotations
 import importlib
 import os
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable
@@ -112,6 +113,9 @@ class Section:
     #: Python objects other sections use after this one finishes (not written anywhere): the analysis
     #: section's ``Analysis`` and plant set, the runs' configuration dicts (the reconciliation table).
     shared: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    #: (category, message, file, line) of the warnings raised while it was computed: re-issued in the
+    #: process that collects the section, so the CLI's one-line ``note:`` counts pool sections' warnings too.
+    warnings: tuple[tuple[Any, str, str, int], ...] = field(default=(), compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -335,8 +339,17 @@ def _compute(spec: SectionSpec, config: Config, ctx: SectionContext) -> Section:
     """Build one section (in a pool worker or here) and time it."""
     mod, _, func = spec.builder.partition(":")
     t0 = time.perf_counter()
-    sec = getattr(importlib.import_module(mod), func)(config, ctx)
-    return replace(sec, wall_s=time.perf_counter() - t0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        sec = getattr(importlib.import_module(mod), func)(config, ctx)
+    raised = tuple((w.category, str(w.message), w.filename, w.lineno) for w in caught)
+    return replace(sec, wall_s=time.perf_counter() - t0, warnings=raised)
+
+
+def _reissue(section: Section) -> None:
+    """Issue the section's recorded warnings again here (where the caller records them)."""
+    for category, message, filename, lineno in section.warnings:
+        warnings.warn_explicit(message, category, filename, lineno)
 
 
 def _save_section(section: Section, out_dir: Path) -> None:
@@ -420,6 +433,7 @@ def build_report(config: Config, *, out_dir: str | Path | None = None,
     errors: list[str] = []
 
     def finished(sec: Section) -> None:
+        _reissue(sec)
         done[sec.name] = sec
         if out is not None:
             _save_section(sec, out)
