@@ -64,7 +64,17 @@ def lti_filter(system: Any) -> LtiFilter:
     rel = p.size - z.size
     if p.size == 0:
         return LtiFilter(np.array([[k, 0.0, 0.0, 1.0, 0.0, 0.0]]), 0)
-    sos = sig.zpk2sos(z, p, k, pairing="nearest" if p.size % 2 == 0 else "keep_odd")
+    try:
+        sos = sig.zpk2sos(z, p, k, pairing="nearest" if p.size % 2 == 0 else "keep_odd")
+    except (IndexError, ValueError):
+        # scipy's keep_odd pairing fails when the odd count of real poles exceeds the real zeros it can pair
+        # (e.g. an FIR L of 10 taps: 9 poles at 0, 8 complex zeros); "nearest" pads a cancelling pole and
+        # zero at the origin instead, the same filter (tests/test_ilc.py).
+        try:
+            sos = sig.zpk2sos(z, p, k, pairing="nearest")
+        except (IndexError, ValueError) as exc:
+            raise InvalidParameter(f"system: expected zeros and poles scipy can pair into second-order sections "
+                                   f"({z.size} zeros, {p.size} poles), got {type(exc).__name__}: {exc}") from None
     return LtiFilter(sos, rel)
 
 

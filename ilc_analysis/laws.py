@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
+import scipy.signal as sig
 from numpy.typing import NDArray
 
 from .exceptions import InvalidParameter
@@ -137,7 +138,31 @@ def tf_to_lti(num_name: str, num: Any, den_name: str, den: Any, dt_s: float) -> 
     if b.size > a.size:
         raise InvalidParameter(f"{num_name}: expected a proper transfer function (deg num <= deg den = {a.size - 1}), "
                                f"got degree {b.size - 1}")
-    return from_zpk(np.roots(b), np.roots(a), b[0] / a[0], dt_s=dt_s, label="tf", method="tf")
+    sys = from_zpk(np.roots(b), np.roots(a), b[0] / a[0], dt_s=dt_s, label="tf", method="tf")
+    _check_realization(num_name, den_name, b, a, sys)
+    return sys
+
+
+#: Largest relative difference allowed between the impulse response of the zpk realization and the
+#: coefficients' own recursion (scipy.signal.lfilter): beyond it the roots lost half the float64 digits.
+REALIZATION_RTOL = 1e-8
+
+
+def _check_realization(num_name: str, den_name: str, b: NDArray[np.float64], a: NDArray[np.float64],
+                       sys: Lti) -> None:
+    """Refuse coefficients whose roots do not reproduce them: np.roots of clustered or many roots (an FIR
+    of 64 taps: 2e-3 relative; (z - 0.9)^20) would silently make another filter than the one given."""
+    n = max(4 * a.size, 64)
+    impulse = np.zeros(n)
+    impulse[0] = 1.0
+    ref = sig.lfilter(np.r_[np.zeros(a.size - b.size), b], a, impulse)
+    got = lti_filter(sys).apply(impulse)
+    err = float(np.max(np.abs(got - ref)) / max(float(np.max(np.abs(ref))), 1e-300))
+    if not err <= REALIZATION_RTOL:
+        raise InvalidParameter(
+            f"{num_name}: expected coefficients (with {den_name}) whose zeros and poles reproduce them (impulse "
+            f"response within {REALIZATION_RTOL:g} relative), got {err:.1e}: the roots are ill-conditioned "
+            f"(many or clustered); give fewer coefficients")
 
 
 @dataclass(frozen=True)

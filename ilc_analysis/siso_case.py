@@ -26,7 +26,7 @@ __all__ = ["MAX_COEFFICIENTS", "MAX_ADVANCE", "MAX_GAIN", "CLI_LAWS", "parse_coe
            "siso_case"]
 
 #: Coefficients of one polynomial (degree <= 20: beyond that zpk from np.roots loses its meaning).
-MAX_COEFFICIENTS = 21
+MAX_COEFFICIENTS = 64          # the configuration's bound for ilc.l_num / l_den as well
 #: Largest advance of L (samples), from :mod:`ilc_analysis.limits`.
 MAX_ADVANCE = ILC_ADVANCE[1]
 #: Largest |gain| and weight, from :mod:`ilc_analysis.limits`.

@@ -188,6 +188,8 @@ CASES: list[tuple[list[str], str]] = [
       "--trial-samples", "100"], "--plant-num: expected a real number"),
     (["ilc", "--plant-num", "1,2,3", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "p", "--gain", "1",
       "--trial-samples", "100"], "--plant-num: expected a proper transfer function"),
+    (["ilc", "--plant-num", "0.1", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "lti", "--l-num",
+      ",".join(["0.01"] * 65), "--l-den", "1", "--trial-samples", "100"], "--l-num: expected at most 64 coefficients"),
     (["ilc", "--plant-num", "0.1", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "q-type", "--trial-samples",
       "100"], "--law: expected one of"),
     (["ilc", "--plant-num", "0.1", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "p", "--gain", "1",

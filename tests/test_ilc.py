@@ -156,3 +156,29 @@ def test_derived_law_converges_and_printed_law_diverges_on_nominal(kp, dt, frac,
     assert der.hinf < 1e-4 and der.holds
     # Printed: E = Q (1 + z); at DC |Q(1) * 2| = 2 exactly.
     assert prt.hinf >= 2.0 - 1e-6 and not prt.holds
+
+
+@pytest.mark.parametrize("taps", [3, 10, 21])
+def test_lti_filter_of_a_long_fir_matches_lfilter(taps):
+    """An FIR of many taps (z^(n-1) poles at 0, zeros on the unit circle) realises as sections: scipy's
+    keep_odd pairing raised IndexError for 10 taps (a traceback from `ctilc ilc --law lti`); the
+    reference is scipy.signal.lfilter of the same taps, which needs no pairing."""
+    b = np.linspace(1.0, 2.0, taps) / taps
+    a = np.r_[1.0, np.zeros(taps - 1)]
+    f = lti_filter(sig.dlti(b, a, dt=1e-3))
+    x = np.random.default_rng(taps).standard_normal(300)
+    # tolerance: sections of unit-circle zeros from np.roots of the taps (roundoff ~1e-13 of |x|)
+    np.testing.assert_allclose(f.apply(x), sig.lfilter(b, a, x), rtol=0, atol=1e-11 * np.max(np.abs(x)))
+
+
+@pytest.mark.parametrize("num,den", [
+    ([1.0 / 64] * 64, [1.0] + [0.0] * 63),                   # FIR of 64 taps: sections 2e-3 off (measured)
+    (np.poly([0.9] * 20)[::-1][:1].tolist(), np.poly([0.9] * 20).tolist()),   # 1 / (z - 0.9)^20: clustered poles
+])
+def test_coefficients_their_roots_do_not_reproduce_are_refused(num, den):
+    """The zpk route of tf_to_lti is refused when its impulse response is not the coefficients' own recursion
+    (scipy.signal.lfilter, the reference) to 1e-8, instead of silently becoming another filter."""
+    from ilc_analysis.laws import tf_to_lti
+
+    with pytest.raises(InvalidParameter, match=r"^l_num: expected coefficients \(with l_den\) whose zeros"):
+        tf_to_lti("l_num", num, "l_den", den, 1e-3)

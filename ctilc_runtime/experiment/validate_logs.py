@@ -129,7 +129,7 @@ def learn(setup: LoggedSetup, *, trial: int = -1) -> dict[str, Any]:
                  "sampled": convergence(law, p).to_dict()}
                 for i, (law, p) in enumerate(zip(setup.laws, siso_plants(s.controller, ts.kind, alpha)))]
     return {"v": v_next, "from_trial": k, "next_trial": k + 1,
-            "law": {"kind": ts.kind, "learning": s.ilc_learning, "robust_order": s.ilc_robust_order,
+            "law": {"name": str(s.config["ilc"].get("law", "inversion")), "kind": ts.kind, "learning": s.ilc_learning, "robust_order": s.ilc_robust_order,
                     "robust_cutoff_hz": list(s.ilc_robust_cutoff_hz), "zero_phase": s.ilc_zero_phase,
                     "advance": setup.advance, "unit": ts.v_unit},
             "plant": {"coupling_source": setup.coupling_source, "inertia_ratio": alpha.tolist(),
