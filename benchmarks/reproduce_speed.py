@@ -4,7 +4,9 @@ Targets (issue 17), measured in one run of this script, each command once:
 
 - the whole command, warm proof cache (the second run into a fresh cache folder): >= 20 simulated
   seconds per wall second; the cold-cache figure (first run) is printed beside it;
-- ``--quick`` (warm) <= 1/3 of the full command's (warm) wall time.
+- ``--quick`` (warm) <= 1/3 of the full command's (warm) wall time.  Printed beside it:
+  ``quick_floor_s``, ``--quick`` without its runs and laws sections (``_quick_floor.py``), the part
+  of ``--quick`` that fewer or shorter trials cannot cut, and its ratio to the full command.
 
 Simulated time counts every trial the command simulates: the recorded trials of the runs section
 (noisy and noise-free) times the trial length, plus the laws section's trials (its CT and CT+DOB
@@ -60,12 +62,26 @@ def _laws_simulated_s(report: dict) -> float:
     return float(setup["duration_s"]) * reported
 
 
+def _quick_floor(out: Path, cache: Path) -> float:
+    """Wall time of --quick without its runs and laws sections (``_quick_floor.py``)."""
+    env = {**os.environ, "CTILC_CACHE_DIR": str(cache)}
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, str(Path(__file__).with_name("_quick_floor.py")), str(out)],
+                          capture_output=True, text=True, env=env)
+    wall = time.perf_counter() - t0
+    report = json.loads((out / "report.json").read_text())
+    if proc.returncode not in (0, 1) or sorted(report["missing"]) != ["laws", "runs"]:
+        raise SystemExit(f"_quick_floor.py failed ({proc.returncode}): {proc.stderr[-400:]}")
+    return wall
+
+
 def measure() -> dict[str, float]:
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         cold_wall, report, _, trials = _reproduce(root / "cold", root / "cache")
         warm_wall, _, timing, _ = _reproduce(root / "warm", root / "cache")
         quick_wall, _, _, _ = _reproduce(root / "quick", root / "cache", "--quick")
+        floor_wall = _quick_floor(root / "floor", root / "cache")
     simulated = trials * float(report["config"]["experiment"]["duration_s"]) + _laws_simulated_s(report)
     sections = timing["sections_wall_s"]
     return {"simulated_s": simulated, "wall_s_cold_cache": cold_wall, "wall_s_warm_cache": warm_wall,
@@ -74,6 +90,7 @@ def measure() -> dict[str, float]:
             "sim_per_wall_whole_command_cold": simulated / cold_wall,
             "sim_per_wall_runs_section": simulated / sections["runs"],
             "quick_over_full": quick_wall / warm_wall,
+            "quick_floor_s": floor_wall, "quick_floor_over_full": floor_wall / warm_wall,
             **{f"section_{k}_s": v for k, v in sections.items()}}
 
 
@@ -83,7 +100,8 @@ def main() -> int:
     args = ap.parse_args()
     res = measure()
     targets = {"sim_per_wall_whole_command_warm": (">=", 20.0), "quick_over_full": ("<=", 1 / 3)}
-    res["printed"] = ["sim_per_wall_whole_command_cold", "wall_s_warm_cache", "wall_s_cold_cache", "quick_wall_s"]
+    res["printed"] = ["sim_per_wall_whole_command_cold", "wall_s_warm_cache", "wall_s_cold_cache", "quick_wall_s",
+                      "quick_floor_s", "quick_floor_over_full"]
     emit(judge(res, targets), args.json)
     return 0
 
