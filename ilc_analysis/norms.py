@@ -233,7 +233,29 @@ class _Sigma:
         with np.errstate(all="ignore"):
             return self.c @ self._solve(pts, self.b) + self.d
 
+    def _at(self, w_rad_s: float) -> NDArray[np.float64]:
+        """``self(w)`` of a SISO system at one frequency (the scalar refinements call it ~50
+        times per norm): the same operations as :meth:`response` with ``pts.size == 1``,
+        in the same order (bit-identical; tests/test_sweep_fast_paths.py), without the
+        layers of calls around them."""
+        n = self.n
+        w = np.array([w_rad_s], dtype=float)
+        pts = np.exp(1j * w * self.dt_s) if self.dt_s is not None else 1j * w
+        out = np.empty((1, n, 1), dtype=complex)
+        m = self._neg_t.copy()
+        m.flat[::n + 1] += pts[0]
+        with np.errstate(all="ignore"):
+            out[0], info = self._trtrs(m, self.b, lower=0, trans=0)[:2]
+            if info > 0:                        # exactly singular: a pole on the point
+                out[0] = np.inf
+            val = np.abs((self.c @ out + self.d)[:, 0, 0])
+        if not np.isfinite(val[0]):
+            val[0] = np.inf                     # a pole on the point (0/0 included)
+        return val
+
     def __call__(self, w_rad_s: Any) -> NDArray[np.float64]:
+        if isinstance(w_rad_s, float) and self.n and self.d.shape == (1, 1):     # float or np.float64
+            return self._at(w_rad_s)
         resp = self.response(w_rad_s)
         if resp.shape[1:] == (1, 1):
             out = np.abs(resp[:, 0, 0])
@@ -298,24 +320,59 @@ def _refine(sigma: _Sigma, w0: float, half_width: float) -> tuple[float, float]:
 
 
 def _pencil(a: NDArray, b: NDArray, c: NDArray, d: NDArray, discrete: bool) -> tuple[NDArray, NDArray]:
+    """(E, F) of the module docstring, the blocks written in place (the entries np.block would copy)."""
     n, m = b.shape
-    i_n, z_nm, z_mn = np.eye(n), np.zeros((n, m)), np.zeros((m, n))
-    ctc, ctd, dtc = c.T @ c, c.T @ d, d.T @ c
+    size = 2 * n + m
+    x, q, u = slice(0, n), slice(n, 2 * n), slice(2 * n, size)
+    e, f = np.zeros((size, size)), np.zeros((size, size))
+    diag_x, diag_q = np.arange(n), np.arange(n, 2 * n)
     r = np.eye(m) - d.T @ d
+    f[x, x], f[x, u] = a, b
+    f[u, x], f[u, q], f[u, u] = -(d.T @ c), -b.T, r
+    e[diag_x, diag_x] = 1.0
     if discrete:
-        e = np.block([[i_n, np.zeros((n, n)), z_nm], [ctc, a.T, ctd], [z_mn, z_mn, np.zeros((m, m))]])
-        f = np.block([[a, np.zeros((n, n)), b], [np.zeros((n, n)), i_n, z_nm], [-dtc, -b.T, r]])
+        e[q, x], e[q, q], e[q, u] = c.T @ c, a.T, c.T @ d
+        f[diag_q, diag_q] = 1.0
     else:
-        e = sla.block_diag(i_n, i_n, np.zeros((m, m)))
-        f = np.block([[a, np.zeros((n, n)), b], [-ctc, -a.T, -ctd], [-dtc, -b.T, r]])
+        e[diag_q, diag_q] = 1.0
+        f[q, x], f[q, q], f[q, u] = -(c.T @ c), -a.T, -(c.T @ d)
     return e, f
+
+
+#: LAPACK workspace size of dggev per pencil size: the query depends on the size only.
+_GGEV_LWORK: dict[int, int] = {}
+
+
+def _ggev_eigvals(f: NDArray, e: NDArray) -> tuple[NDArray, NDArray]:
+    """Homogeneous eigenvalues (alpha, beta) of the pencil f - lambda e.
+
+    The LAPACK call ``scipy.linalg.eig(f, e, right=False,
+    homogeneous_eigvals=True)`` makes (dggev, the same workspace query,
+    no eigenvectors), without its wrapper's overhead; the arrays are fresh,
+    so LAPACK may overwrite them.
+    """
+    if not (np.isfinite(f).all() and np.isfinite(e).all()):
+        raise ValueError("array must not contain infs or NaNs")
+    ggev = _GGEV
+    size = f.shape[0]
+    lwork = _GGEV_LWORK.get(size)
+    if lwork is None:
+        lwork = _GGEV_LWORK[size] = int(ggev(f, e, lwork=-1)[-2][0].real)
+    alphar, alphai, beta, _, _, _, info = ggev(f, e, 0, 0, lwork, 1, 1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"generalized eig algorithm (ggev) did not converge (LAPACK info={info})")
+    w = np.vstack((alphar + _I * alphai, beta))    # as scipy.linalg.eig forms them (beta complex)
+    return w[0], w[1]
+
+
+_GGEV = sla.get_lapack_funcs("ggev", (np.zeros((1, 1)), np.zeros((1, 1))))
+_I = np.array(1j, dtype="F")    # scipy.linalg._decomp's constant
 
 
 def _boundary_eigs(a, b, c, d, gamma: float, dt_s: float | None) -> tuple[NDArray, NDArray]:
     """Pencil eigenvalues at level gamma near the boundary: (relative distance, frequency rad/s)."""
     e, f = _pencil(a, b, c / gamma, d / gamma, dt_s is not None)
-    alpha, beta = sla.eig(f, e, right=False, homogeneous_eigvals=True)
-    alpha, beta = np.asarray(alpha), np.asarray(beta)
+    alpha, beta = _ggev_eigvals(f, e)
     fin = np.abs(beta) > 1e-14 * np.maximum(np.abs(alpha), 1e-300)
     lam = alpha[fin] / beta[fin]
     if dt_s is not None:

@@ -98,7 +98,9 @@ class Advanced:
 
 def _parallel(a: Lti, b: Lti) -> Lti:
     n1, n2 = a.order, b.order
-    am = np.block([[a.a, np.zeros((n1, n2))], [np.zeros((n2, n1)), b.a]])
+    am = np.zeros((n1 + n2, n1 + n2))           # block diagonal, filled in place (np.block is slow)
+    am[:n1, :n1] = a.a
+    am[n1:, n1:] = b.a
     return Lti(am, np.vstack([a.b, b.b]), np.hstack([a.c, b.c]), a.d + b.d, a.dt_s, "", "interconnection")
 
 

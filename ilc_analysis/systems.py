@@ -27,13 +27,17 @@ ComplexArray = NDArray[np.complex128]
 
 
 def _as_2d(name: str, value: Any, shape: tuple[int | None, int | None]) -> FloatArray:
-    arr = np.atleast_2d(np.asarray(value, dtype=np.float64))
+    # Fast path for float64 arrays (every interconnection passes them): the same
+    # object np.asarray would return, without its dispatch (issue 7, sweep throughput).
+    arr = value if type(value) is np.ndarray and value.dtype == np.float64 else np.asarray(value, dtype=np.float64)
+    if arr.ndim < 2:
+        arr = np.atleast_2d(arr)
     if arr.size == 0:
         arr = np.zeros((shape[0] or 0, shape[1] or 0))
     for axis, want in enumerate(shape):
         if want is not None and arr.shape[axis] != want:
             raise InvalidParameter(f"{name}: expected shape {shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise InvalidParameter(f"{name}: expected finite entries, got a non-finite entry")
     arr.setflags(write=False)
     return arr
@@ -251,8 +255,9 @@ def _real_factors(name: str, roots: ComplexArray) -> tuple[list[FloatArray], lis
 
 
 def _check_same_domain(g1: Lti, g2: Lti) -> None:
+    # |dt1 - dt2| <= 1e-12 |dt2|: np.isclose(rtol=1e-12, atol=0) on two finite floats, without its array overhead.
     if (g1.dt_s is None) != (g2.dt_s is None) or (
-            g1.dt_s is not None and not np.isclose(g1.dt_s, g2.dt_s, rtol=1e-12, atol=0)):
+            g1.dt_s is not None and not abs(g1.dt_s - g2.dt_s) <= 1e-12 * abs(g2.dt_s)):
         raise InvalidParameter(f"systems: expected the same time domain, got dt_s={g1.dt_s} and dt_s={g2.dt_s}")
 
 
@@ -260,9 +265,17 @@ def series(g1: Lti, g2: Lti) -> Lti:
     """``g2 * g1``: the output of ``g1`` drives ``g2`` (state space)."""
     _check_same_domain(g1, g2)
     n1, n2 = g1.order, g2.order
-    a = np.block([[g1.a, np.zeros((n1, n2))], [g2.b @ g1.c, g2.a]])
-    b = np.vstack([g1.b, g2.b @ g1.d])
-    c = np.hstack([g2.d @ g1.c, g2.c])
+    # Block matrices filled in place: the entries np.block would copy, at a fraction of its cost.
+    a = np.zeros((n1 + n2, n1 + n2))
+    a[:n1, :n1] = g1.a
+    a[n1:, :n1] = g2.b @ g1.c
+    a[n1:, n1:] = g2.a
+    b = np.empty((n1 + n2, 1))
+    b[:n1] = g1.b
+    b[n1:] = g2.b @ g1.d
+    c = np.empty((1, n1 + n2))
+    c[:, :n1] = g2.d @ g1.c
+    c[:, n1:] = g2.c
     d = g2.d @ g1.d
     return Lti(a, b, c, d, g1.dt_s, "", "interconnection")
 
