@@ -103,21 +103,40 @@ def robust_filter(order: int, cutoff_hz: float, dt_s: float, *, zero_phase: bool
     fc = positive_float("robust_cutoff_hz", cutoff_hz)
     if fc >= 0.5 / t:
         raise InvalidParameter(f"robust_cutoff_hz: expected below the Nyquist frequency {0.5 / t:g} Hz, got {fc:g}")
-    sos = sig.butter(n, fc, btype="low", output="sos", fs=1.0 / t)
     z, p, k = sig.butter(n, fc, btype="low", output="zpk", fs=1.0 / t)
-    causal = _realize_sos(_balanced_sos(z, p, k), t)
+    unit = sig.zpk2sos(z, p, 1.0, pairing="minimal")      # no added poles at 0
+    sos = _scipy_sos(z, p, k, unit)
+    causal = _realize_sos(_balanced_sos(z, p, k, unit), t)
     _check_butterworth(causal, n, fc, t)
     return RobustFilter(n, fc, t, bool(zero_phase), sos, causal)
 
 
-def _balanced_sos(z: np.ndarray, p: np.ndarray, k: float) -> np.ndarray:
+def _scipy_sos(z: np.ndarray, p: np.ndarray, k: float, unit: np.ndarray) -> np.ndarray:
+    """``scipy.signal.butter(..., output="sos")``: ``zpk2sos(z, p, k)`` (pairing "nearest").
+
+    With as many zeros as poles and an even count, "nearest" and "minimal"
+    pair the roots alike (they differ only in padding an odd count with a
+    root at 0 and in a last lone real pole), and zpk2sos applies k last, to
+    the first numerator: then the result is ``unit`` with that row scaled
+    by k, bit for bit (tests/test_sweep_fast_paths.py), which saves one
+    zpk2sos (~0.3 ms).  Otherwise zpk2sos is called.
+    """
+    if len(z) == len(p) and len(p) % 2 == 0 and len(p):
+        sos = unit.copy()
+        sos[0][:3] *= k
+        return sos
+    return sig.zpk2sos(z, p, k)
+
+
+def _balanced_sos(z: np.ndarray, p: np.ndarray, k: float, unit: np.ndarray | None = None) -> np.ndarray:
     """Butterworth sections with the gain k spread evenly, |k|^(1/sections) each.
 
     scipy puts the whole gain into the first section (k ~ 1e-70 at order
     50, 20 Hz, 1 ms), whose numerator ``tf2ss`` then strips as "zero"
-    (BadCoefficients): the realization collapsed to |Q| ~ 1e-41.
+    (BadCoefficients): the realization collapsed to |Q| ~ 1e-41.  ``unit``:
+    ``zpk2sos(z, p, 1.0, pairing="minimal")`` when already computed.
     """
-    sos = sig.zpk2sos(z, p, 1.0, pairing="minimal")   # no added poles at 0
+    sos = sig.zpk2sos(z, p, 1.0, pairing="minimal") if unit is None else unit.copy()   # no added poles at 0
     share = abs(k) ** (1.0 / sos.shape[0])
     sos[:, :3] *= share
     sos[0, :3] *= np.sign(k)

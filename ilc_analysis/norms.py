@@ -47,6 +47,7 @@ frequency, one scalar refinement per pencil eigenvalue) spent 2.6 s of its
 
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -234,27 +235,31 @@ class _Sigma:
             return self.c @ self._solve(pts, self.b) + self.d
 
     def _at(self, w_rad_s: float) -> NDArray[np.float64]:
-        """``self(w)`` of a SISO system at one frequency (the scalar refinements call it ~50
-        times per norm): the same operations as :meth:`response` with ``pts.size == 1``,
-        in the same order (bit-identical; tests/test_sweep_fast_paths.py), without the
-        layers of calls around them."""
+        """``self(w)`` of a SISO system at one frequency w >= 0 (the scalar refinements call it
+        ~50 times per norm): the operations of :meth:`response` with ``pts.size == 1``, in the
+        same order, without the layers of calls around them; bit-identical
+        (tests/test_sweep_fast_paths.py).  The point: ``(1j * w) * T`` is exactly
+        ``complex(0, w * T)`` in IEEE arithmetic (0 * w = 0, 1 * w = w)."""
         n = self.n
-        w = np.array([w_rad_s], dtype=float)
-        pts = np.exp(1j * w * self.dt_s) if self.dt_s is not None else 1j * w
-        out = np.empty((1, n, 1), dtype=complex)
+        if self.dt_s is not None:
+            pt = np.exp(np.array([complex(0.0, w_rad_s * self.dt_s)]))[0]
+        else:
+            pt = (1j * np.array([w_rad_s], dtype=float))[0]
         m = self._neg_t.copy()
-        m.flat[::n + 1] += pts[0]
+        m.flat[::n + 1] += pt
+        x, info = self._trtrs(m, self.b, lower=0, trans=0)[:2]
+        out = np.empty((1, n, 1), dtype=complex)
+        out[0] = x
+        if info > 0:                            # exactly singular: a pole on the point
+            out[0] = np.inf
         with np.errstate(all="ignore"):
-            out[0], info = self._trtrs(m, self.b, lower=0, trans=0)[:2]
-            if info > 0:                        # exactly singular: a pole on the point
-                out[0] = np.inf
             val = np.abs((self.c @ out + self.d)[:, 0, 0])
         if not np.isfinite(val[0]):
             val[0] = np.inf                     # a pole on the point (0/0 included)
         return val
 
     def __call__(self, w_rad_s: Any) -> NDArray[np.float64]:
-        if isinstance(w_rad_s, float) and self.n and self.d.shape == (1, 1):     # float or np.float64
+        if isinstance(w_rad_s, float) and w_rad_s >= 0.0 and self.n and self.d.shape == (1, 1):   # float, np.float64
             return self._at(w_rad_s)
         resp = self.response(w_rad_s)
         if resp.shape[1:] == (1, 1):
@@ -553,11 +558,17 @@ def certified_hinf(a: Any, b: Any, c: Any, d: Any, *, dt_s: float | None, tol: f
     return _result(upper, best, grid, tol, ab_value, how, sigma.roundoff(w_check[np.isfinite(w_check)]))
 
 
+@functools.lru_cache(maxsize=64)
 def _frequency_grid(dt_s: float | None, n: int) -> np.ndarray:
+    """Frequencies in rad/s (read-only: one array per (T, n), shared by the nominal and
+    sampled norms of a sweep point and by each norm's grid and roundoff check)."""
     if dt_s is None:
-        return np.geomspace(1e-3, 1e6, n)
-    nyq = np.pi / dt_s
-    return np.unique(np.concatenate([np.geomspace(nyq * 1e-6, nyq, n // 2), np.linspace(0.0, nyq, n // 2)]))
+        w = np.geomspace(1e-3, 1e6, n)
+    else:
+        nyq = np.pi / dt_s
+        w = np.unique(np.concatenate([np.geomspace(nyq * 1e-6, nyq, n // 2), np.linspace(0.0, nyq, n // 2)]))
+    w.setflags(write=False)
+    return w
 
 
 def hessenberg_freqresp(system: Any, w_rad_s: Any) -> NDArray[np.complex128]:

@@ -383,13 +383,19 @@ def _law_key(p: PointParams) -> tuple:
 
 
 @functools.lru_cache(maxsize=_CACHE_SIZE)
+def _robust(order: int, cutoff_hz: float, dt_s: float, zero_phase: bool) -> Any:
+    """The robust filter Q (frozen): on a grid, laws at other gains share it."""
+    return robust_filter(order, cutoff_hz, dt_s, zero_phase=zero_phase)
+
+
+@functools.lru_cache(maxsize=_CACHE_SIZE)
 def _law(kind: str, kp: float, kd: float, dt_s: float, order: int, cutoff_hz: float, zero_phase: bool,
          learning: str) -> tuple[Any, Any]:
     """(nominal plant, law), or (None, reason) when the law cannot be built."""
     gains = PdGains(kp, kd)
     p_nom = impulse_invariant(loop_G(gains) if kind == "control" else loop_Gr(gains), dt_s)
     try:
-        q = robust_filter(order, cutoff_hz, dt_s, zero_phase=zero_phase)
+        q = _robust(order, cutoff_hz, dt_s, zero_phase)
         return p_nom, make_law(kind, p_nom, q, variant=learning)
     except _NUMERIC_ERRORS as exc:
         return None, f"law not built: {_describe(exc)}"
@@ -549,5 +555,5 @@ def evaluate_point(params: PointParams, *, tol: float = DEFAULT_TOL) -> PointVer
 
 def clear_caches() -> None:
     """Drop every memoized building block (for timing or memory)."""
-    for fn in (_filters, _discrete_dob, _sampled, _law, _nominal):
+    for fn in (_filters, _discrete_dob, _sampled, _robust, _law, _nominal):
         fn.cache_clear()
