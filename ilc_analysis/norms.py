@@ -675,10 +675,15 @@ def hessenberg_freqresp(system: Any, w_rad_s: Any) -> NDArray[np.complex128]:
     with np.errstate(all="ignore"):
         for k in range(n - 1):
             swap = np.abs(m[k + 1, k]) > np.abs(m[k, k])
-            if np.any(swap):                              # swap rows k and k + 1 there
-                top, low = m[k, k:, :], m[k + 1, k:, :]
-                top[:, swap], low[:, swap] = low[:, swap], top[:, swap].copy()
-                rhs[k, swap], rhs[k + 1, swap] = rhs[k + 1, swap], rhs[k, swap].copy()
+            if swap.any():                                # swap rows k and k + 1 there (by selection:
+                top, low = m[k, k:, :], m[k + 1, k:, :]   # the same values as masked indexing, faster)
+                top_new = np.where(swap, low, top)
+                low[...] = np.where(swap, top, low)
+                top[...] = top_new
+                r_top, r_low = rhs[k], rhs[k + 1]
+                r_top_new = np.where(swap, r_low, r_top)
+                r_low[...] = np.where(swap, r_top, r_low)
+                r_top[...] = r_top_new
             ell = m[k + 1, k] / m[k, k]
             m[k + 1, k:] -= ell[None, :] * m[k, k:]
             rhs[k + 1] -= ell * rhs[k]

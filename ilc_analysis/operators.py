@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .exceptions import InvalidParameter
-from .systems import Lti, as_lti, from_zpk, series
+from .systems import Lti, as_lti, check_same_domain, from_zpk, series
 
 __all__ = ["Advanced", "delay", "inverse_zpk"]
 
@@ -87,8 +87,10 @@ class Advanced:
         """``self + other`` over a common advance (the other side is delayed)."""
         o = Advanced.of(other)
         m = max(self.advance, o.advance)
-        a = series(self.causal, delay(m - self.advance, self.dt_s))
-        b = series(o.causal, delay(m - o.advance, self.dt_s))
+        # A delay of 0 samples is the static gain 1: series with it copies the realization
+        # (C and D times 1.0, exact), so the side already at the common advance is used as is.
+        a = self.causal if m == self.advance else series(self.causal, delay(m - self.advance, self.dt_s))
+        b = o.causal if m == o.advance else series(o.causal, delay(m - o.advance, self.dt_s))
         return Advanced(_parallel(a, b), m)
 
     def minus(self, other: "Advanced | Lti") -> "Advanced":
@@ -97,6 +99,7 @@ class Advanced:
 
 
 def _parallel(a: Lti, b: Lti) -> Lti:
+    check_same_domain(b, a)
     n1, n2 = a.order, b.order
     am = np.zeros((n1 + n2, n1 + n2))           # block diagonal, filled in place (np.block is slow)
     am[:n1, :n1] = a.a

@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from .exceptions import InvalidParameter, InvalidType
 
-__all__ = ["Lti", "as_lti", "from_zpk", "series", "feedback_unity"]
+__all__ = ["Lti", "as_lti", "from_zpk", "series", "feedback_unity", "check_same_domain"]
 
 FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
@@ -254,7 +254,8 @@ def _real_factors(name: str, roots: ComplexArray) -> tuple[list[FloatArray], lis
     return quads, [np.array([1.0, -r]) for r in reals]
 
 
-def _check_same_domain(g1: Lti, g2: Lti) -> None:
+def check_same_domain(g1: Lti, g2: Lti) -> None:
+    """Refuse two systems of different time domains (periods equal to a relative 1e-12)."""
     # |dt1 - dt2| <= 1e-12 |dt2|: np.isclose(rtol=1e-12, atol=0) on two finite floats, without its array overhead.
     if (g1.dt_s is None) != (g2.dt_s is None) or (
             g1.dt_s is not None and not abs(g1.dt_s - g2.dt_s) <= 1e-12 * abs(g2.dt_s)):
@@ -263,7 +264,7 @@ def _check_same_domain(g1: Lti, g2: Lti) -> None:
 
 def series(g1: Lti, g2: Lti) -> Lti:
     """``g2 * g1``: the output of ``g1`` drives ``g2`` (state space)."""
-    _check_same_domain(g1, g2)
+    check_same_domain(g1, g2)
     n1, n2 = g1.order, g2.order
     # Block matrices filled in place: the entries np.block would copy, at a fraction of its cost.
     a = np.zeros((n1 + n2, n1 + n2))

@@ -244,3 +244,57 @@ def test_frequency_grid_is_cached_read_only(dt_s, n):
     assert np.array_equal(w, ref) and norms._frequency_grid(dt_s, n) is w
     with pytest.raises(ValueError):
         w[0] = 1.0
+
+
+# ------------------------------------------------------------------------ the grid's evaluator
+def _masked_swap_freqresp(sys, w):
+    """hessenberg_freqresp as it was (rows swapped by masked indexing): the reference."""
+    n = sys.order
+    pts = np.exp(1j * w * sys.dt_s)
+    ab, (scale, _) = sla.matrix_balance(sys.a, permute=False, separate=True)
+    h, q = sla.hessenberg(ab, calc_q=True)
+    bq, cq = q.T @ (sys.b[:, 0] / scale), (sys.c[0] * scale) @ q
+    m = np.repeat(-h.astype(complex)[:, :, None], w.size, axis=2)
+    m[np.arange(n), np.arange(n), :] += pts[None, :]
+    rhs = np.repeat(bq.astype(complex)[:, None], w.size, axis=1)
+    with np.errstate(all="ignore"):
+        for k in range(n - 1):
+            swap = np.abs(m[k + 1, k]) > np.abs(m[k, k])
+            if np.any(swap):
+                top, low = m[k, k:, :], m[k + 1, k:, :]
+                top[:, swap], low[:, swap] = low[:, swap], top[:, swap].copy()
+                rhs[k, swap], rhs[k + 1, swap] = rhs[k + 1, swap], rhs[k, swap].copy()
+            ell = m[k + 1, k] / m[k, k]
+            m[k + 1, k:] -= ell[None, :] * m[k, k:]
+            rhs[k + 1] -= ell * rhs[k]
+        x = np.empty_like(rhs)
+        for i in range(n - 1, -1, -1):
+            x[i] = (rhs[i] - np.einsum("jf,jf->f", m[i, i + 1:], x[i + 1:])) / m[i, i]
+    return cq @ x + sys.d[0, 0]
+
+
+@given(seed=SEEDS, n=st.integers(1, 16), scale=log_uniform(1e-2, 1e1))
+def test_grid_evaluator_swaps_rows_as_before(seed, n, scale):
+    """Pivoting rows swapped by selection (np.where) instead of masked indexing: the same response."""
+    rng = np.random.default_rng(seed)
+    g = Lti(scale * rng.normal(size=(n, n)), rng.normal(size=(n, 1)), rng.normal(size=(1, n)),
+            rng.normal(size=(1, 1)), 1e-3)
+    w = norms._frequency_grid(1e-3, 128)
+    assert np.array_equal(norms.hessenberg_freqresp(g, w), _masked_swap_freqresp(g, w), equal_nan=True)
+
+
+@given(seed=SEEDS, n1=st.integers(0, 5), n2=st.integers(0, 5), adv1=st.integers(0, 3), adv2=st.integers(0, 3))
+def test_advanced_sum_is_the_sum_over_delayed_sides(seed, n1, n2, adv1, adv2):
+    """plus() with one side already at the common advance used as is == the old series with z^0."""
+    from ilc_analysis.operators import Advanced, delay
+
+    rng = np.random.default_rng(seed)
+    x, y = Advanced(_lti(rng, n1, 1e-3), adv1), Advanced(_lti(rng, n2, 1e-3), adv2)
+    got = x.plus(y)
+    m = max(adv1, adv2)
+    ref = _parallel(series(x.causal, delay(m - adv1, 1e-3)), series(y.causal, delay(m - adv2, 1e-3)))
+    assert got.advance == m
+    for name in "abcd":
+        assert np.array_equal(getattr(got.causal, name), getattr(ref, name))
+    with pytest.raises(InvalidParameter, match=r"^systems: expected the same time domain"):
+        x.plus(Advanced(_lti(rng, n2, 2e-3), adv2))
