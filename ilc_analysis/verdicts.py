@@ -31,15 +31,20 @@ raising: a sweep maps them.
 Cost
 ----
 Building blocks that repeat across a sweep (DOB filters and their
-discretization, learning law, sampled loop and its stability, the nominal
-verdict) are memoized per process with :func:`functools.lru_cache` on
-tuples of plain floats (every cached object is frozen).  A point that
-shares nothing with earlier ones costs about 5 ms of one core (measured
-with single-threaded BLAS; a multi-threaded BLAS makes these small
-problems several times slower): about 40 % in the two norms (error
-operator, AB13DD, grid), 35 % in building the law (robust filter, plant
-inversion), 15 % in the sampled loop.  On a grid where laws and loops
-repeat, about 2 ms.
+discretization, robust filter, learning law, sampled loop and its
+stability, the nominal verdict) are memoized per process with
+:func:`functools.lru_cache` on tuples of plain floats (every cached object
+is frozen).  A point that shares nothing with earlier ones costs about
+8.4 ms of one core (measured on the 3000 random points of
+benchmarks/sweep_throughput.py, single-threaded BLAS; a multi-threaded
+BLAS makes these small problems several times slower): about two thirds
+in the two certified norms (level tests, scalar refinements, AB13DD, the
+grid cross-check), a fifth in building the law (robust filter, plant
+inversion), a tenth in the sampled loop.  On a grid where laws and loops
+repeat, about 3.3 ms.  Issue 7 took the random point from ~11 ms to ~8.4 ms
+with fast paths that compute the same numbers bit for bit
+(tests/test_sweep_fast_paths.py): the sweep tables before and after are
+identical.
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.optimize import minimize_scalar
 
-from ilc_analysis import norms
+from ilc_analysis import norm_kernels, norms
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.ilc_filters import robust_filter
 from ilc_analysis.operators import _parallel
@@ -49,13 +49,13 @@ def _normal_stable(rng: np.random.Generator, n: int, radius: float) -> np.ndarra
     return q @ sla.block_diag(*blocks) @ q.T
 
 
-def _sigma(seed: int, n: int, dt_s: float | None) -> tuple[norms._Sigma, tuple[np.ndarray, ...]]:
+def _sigma(seed: int, n: int, dt_s: float | None) -> tuple[norm_kernels.SigmaEvaluator, tuple[np.ndarray, ...]]:
     rng = np.random.default_rng(seed)
     a = _normal_stable(rng, n, 0.95)
     if dt_s is None:                                    # continuous: shift the spectrum to Re s <= -0.05
         a = a - np.eye(n)
     b, c, d = rng.normal(size=(n, 1)), rng.normal(size=(1, n)), rng.normal(size=(1, 1))
-    return norms._Sigma(a, b, c, d, dt_s), (a, b, c, d)
+    return norm_kernels.SigmaEvaluator(a, b, c, d, dt_s), (a, b, c, d)
 
 
 # ------------------------------------------------------------------------ one-frequency evaluation
@@ -90,7 +90,7 @@ def test_one_frequency_path_against_mpmath(seed, n, dt_s, frac):
 
 def test_one_frequency_path_on_a_pole_is_infinite():
     """A pole on the point: inf, as the batched path says."""
-    s = norms._Sigma(np.array([[1.0]]), np.array([[1.0]]), np.array([[1.0]]), np.array([[0.0]]), 1e-3)
+    s = norm_kernels.SigmaEvaluator(np.array([[1.0]]), np.array([[1.0]]), np.array([[1.0]]), np.array([[0.0]]), 1e-3)
     assert s(0.0)[0] == np.inf
     assert s(np.array([0.0]))[0] == np.inf
 
@@ -110,7 +110,7 @@ def test_bounded_max_is_scipy_bounded(coef, lo, width, xatol):
         return math.cos(c0 * x) * math.exp(-abs(c1) * (x - lo) ** 2 / width ** 2) + c2 * math.sin(c3 * x) ** 3
 
     ref = minimize_scalar(lambda x: -f(x), bounds=(lo, hi), method="bounded", options={"xatol": tol})
-    value, w = norms._bounded_max(f, lo, hi, xatol=tol)
+    value, w = norm_kernels.bounded_max(f, lo, hi, xatol=tol)
     assert float(-ref.fun) == value and float(ref.x) == w
 
 
@@ -122,7 +122,7 @@ def test_bounded_max_on_a_norm_evaluation_is_scipy_bounded(seed, n, frac, half):
     lo, hi = max(0.0, (frac - half) * nyq), min(nyq, (frac + half) * nyq)
     ref = minimize_scalar(lambda x: -float(s(x)[0]), bounds=(lo, hi), method="bounded",
                           options={"xatol": max(1e-15 * hi, 1e-300)})
-    value, w = norms._bounded_max(lambda x: float(s(x)[0]), lo, hi, xatol=max(1e-15 * hi, 1e-300))
+    value, w = norm_kernels.bounded_max(lambda x: float(s(x)[0]), lo, hi, xatol=max(1e-15 * hi, 1e-300))
     assert float(-ref.fun) == value and float(ref.x) == w
 
 
@@ -147,11 +147,11 @@ def _block_pencil(a, b, c, d, discrete):
 def test_pencil_and_its_eigenvalues_are_the_block_matrix_and_scipy_eig(seed, n, m, p, discrete, gamma):
     rng = np.random.default_rng(seed)
     a, b, c, d = rng.normal(size=(n, n)), rng.normal(size=(n, m)), rng.normal(size=(p, n)), rng.normal(size=(p, m))
-    e, f = norms._pencil(a, b, c / gamma, d / gamma, discrete)
+    e, f = norm_kernels.level_pencil(a, b, c / gamma, d / gamma, discrete)
     e_ref, f_ref = _block_pencil(a, b, c / gamma, d / gamma, discrete)
     assert np.array_equal(e, e_ref) and np.array_equal(f, f_ref)
     alpha_ref, beta_ref = sla.eig(f_ref, e_ref, right=False, homogeneous_eigvals=True)
-    alpha, beta = norms._ggev_eigvals(e=e.copy(), f=f.copy())
+    alpha, beta = norm_kernels.pencil_eigvals(e=e.copy(), f=f.copy())
     assert np.array_equal(alpha, alpha_ref) and np.array_equal(beta, beta_ref)
     assert alpha.dtype == alpha_ref.dtype and beta.dtype == beta_ref.dtype
 
@@ -160,7 +160,7 @@ def test_pencil_eigenvalues_refuse_non_finite_entries():
     e, f = np.eye(3), np.eye(3)
     f[1, 2] = np.nan
     with pytest.raises(ValueError, match="infs or NaNs"):
-        norms._ggev_eigvals(f, e)
+        norm_kernels.pencil_eigvals(f, e)
 
 
 # ------------------------------------------------------------------------ interconnections
