@@ -31,8 +31,9 @@ accepted (:func:`certified_hinf`).
 
 sigma_max is evaluated on the complex Schur form A = U T U^H: one
 triangular solve per frequency (O(n^2)), many frequencies at once as one
-back substitution vectorised over them (:class:`_Sigma`); the evaluation
-error is bounded by :meth:`_Sigma.roundoff` (Schur and triangular-solve
+back substitution vectorised over them
+(:class:`~ilc_analysis.norm_kernels.SigmaEvaluator`); the evaluation
+error is bounded by its ``roundoff`` (Schur and triangular-solve
 backward errors).  A dense SISO grid, evaluated by an independent route
 (:func:`hessenberg_freqresp`: Hessenberg form and Gaussian elimination),
 is reported beside the interval: the grid can only miss a peak, so it must
@@ -42,11 +43,18 @@ Speed (issue 17): on the paper's arm ``ctilc analyze`` certifies ~170
 norms; the previous evaluator (Hessenberg form, a general LU per
 frequency, one scalar refinement per pencil eigenvalue) spent 2.6 s of its
 3.7 s there.  The intervals are unchanged up to evaluation roundoff
-(tests/test_analysis_speed_oracle.py).
+(tests/test_analysis_speed_oracle.py).  Issue 7 (sweep throughput) removed
+overhead only, every number bit for bit (tests/test_sweep_fast_paths.py):
+the pencils are filled in place and passed to LAPACK dggev directly, a
+scalar frequency takes a one-solve path of the evaluator, and the
+refinements run a transcription of scipy's bounded Brent method
+(:func:`~ilc_analysis.norm_kernels.bounded_max`) instead of ``minimize_scalar``;
+those kernels live in :mod:`ilc_analysis.norm_kernels`.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -54,9 +62,9 @@ import control
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
-from scipy.optimize import minimize_scalar
 
 from .exceptions import InvalidParameter
+from .norm_kernels import SigmaEvaluator, bounded_max, level_pencil, pencil_eigvals
 from .operators import Advanced
 from .systems import as_lti
 
@@ -78,8 +86,6 @@ GRID_ABS_SLACK = 1e-9
 CIRCLE_TOL = 1e-8
 BAND = 1e-2
 _MAX_ITER = 80
-#: Frequencies per batched triangular solve.
-_CHUNK = 256
 
 
 @dataclass(frozen=True)
@@ -170,108 +176,8 @@ class NormResult:
         return {k: (v if not isinstance(v, float) or np.isfinite(v) else None) for k, v in d.items()}
 
 
-class _Sigma:
-    """sigma_max of C (pI - A)^{-1} B + D at frequencies (complex Schur form, batched triangular solves).
-
-    A = U T U^H (unitary U, upper triangular T, backward stable); each
-    frequency needs one triangular solve (pI - T) X = U^H B, O(n^2) instead
-    of the O(n^3) of a general LU.  Many frequencies at once run as one
-    back substitution vectorised over the frequencies (n numpy steps); a
-    few (the scalar refinements) as one LAPACK ``trtrs`` call each.
-    """
-
-    def __init__(self, a: NDArray, b: NDArray, c: NDArray, d: NDArray, dt_s: float | None) -> None:
-        self.n, self.dt_s, self.d = a.shape[0], dt_s, d.astype(complex)
-        self.a_norm = float(np.linalg.norm(a)) if self.n else 0.0
-        self.refined: list[tuple[float, float, tuple[float, float]]] = []     # (lo, hi, (value, w)) of _refine
-        if self.n:
-            t, u = sla.schur(a.astype(complex), output="complex")
-            self.t, self.b, self.c = t, u.conj().T @ b, c @ u
-            self._trtrs = sla.get_lapack_funcs("trtrs", (t,))
-            self._neg_t = -t
-
-    def _points(self, w_rad_s: Any) -> tuple[NDArray, NDArray]:
-        w = np.atleast_1d(np.asarray(w_rad_s, float))
-        return w, (np.exp(1j * w * self.dt_s) if self.dt_s is not None else 1j * w)
-
-    def _solve(self, pts: NDArray, rhs: NDArray, *, adjoint: bool = False) -> NDArray:
-        """X[f] = (p_f I - T)^{-1} rhs (or (p_f I - T)^{-H} rhs): shape (F, n, k)."""
-        n, k = self.n, rhs.shape[1]
-        if pts.size <= 8:
-            out = np.empty((pts.size, n, k), dtype=complex)
-            for f, p in enumerate(pts):
-                m = self._neg_t.copy()
-                m.flat[::n + 1] += p
-                out[f], info = self._trtrs(m, rhs, lower=0, trans=2 if adjoint else 0)[:2]
-                if info > 0:                    # exactly singular: a pole on the point
-                    out[f] = np.inf
-            return out
-        if pts.size > _CHUNK:          # keep the working rows in cache (measured: 1.6x faster at n = 60)
-            return np.concatenate([self._solve(pts[i:i + _CHUNK], rhs, adjoint=adjoint)
-                                   for i in range(0, pts.size, _CHUNK)])
-        # Rows of X as (n, F*k): each step is one BLAS matrix-vector product.
-        f_k = pts.size * k
-        x = np.empty((n, f_k), dtype=complex)
-        diag = np.repeat(np.diag(self.t)[:, None] - pts[None, :], k, axis=1)     # (n, F*k), minus pI - T
-        rhs_rows = np.tile(rhs, (1, pts.size))                                      # (n, F*k)
-        with np.errstate(all="ignore"):
-            if not adjoint:                     # back substitution, last row first
-                for i in range(n - 1, -1, -1):
-                    x[i] = -(rhs_rows[i] + self.t[i, i + 1:] @ x[i + 1:]) / diag[i]
-            else:                               # (pI - T)^H is lower triangular: forward substitution
-                tc = self.t.conj()
-                diag = diag.conj()
-                for i in range(n):
-                    x[i] = -(rhs_rows[i] + tc[:i, i] @ x[:i]) / diag[i]
-        return np.ascontiguousarray(x.reshape(n, pts.size, k).transpose(1, 0, 2))
-
-    def response(self, w_rad_s: Any) -> NDArray[np.complex128]:
-        """H(p) at the frequencies: shape (F, p, m)."""
-        w, pts = self._points(w_rad_s)
-        if self.n == 0:
-            return np.array(np.broadcast_to(self.d, (w.size,) + self.d.shape))
-        with np.errstate(all="ignore"):
-            return self.c @ self._solve(pts, self.b) + self.d
-
-    def __call__(self, w_rad_s: Any) -> NDArray[np.float64]:
-        resp = self.response(w_rad_s)
-        if resp.shape[1:] == (1, 1):
-            out = np.abs(resp[:, 0, 0])
-            out[~np.isfinite(out)] = np.inf         # a pole on the point (0/0 included)
-            return out
-        bad = ~np.all(np.isfinite(resp), axis=(1, 2))
-        resp[bad] = 0.0
-        # sigma_max^2 is the largest eigenvalue of the Hermitian Gram matrix of
-        # the smaller side: computed to ~eps * sigma_max^2 (absolute), i.e. the
-        # largest singular value to ~eps relative, at a third of a batched SVD.
-        gram = (np.conj(np.swapaxes(resp, 1, 2)) @ resp if resp.shape[2] <= resp.shape[1]
-                else resp @ np.conj(np.swapaxes(resp, 1, 2)))
-        out = np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[:, -1], 0.0))
-        out[bad] = np.inf
-        return out
-
-    def roundoff(self, w_rad_s: Any) -> float:
-        """First-order bound of the evaluation error over ``w_rad_s``.
-
-        The Schur form is backward stable (T = U^H (A + E) U, ||E|| <~ n eps
-        ||A||) and so is the triangular solve (X = (pI - T + dT)^{-1} U^H B,
-        |dT| <~ n eps |pI - T|); the error of C X is then about
-        ||C (pI - A)^{-1}|| (||E|| + ||dT||) ||X||.  Near-zero norms of
-        non-minimal realizations (P^{-1} P with poles near z = 1) are
-        dominated by it.
-        """
-        if self.n == 0:
-            return 0.0
-        w, pts = self._points(w_rad_s)
-        x = self._solve(pts, self.b)
-        y = self._solve(pts, np.ascontiguousarray(self.c.conj().T), adjoint=True)
-        nrm = lambda m: np.linalg.norm(m, axis=(1, 2))  # noqa: E731 - Frobenius >= 2-norm
-        eps = np.finfo(float).eps
-        shifted = np.sqrt(np.linalg.norm(np.triu(self.t, 1)) ** 2
-                          + np.sum(np.abs(pts[:, None] - np.diag(self.t)[None, :]) ** 2, axis=1))
-        with np.errstate(all="ignore"):
-            err = 8 * self.n * eps * (shifted + self.a_norm) * nrm(y) * nrm(x) + eps * np.linalg.norm(self.d)
-        return float(np.max(err[np.isfinite(err)])) if np.any(np.isfinite(err)) else float("inf")
+#: The evaluator of the certificate (the name the tests and earlier code use).
+_Sigma = SigmaEvaluator
 
 
 def _w_max(dt_s: float | None) -> float:
@@ -289,33 +195,17 @@ def _refine(sigma: _Sigma, w0: float, half_width: float) -> tuple[float, float]:
             # peak (the start, the level tests and the grid often point at one peak).
             if r_lo <= lo and hi <= r_hi and lo <= found[1] <= hi:
                 return max(best, found)
-        res = minimize_scalar(lambda x: -float(sigma(x)[0]), bounds=(lo, hi), method="bounded",
-                              options={"xatol": max(1e-15 * hi, 1e-300)})
-        if -res.fun > best[0]:
-            best = (float(-res.fun), float(res.x))
+        value, w = bounded_max(lambda x: float(sigma(x)[0]), lo, hi, xatol=max(1e-15 * hi, 1e-300))
+        if value > best[0]:
+            best = (value, w)
         sigma.refined.append((lo, hi, best))
     return best
 
 
-def _pencil(a: NDArray, b: NDArray, c: NDArray, d: NDArray, discrete: bool) -> tuple[NDArray, NDArray]:
-    n, m = b.shape
-    i_n, z_nm, z_mn = np.eye(n), np.zeros((n, m)), np.zeros((m, n))
-    ctc, ctd, dtc = c.T @ c, c.T @ d, d.T @ c
-    r = np.eye(m) - d.T @ d
-    if discrete:
-        e = np.block([[i_n, np.zeros((n, n)), z_nm], [ctc, a.T, ctd], [z_mn, z_mn, np.zeros((m, m))]])
-        f = np.block([[a, np.zeros((n, n)), b], [np.zeros((n, n)), i_n, z_nm], [-dtc, -b.T, r]])
-    else:
-        e = sla.block_diag(i_n, i_n, np.zeros((m, m)))
-        f = np.block([[a, np.zeros((n, n)), b], [-ctc, -a.T, -ctd], [-dtc, -b.T, r]])
-    return e, f
-
-
 def _boundary_eigs(a, b, c, d, gamma: float, dt_s: float | None) -> tuple[NDArray, NDArray]:
     """Pencil eigenvalues at level gamma near the boundary: (relative distance, frequency rad/s)."""
-    e, f = _pencil(a, b, c / gamma, d / gamma, dt_s is not None)
-    alpha, beta = sla.eig(f, e, right=False, homogeneous_eigvals=True)
-    alpha, beta = np.asarray(alpha), np.asarray(beta)
+    e, f = level_pencil(a, b, c / gamma, d / gamma, dt_s is not None)
+    alpha, beta = pencil_eigvals(f, e)
     fin = np.abs(beta) > 1e-14 * np.maximum(np.abs(alpha), 1e-300)
     lam = alpha[fin] / beta[fin]
     if dt_s is not None:
@@ -496,11 +386,17 @@ def certified_hinf(a: Any, b: Any, c: Any, d: Any, *, dt_s: float | None, tol: f
     return _result(upper, best, grid, tol, ab_value, how, sigma.roundoff(w_check[np.isfinite(w_check)]))
 
 
+@functools.lru_cache(maxsize=64)
 def _frequency_grid(dt_s: float | None, n: int) -> np.ndarray:
+    """Frequencies in rad/s (read-only: one array per (T, n), shared by the nominal and
+    sampled norms of a sweep point and by each norm's grid and roundoff check)."""
     if dt_s is None:
-        return np.geomspace(1e-3, 1e6, n)
-    nyq = np.pi / dt_s
-    return np.unique(np.concatenate([np.geomspace(nyq * 1e-6, nyq, n // 2), np.linspace(0.0, nyq, n // 2)]))
+        w = np.geomspace(1e-3, 1e6, n)
+    else:
+        nyq = np.pi / dt_s
+        w = np.unique(np.concatenate([np.geomspace(nyq * 1e-6, nyq, n // 2), np.linspace(0.0, nyq, n // 2)]))
+    w.setflags(write=False)
+    return w
 
 
 def hessenberg_freqresp(system: Any, w_rad_s: Any) -> NDArray[np.complex128]:
@@ -511,7 +407,7 @@ def hessenberg_freqresp(system: Any, w_rad_s: Any) -> NDArray[np.complex128]:
     pivoting (the only pivoting a Hessenberg matrix needs; backward stable,
     growth <= n), vectorised over the frequencies: O(n^2) per frequency, as
     :meth:`ilc_analysis.systems.Lti.freqresp` computes with a general LU.
-    The certificate's :class:`_Sigma` uses a complex Schur form and
+    The certificate's evaluator (:class:`~ilc_analysis.norm_kernels.SigmaEvaluator`) uses a complex Schur form and
     triangular solves instead.
     """
     sys = as_lti(system)
@@ -530,10 +426,15 @@ def hessenberg_freqresp(system: Any, w_rad_s: Any) -> NDArray[np.complex128]:
     with np.errstate(all="ignore"):
         for k in range(n - 1):
             swap = np.abs(m[k + 1, k]) > np.abs(m[k, k])
-            if np.any(swap):                              # swap rows k and k + 1 there
-                top, low = m[k, k:, :], m[k + 1, k:, :]
-                top[:, swap], low[:, swap] = low[:, swap], top[:, swap].copy()
-                rhs[k, swap], rhs[k + 1, swap] = rhs[k + 1, swap], rhs[k, swap].copy()
+            if swap.any():                                # swap rows k and k + 1 there (by selection:
+                top, low = m[k, k:, :], m[k + 1, k:, :]   # the same values as masked indexing, faster)
+                top_new = np.where(swap, low, top)
+                low[...] = np.where(swap, top, low)
+                top[...] = top_new
+                r_top, r_low = rhs[k], rhs[k + 1]
+                r_top_new = np.where(swap, r_low, r_top)
+                r_low[...] = np.where(swap, r_top, r_low)
+                r_top[...] = r_top_new
             ell = m[k + 1, k] / m[k, k]
             m[k + 1, k:] -= ell[None, :] * m[k, k:]
             rhs[k + 1] -= ell * rhs[k]
