@@ -6,7 +6,7 @@
 * :func:`level_pencil` and :func:`pencil_eigvals`: the level-gamma pencil of
   the module docstring of :mod:`ilc_analysis.norms` and its homogeneous
   eigenvalues (LAPACK dggev);
-* :func:`bounded_max`: Brent's bounded scalar maximization (the scalar
+* :func:`bounded_max`: scipy's bounded Brent maximization (the scalar
   refinements of the evaluated lower end).
 
 Every function here computes the numbers of the code it replaced bit for bit
@@ -16,12 +16,12 @@ Python and wrapper overhead only.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
+from scipy.optimize import minimize_scalar
 
 __all__ = ["SigmaEvaluator", "bounded_max", "level_pencil", "pencil_eigvals"]
 
@@ -159,82 +159,20 @@ class SigmaEvaluator:
         return float(np.max(err[np.isfinite(err)])) if np.any(np.isfinite(err)) else float("inf")
 
 
-_SQRT_EPS = math.sqrt(2.2e-16)
-_GOLDEN = 0.5 * (3.0 - math.sqrt(5.0))
 
 
 def bounded_max(fun: Any, lo: float, hi: float, *, xatol: float, maxfun: int = 500) -> tuple[float, float]:
     """max of ``fun`` on [lo, hi] (finite, lo < hi) by Brent's bounded method: (value, w).
 
-    A transcription of ``scipy.optimize.minimize_scalar(lambda x: -fun(x),
-    bounds=(lo, hi), method="bounded", options={"xatol": xatol})`` (scipy's
-    ``_minimize_scalar_bounded``, Brent 1973 / Forsythe, Malcolm and Moler's
-    fmin): the same iterates, the same arithmetic in the same order, with
-    Python floats instead of numpy scalars; bit-identical to scipy for
-    finite values (tests/test_sweep_fast_paths.py).  It only raises the
-    evaluated lower end of a norm: the upper end is verified by the level test.
+    ``scipy.optimize.minimize_scalar(lambda x: -fun(x), bounds=(lo, hi), method="bounded")`` (the
+    library's optimizer; a transcription that saved its option handling was not kept: the team uses
+    the libraries' algorithms rather than copies).  It only raises the evaluated lower end of a
+    norm: the upper end is verified by the level test.
     """
-    a, b = lo, hi
-    fulc = a + _GOLDEN * (b - a)
-    nfc, xf = fulc, fulc
-    rat = e = 0.0
-    x = xf
-    fx = -fun(x)
-    num = 1
-    ffulc = fnfc = fx
-    xm = 0.5 * (a + b)
-    tol1 = _SQRT_EPS * abs(xf) + xatol / 3.0
-    tol2 = 2.0 * tol1
-    while abs(xf - xm) > (tol2 - 0.5 * (b - a)):
-        golden = True
-        if abs(e) > tol1:                           # parabolic fit
-            golden = False
-            r = (xf - nfc) * (fx - ffulc)
-            q = (xf - fulc) * (fx - fnfc)
-            p = (xf - fulc) * q - (xf - nfc) * r
-            q = 2.0 * (q - r)
-            if q > 0.0:
-                p = -p
-            q = abs(q)
-            r = e
-            e = rat
-            if abs(p) < abs(0.5 * q * r) and p > q * (a - xf) and p < q * (b - xf):
-                rat = (p + 0.0) / q
-                x = xf + rat
-                if (x - a) < tol2 or (b - x) < tol2:
-                    rat = tol1 * (-1.0 if xm - xf < 0 else 1.0)      # np.sign(d) + (d == 0)
-            else:
-                golden = True
-        if golden:                                  # golden-section step
-            e = (a - xf) if xf >= xm else (b - xf)
-            rat = _GOLDEN * e
-        x = xf + (-1.0 if rat < 0 else 1.0) * max(abs(rat), tol1)
-        fu = -fun(x)
-        num += 1
-        if fu <= fx:
-            if x >= xf:
-                a = xf
-            else:
-                b = xf
-            fulc, ffulc = nfc, fnfc
-            nfc, fnfc = xf, fx
-            xf, fx = x, fu
-        else:
-            if x < xf:
-                a = x
-            else:
-                b = x
-            if fu <= fnfc or nfc == xf:
-                fulc, ffulc = nfc, fnfc
-                nfc, fnfc = x, fu
-            elif fu <= ffulc or fulc == xf or fulc == nfc:
-                fulc, ffulc = x, fu
-        xm = 0.5 * (a + b)
-        tol1 = _SQRT_EPS * abs(xf) + xatol / 3.0
-        tol2 = 2.0 * tol1
-        if num >= maxfun:
-            break
-    return -fx, xf
+    res = minimize_scalar(lambda x: -fun(x), bounds=(lo, hi), method="bounded",
+                          options={"xatol": xatol, "maxiter": maxfun})
+    return float(-res.fun), float(res.x)
+
 
 
 def level_pencil(a: NDArray, b: NDArray, c: NDArray, d: NDArray, discrete: bool) -> tuple[NDArray, NDArray]:

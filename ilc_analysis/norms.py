@@ -46,10 +46,10 @@ frequency, one scalar refinement per pencil eigenvalue) spent 2.6 s of its
 (tests/test_analysis_speed_oracle.py).  Issue 7 (sweep throughput) removed
 overhead only, every number bit for bit (tests/test_sweep_fast_paths.py):
 the pencils are filled in place and passed to LAPACK dggev directly, a
-scalar frequency takes a one-solve path of the evaluator, and the
-refinements run a transcription of scipy's bounded Brent method
-(:func:`~ilc_analysis.norm_kernels.bounded_max`) instead of ``minimize_scalar``;
-those kernels live in :mod:`ilc_analysis.norm_kernels`.
+scalar frequency takes a one-solve path of the evaluator (the refinements
+still use scipy's bounded ``minimize_scalar``,
+:func:`~ilc_analysis.norm_kernels.bounded_max`); those kernels live in
+:mod:`ilc_analysis.norm_kernels`.
 """
 
 from __future__ import annotations
