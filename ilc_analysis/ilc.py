@@ -25,6 +25,7 @@ from .ilc_filters import RobustFilter, learning_operator, robust_filter
 from .norms import NormResult, linf_norm
 from .operators import Advanced, delay
 from .properties import stability_verdict
+from .sections import checked_sos, sosfilt_last
 from .systems import Lti, as_lti
 
 __all__ = ["LtiFilter", "lti_filter", "LearningLaw", "make_law", "error_operator", "Convergence",
@@ -43,9 +44,12 @@ class LtiFilter:
     sos: NDArray[np.float64]
     delay: int
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sos", checked_sos(self.sos))      # checked once, not per call
+
     def apply(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """y = H x with zero initial state (the lifted lower-triangular Toeplitz)."""
-        y = sig.sosfilt(self.sos, x, axis=-1)
+        y = sosfilt_last(self.sos, x)                               # bit-for-bit sig.sosfilt(axis=-1)
         if self.delay:
             y = np.concatenate([np.zeros(y.shape[:-1] + (self.delay,)), y[..., :-self.delay]], axis=-1)
         return y

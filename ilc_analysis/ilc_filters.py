@@ -26,6 +26,7 @@ import scipy.signal as sig
 from .exceptions import InvalidParameter
 from .operators import Advanced, inverse_zpk
 from .properties import system_properties
+from .sections import checked_sos, sosfilt_last
 from .systems import Lti, as_lti, series
 from .validation import positive_float, positive_int
 
@@ -59,6 +60,9 @@ class RobustFilter:
     sos: np.ndarray
     causal: Lti
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "sos", checked_sos(self.sos))      # checked once, not per call
+
     def magnitude_equivalent(self) -> Lti:
         """A causal system with the same magnitude on the unit circle as Q:
         Q1 for causal, Q1^2 for zero-phase (|Q1(z) Q1(1/z)| = |Q1|^2)."""
@@ -72,16 +76,16 @@ class RobustFilter:
     def apply(self, x: np.ndarray) -> np.ndarray:
         """Filter a whole trial (last axis): sosfilt, or sosfilt forward and
         backward with zero initial state (exactly the lifted F^T F)."""
-        y = sig.sosfilt(self.sos, x, axis=-1)
+        y = sosfilt_last(self.sos, x)                          # bit-for-bit sig.sosfilt(axis=-1)
         if self.zero_phase:
-            y = sig.sosfilt(self.sos, y[..., ::-1], axis=-1)[..., ::-1]
+            y = sosfilt_last(self.sos, y[..., ::-1])[..., ::-1]
         return y
 
     def apply_transpose(self, x: np.ndarray) -> np.ndarray:
         """The transpose of :meth:`apply` as a lifted matrix."""
         if self.zero_phase:
             return self.apply(x)
-        return sig.sosfilt(self.sos, x[..., ::-1], axis=-1)[..., ::-1]
+        return sosfilt_last(self.sos, x[..., ::-1])[..., ::-1]
 
 
 def robust_filter(order: int, cutoff_hz: float, dt_s: float, *, zero_phase: bool = False) -> RobustFilter:
