@@ -285,6 +285,12 @@ def convergence(law: LearningLaw, plant: Any, *, grid_points: int = 1000) -> Con
     n = linf_norm(error_operator(law, plant), grid_points=grid_points)
     if not stable.holds:
         return Convergence(float("inf"), False, float("-inf"), float("nan"), n, f"plant not stable: {stable.reason}")
+    learner = _learner_stability(law)
+    if learner is not None and not learner.holds:
+        # The norm on the unit circle bounds the trial map only for a stable E: an unstable L's lifted
+        # trial map grows with N whatever the circle says (review finding: certified "0.998" at 1e65).
+        return Convergence(float("inf"), False, float("-inf"), float("nan"), n,
+                           f"fails closed: learning filter not stable: {learner.reason}")
     why = n.disagreement
     if why:
         return Convergence(n.upper, False, 1.0 - n.upper, n.peak_hz, n, f"fails closed: {why}")
@@ -292,6 +298,15 @@ def convergence(law: LearningLaw, plant: Any, *, grid_points: int = 1000) -> Con
     why = "" if holds else (f"||Q(1 - zLP)||_inf >= {n.lower:.10g} (evaluated at {n.peak_hz:.6g} Hz) "
                             f"with verified upper bound {n.upper:.10g}: not < 1")
     return Convergence(n.upper, holds, 1.0 - n.upper, n.peak_hz, n, why)
+
+
+def _learner_stability(law: Any) -> Any:
+    """Stability verdict of the law's own causal dynamics: L's causal part (filter laws), or the nominal
+    plant the gradient and norm-optimal updates apply (None when the law has neither)."""
+    causal = getattr(getattr(law, "k", None), "causal", None)
+    if causal is None:
+        causal = getattr(getattr(law, "nominal", None), "system", None)
+    return None if causal is None else stability_verdict(causal)
 
 
 def simulate_trials(law: LearningLaw, plant: Any, d: NDArray[np.float64], n_trials: int) -> NDArray[np.float64]:

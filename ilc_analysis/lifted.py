@@ -190,7 +190,10 @@ def _sigma_max(op: spla.LinearOperator, law: LearningLaw, plant: Any, rng: np.ra
     scale = float(np.max(np.linalg.norm(ax0, axis=0) / np.linalg.norm(x0, axis=0))) ** 2
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)     # LOBPCG reports its best iterate on maxiter
-        lam = spla.lobpcg(gram, x0, largest=True, tol=1e-10 * max(scale, 1e-300), maxiter=LOBPCG_MAXITER)[0]
+        try:
+            lam = spla.lobpcg(gram, x0, largest=True, tol=1e-10 * max(scale, 1e-300), maxiter=LOBPCG_MAXITER)[0]
+        except (ValueError, np.linalg.LinAlgError):       # e.g. an exploding M (unstable L): the start's
+            lam = np.array([scale])                       # Rayleigh quotient, still a lower bound
     return float(np.sqrt(max(float(np.max(lam)), scale)))
 
 

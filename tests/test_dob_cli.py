@@ -59,18 +59,18 @@ def test_text_output() -> None:
 
 @pytest.mark.parametrize("argv,fragment", [
     (["--order", "0", "--cutoff-hz", "15"], "order: expected an integer in [1, 10], got 0"),
-    (["--order", "2", "--cutoff-hz", "0"], "cutoff_hz: expected a finite number > 0, got 0"),
-    (["--order", "2", "--cutoff-hz", "-3"], "cutoff_hz: expected a finite number > 0, got -3"),
+    (["--order", "2", "--cutoff-hz", "0"], "--cutoff-hz: expected a finite number > 0, got 0"),
+    (["--order", "2", "--cutoff-hz", "-3"], "--cutoff-hz: expected a finite number > 0, got -3"),
     (["--order", "2", "--cutoff-hz", "500"], "below the Nyquist frequency 500 Hz of dt_s = 0.001 s, got 500"),
     (["--order", "2", "--cutoff-hz", "300", "--T", "0.002"], "Nyquist frequency 250 Hz"),
     (["--order", "two", "--cutoff-hz", "15"], "order: expected an integer, got 'two'"),
-    (["--order", "2", "--cutoff-hz", "fast"], "cutoff_hz: expected a real number, got 'fast'"),
+    (["--order", "2", "--cutoff-hz", "fast"], "--cutoff-hz: expected a real number, got 'fast'"),
     (["--order", "2", "--cutoff-hz", "15", "--T", "x"], "T: expected a real number, got 'x'"),
     (["--order", "2", "--cutoff-hz", "15", "--kp", "3600"], "kd: expected a number"),
     (["--order", "2"], "cutoff_hz: expected a value"),
-    (["--max-cutoff", "--alpha-min", "0"], "alpha_min: expected a value in [0.001, 1000], got 0"),
-    (["--max-cutoff", "--delay-samples", "-1"], "delay_samples: expected an integer in [0, 50], got -1"),
-    (["--max-cutoff", "--alpha-min", "2", "--alpha-max", "1"], "alpha_max: expected a value >= alpha_min"),
+    (["--max-cutoff", "--alpha-min", "0"], "--alpha-min: expected a value in [0.001, 1000], got 0"),
+    (["--max-cutoff", "--delay-samples", "-1"], "--delay-samples: expected an integer in [0, 50], got -1"),
+    (["--max-cutoff", "--alpha-min", "2", "--alpha-max", "1"], "--alpha-max: expected a value >= alpha_min"),
 ])
 def test_bad_input_exits_2_with_one_line(argv: list[str], fragment: str, capsys: pytest.CaptureFixture[str]) -> None:
     code, text = run(argv)
@@ -120,7 +120,7 @@ def test_max_cutoff_writes_figures(tmp_path) -> None:
 @pytest.mark.parametrize("argv,fragment", [
     (["dob", "--order", "2", "--cutoff-hz", "15", "--delay-samples", "2"], "--delay-samples: expected only together"),
     (["dob", "--order", "2", "--cutoff-hz", "15", "--out", "x"], "--out: expected only together with --max-cutoff"),
-    (["dob", "--max-cutoff", "--phase-margin-deg", "200"], "phase_margin_deg: expected a value in (0, 90)"),
+    (["dob", "--max-cutoff", "--phase-margin-deg", "200"], "--phase-margin-deg: expected a value in (0, 90)"),
 ])
 def test_options_that_would_be_ignored_or_impossible_are_refused(argv, fragment):
     proc = subprocess.run([sys.executable, "-m", "ctilc_runtime.cli", *argv], capture_output=True, text=True)

@@ -228,3 +228,23 @@ def test_large_n_causal_law_is_certified_by_the_frequency_bound():
     f = law_verdicts(law, p, 50).frequency_condition
     assert res.sigma_max_input_upper == f.hinf_upper and res.sigma_max_input <= f.hinf_upper
     assert res.monotone_input == f.holds and res.monotone_error == f.holds
+
+
+def test_an_unstable_learning_filter_fails_closed():
+    """L = -0.001 z / (z - 1.5) (pole at 1.5): the norm on the unit circle is below 1 (0.998), but the lifted
+    trial map grows like 1.5^N, so no certificate may be issued (review finding: 'certified 0.998' with a
+    measured sigma_max of 1e65).  Reference: the pole given, and the dense lifted matrix's growth."""
+    from ilc_analysis.ilc_filters import robust_filter
+    from ilc_analysis.law_verdicts import frequency_condition, lifted_verdicts
+    from ilc_analysis.laws import lti_law
+    import scipy.signal as sig
+
+    plant = sig.dlti([0.1], [1.0, -0.9], dt=1e-3)
+    law = lti_law(robust_filter(2, 10.0, 1e-3), num=[-0.001, 0.0], den=[1.0, -1.5], advance=1)
+    fc = frequency_condition(law, plant)
+    assert not fc.holds and "learning filter not stable" in fc.reason and "1.5" in fc.reason
+    assert fc.hinf_lower < 1.0                              # what the circle alone would have certified
+    for n in (300, 1000):                                   # dense, and matrix-free (LOBPCG on an exploding M)
+        lv = lifted_verdicts(law, plant, n)
+        assert not lv.monotone_error and not lv.monotone_input
+        assert not np.isfinite(lv.sigma_max_error_upper) or lv.sigma_max_error_upper > 1e10

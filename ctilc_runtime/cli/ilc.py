@@ -49,11 +49,13 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
         out.write(json.dumps(d, indent=2) + "\n")
     else:
         f, lf = d["frequency_condition"], d["lifted"]
+        num = lambda x, none: none if x is None else f"{x:.10g}"  # noqa: E731 - JSON null: not finite
         out.write(f"law: {json.dumps(d['law'])}\n")
-        out.write(f"frequency condition ||E||_inf in [{f['hinf_lower']}, {f['hinf_upper']}]: "
-                  f"{'holds' if f['holds'] else 'FAILS'} ({f['reason']})\n")
-        out.write(f"lifted, N = {lf['N']}: sigma_max on the error {lf['sigma_max_error']}, on the input "
-                  f"{lf['sigma_max_input']}, rho {lf['rho']}\n")
+        out.write(f"frequency condition ||E||_inf in [{num(f['hinf_lower'], 'not evaluated')}, "
+                  f"{num(f['hinf_upper'], 'no certified bound')}]: {'holds' if f['holds'] else 'FAILS'} "
+                  f"({f['reason']})\n")
+        out.write(f"lifted, N = {lf['N']}: sigma_max on the error {num(lf['sigma_max_error'], 'not computed')}, "
+                  f"on the input {num(lf['sigma_max_input'], 'not computed')}, rho {num(lf['rho'], 'not computed')}\n")
         for r in lf["reasons"]:
             out.write(f"  {r}\n")
     return 0 if res.lifted.monotone_error else 1

@@ -36,7 +36,7 @@ from typing import Any, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from ilc_analysis.exceptions import InvalidParameter
+from ilc_analysis.exceptions import ILCDiverged, InvalidParameter
 from ilc_analysis.ilc import LearningLaw, convergence
 
 from ctilc_runtime.experiment.config import RunSettings, load_runtime_config, run_settings
@@ -112,7 +112,13 @@ def next_input(setup: LoggedSetup, trial: int = -1) -> FloatArray:
     tr = setup.trials.trials[trial]
     v = setup.inputs()[trial]
     e = tr.error_rad
-    return np.column_stack([law.update(v[:, i], e[:, i]) for i, law in enumerate(setup.laws)])
+    out = np.column_stack([law.update(v[:, i], e[:, i]) for i, law in enumerate(setup.laws)])
+    bad = ~np.isfinite(out)
+    if bad.any():                          # e.g. an unstable learning filter: no input file of NaN (review)
+        k, j = np.argwhere(bad)[0]
+        raise ILCDiverged("the learning law's next input is not finite", joint=int(j) + 1,
+                          iteration=int(trial % len(setup.trials.trials)) + 1, time_s=float(tr.t_s[k]))
+    return out
 
 
 def learn(setup: LoggedSetup, *, trial: int = -1) -> dict[str, Any]:
