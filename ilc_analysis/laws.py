@@ -130,7 +130,12 @@ def lti_law(q: RobustFilter, *, num: Any, den: Any, advance: int = 0, kind: str 
 def tf_to_lti(num_name: str, num: Any, den_name: str, den: Any, dt_s: float) -> Lti:
     """A proper discrete transfer function from coefficient lists (descending powers of z), via zpk."""
     b = np.trim_zeros(np.atleast_1d(as_float_array(num_name, num)).astype(float), "f")
-    a = np.trim_zeros(np.atleast_1d(as_float_array(den_name, den)).astype(float), "f")
+    a_given = np.atleast_1d(as_float_array(den_name, den)).astype(float)
+    if a_given.size and a_given[0] == 0.0 and np.any(a_given):
+        # a padded numerator is the usual convention, a padded denominator a typo (review finding)
+        raise InvalidParameter(f"{den_name}: expected a non-zero leading coefficient (descending powers of z), "
+                               f"got {a_given.tolist()}")
+    a = np.trim_zeros(a_given, "f")
     if a.size == 0:
         raise InvalidParameter(f"{den_name}: expected a non-zero denominator, got all zeros")
     if b.size == 0:

@@ -25,12 +25,19 @@ from .validation import as_float, bounded_float, bounded_int
 __all__ = ["MAX_COEFFICIENTS", "MAX_ADVANCE", "MAX_GAIN", "CLI_LAWS", "parse_coefficients", "build_q", "build_law",
            "siso_case"]
 
-#: Coefficients of one polynomial (degree <= 20: beyond that zpk from np.roots loses its meaning).
-MAX_COEFFICIENTS = 64          # the configuration's bound for ilc.l_num / l_den as well
+#: Coefficients of one polynomial (the configuration's bound for ilc.l_num / l_den as well; a list whose
+#: roots do not reproduce it is refused whatever its length, see ilc_analysis.laws.tf_to_lti).
+MAX_COEFFICIENTS = 64
+#: Largest |coefficient| of a polynomial (the configuration's bound for ilc.l_num / l_den).
+MAX_COEFFICIENT = 1e12
 #: Largest advance of L (samples), from :mod:`ilc_analysis.limits`.
 MAX_ADVANCE = ILC_ADVANCE[1]
 #: Largest |gain| and weight, from :mod:`ilc_analysis.limits`.
 MAX_GAIN = ILC_GAIN[1]
+#: The options each law uses (any other given option is refused, not ignored).
+LAW_OPTIONS = {"inversion": set(), "p": {"--gain", "--advance"}, "pd": {"--gain", "--gain-d", "--advance"},
+               "lti": {"--l-num", "--l-den", "--advance", "--gain"}, "gradient": {"--gain"},
+               "norm_optimal": {"--weights"}}
 #: ``--law`` spellings of the CLI and the library names they map to.
 CLI_LAWS = {"inversion": "inversion", "p": "p", "pd": "pd", "lti": "lti", "norm-optimal": "norm_optimal",
             "gradient": "gradient"}
@@ -46,6 +53,12 @@ def parse_coefficients(flag: str, text: Any) -> list[float]:
     out = [as_float(flag, s) for s in items]
     if not any(out):
         raise InvalidParameter(f"{flag}: expected a non-zero polynomial, got all zeros")
+    big = max(abs(c) for c in out)
+    if big > MAX_COEFFICIENT:
+        # beyond it the loop's sums lose every digit of the other terms (review finding: a plant gain of
+        # 1e20 gave ||E|| 'verified' at 10 instead of 0)
+        raise InvalidParameter(f"{flag}: expected coefficients of magnitude <= {MAX_COEFFICIENT:g} (as ilc.l_num), "
+                               f"got {big:g}")
     return out
 
 
@@ -89,9 +102,16 @@ def _gain(flag: str, value: Any) -> float:
 def build_law(law: str, nominal: Any, q: RobustFilter, *, gain: float | None = None, gain_d: float | None = None,
               advance: int | None = None, l_num: Any = None, l_den: Any = None, weights: Any = None) -> Any:
     """The law named ``law`` (CLI spelling) on the nominal plant, with its options validated."""
-    name = CLI_LAWS.get(law)
+    name = CLI_LAWS.get(law, CLI_LAWS.get(str(law).replace("_", "-")))   # norm_optimal as in ilc.law
     if name is None:
         raise InvalidParameter(f"--law: expected one of {', '.join(CLI_LAWS)}, got {law!r}")
+    given = {"--gain": gain, "--gain-d": gain_d, "--advance": advance, "--l-num": l_num, "--l-den": l_den,
+             "--weights": weights}
+    for flag, value in given.items():
+        if value is not None and flag not in LAW_OPTIONS[name]:
+            users = [k for k, v in LAW_OPTIONS.items() if flag in v]
+            raise InvalidParameter(f"{flag}: expected only with --law {' or '.join(u.replace('_', '-') for u in users)}, "
+                                   f"got it with --law {law}")    # an ignored option would mislead (review)
     m = None if advance is None else bounded_int("--advance", advance, 0, MAX_ADVANCE)
     if name == "inversion":
         k = learning_operator(nominal)
@@ -104,8 +124,9 @@ def build_law(law: str, nominal: Any, q: RobustFilter, *, gain: float | None = N
         if l_num is None or l_den is None:
             raise InvalidParameter("--l-num/--l-den: expected both for --law lti, got "
                                    f"{'neither' if l_num is None and l_den is None else 'only one'}")
-        return lti_law(q, num=parse_coefficients("--l-num", l_num), den=parse_coefficients("--l-den", l_den),
-                       advance=0 if m is None else m)
+        factor = 1.0 if gain is None else _gain("--gain", gain)             # a factor on L, as ilc.gain on the arm
+        num = [factor * c for c in parse_coefficients("--l-num", l_num)]
+        return lti_law(q, num=num, den=parse_coefficients("--l-den", l_den), advance=0 if m is None else m)
     if name == "gradient":
         beta = _gain("--gain", gain)
         if beta <= 0:

@@ -59,3 +59,20 @@ def test_nominal_differs_from_plant():
     code, d = _run("--law", "inversion", "--nominal-num", "0.1", "--nominal-den", "1,-0.8")
     assert d["frequency_condition"]["hinf_upper"] == pytest.approx(1.0, rel=1e-6)
     assert not d["frequency_condition"]["holds"]
+
+
+def test_lti_gain_scales_l_as_on_the_arm():
+    """--gain with --law lti multiplies L (review finding: it was ignored).  Reference: L = g (static, advance
+    0), Q = 1, P = 0.1/(z - 0.9): |E| = |1 - g P| peaks at z = -1 (P = -0.1/1.9): 1 + 0.1 g / 1.9."""
+    import io
+    import json
+
+    from ctilc_runtime.cli import main
+
+    for g in (1.0, 0.01):
+        out = io.StringIO()
+        main(["ilc", "--plant-num", "0.1", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "lti", "--l-num", "1",
+              "--l-den", "1", "--gain", str(g), "--trial-samples", "50", "--json"], out=out)
+        d = json.loads(out.getvalue())
+        assert d["law"]["l_num"] == [g]
+        assert d["frequency_condition"]["hinf_upper"] == pytest.approx(1 + 0.1 * g / 1.9, rel=1e-9)
