@@ -89,7 +89,9 @@ class IlcVerdicts:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (``nominal`` and ``sampled`` per the analyze contract)."""
-        return {"nominal": self.nominal.to_dict(), "sampled": self._sampled_dict(),
+        nominal = {**self.nominal.to_dict(),
+                   "plant": "nominal: the paper's impulse-invariant model (G_bar control, Gr_bar command)"}
+        return {"nominal": nominal, "sampled": self._sampled_dict(),
                 "perturbed": {k: v.to_dict() for k, v in self.perturbed.items()},
                 "holds": self.holds, "causality": self.causality, "e_inf_gain": self.e_inf_gain,
                 **({} if self.lifted is None else {"lifted": self.lifted})}

@@ -264,8 +264,8 @@ class Convergence:
                "hinf_lower": fin(self.hinf_lower), "hinf_upper": fin(self.hinf_upper)}
         if self.norm is not None:
             out.update(grid_hinf=fin(self.norm.grid_value), grid_consistent=self.norm.grid_consistent)
-        if self.reason:
-            out["reason"] = self.reason
+        out["reason"] = self.reason or (f"||E||_inf <= {self.hinf:.10g} < 1 (certified upper bound)" if self.holds
+                                        else "")                  # always present: the README's contract
         return out
 
 

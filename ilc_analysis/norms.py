@@ -303,6 +303,11 @@ def _result(upper: float, best: tuple, grid: tuple[float, float], tol: float, ab
         # roundoff bound (a near-zero norm): the norm is below lower + roundoff.
         upper, verified = best[0] + roundoff, True
         how += f"; roundoff-dominated: upper = lower + evaluation roundoff bound {roundoff:.3g}"
+    if verified and upper < grid[0] <= upper * (1.0 + GRID_REL_SLACK) + max(GRID_ABS_SLACK, roundoff):
+        # The grid's own evaluation above the verified end by less than roundoff (a near-zero norm): the
+        # interval is widened to contain it, so no reported evaluation exceeds its upper end (review finding).
+        upper = float(grid[0])
+        how += "; upper raised to the grid peak (within roundoff)"
     return NormResult(upper if verified else float("inf"), best[1], best[1] / (2 * np.pi), grid[0],
                       grid[1] / (2 * np.pi), tol, lower=best[0], upper=upper if verified else float("inf"),
                       verified=verified, verified_by=how, ab13dd_value=ab, roundoff=roundoff)

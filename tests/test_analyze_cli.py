@@ -134,3 +134,15 @@ def test_out_on_a_file_is_bad_input(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "expected a usable path" in proc.stderr
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_every_verdict_has_its_reason_plant_and_an_upper_end_above_its_evaluations(paper_result):
+    """Review findings: `reason` was missing on holding verdicts, `nominal` had no plant label, and the near-zero
+    nominal norms (E = 0 in exact arithmetic) had grid evaluations above their verified upper end."""
+    _, d = paper_result
+    for j in d["joints"]:
+        for kind in ("control", "command"):
+            for which in ("nominal", "sampled"):
+                v = j["ilc"][kind][which]
+                assert v["reason"] and v["plant"].startswith(which)
+                assert v["grid_hinf"] <= v["hinf_upper"] and v["hinf_lower"] <= v["hinf_upper"]
