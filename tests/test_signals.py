@@ -117,3 +117,24 @@ def test_files_outside_the_folder_are_never_deleted(tmp_path: Path) -> None:
     manifest.claim(out)
     manifest.release()
     assert victim.read_text() == "keep\n"
+
+
+def test_a_folder_another_subcommand_wrote_is_refused_not_cleared(tmp_path):
+    """Review finding: `dob --out` into a `run` folder deleted the run's trials.  The manifest names its
+    writer; another subcommand is refused, the same one clears and rewrites, an unnamed (older) one is taken."""
+    from ilc_analysis.exceptions import InvalidParameter
+    from ctilc_runtime.output.atomic import write_text
+
+    out = tmp_path / "out"
+    manifest.claim(out, command="run")
+    write_text(out / "results.json", "{}")
+    manifest.release()
+    with pytest.raises(InvalidParameter, match=r"^--out: expected a new folder or one `ctilc dob` wrote, .*"
+                                               r"written by `ctilc run`"):
+        manifest.claim(out, command="dob")
+    assert (out / "results.json").read_text() == "{}"                  # untouched
+    manifest.claim(out, command="run")                                   # the same subcommand: a rerun
+    manifest.release()
+    (out / manifest.MANIFEST_NAME).write_text("# files written by ctilc\nresults.json\n")   # an older manifest
+    manifest.claim(out, command="dob")
+    manifest.release()

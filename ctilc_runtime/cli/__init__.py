@@ -189,7 +189,7 @@ def _call(args: argparse.Namespace, argv: Sequence[str], out: IO[str],
     cmd = f"ctilc {args.command}"
     try:
         if getattr(args, "out", None) is not None:
-            manifest.claim(args.out)             # clears what ctilc wrote there before, refuses foreign folders
+            manifest.claim(args.out, command=args.command)   # clears what it wrote there before, refuses others'
         if args.command in _OWN_PROGRESS:
             return int(args.func(args, out)), ""
         with Activity(sys.stderr, cmd, forced=_common.progress_choice(args)):

@@ -36,6 +36,8 @@ MANIFEST_NAME = ".ctilc-manifest"
 #: Where the previous run's files wait until the command has written something.
 PREVIOUS_NAME = ".ctilc-previous"
 _HEADER = "# files written by ctilc into this folder (one per line); the next ctilc run here deletes them\n"
+#: The manifest line naming the subcommand that wrote the folder.
+_COMMAND = "# command:"
 #: Claimed folder -> (relative paths of the previous run moved aside, folder created by the claim).
 _CLAIMED: dict[Path, tuple[list[str], bool]] = {}
 _SEEN: set[Path] = set()
@@ -76,13 +78,25 @@ def _move_aside(folder: Path) -> list[str]:
     return moved
 
 
-def claim(folder: str | os.PathLike[str], *, flag: str = "--out") -> Path:
+def _writer(folder: Path) -> str | None:
+    """The command named in ``folder``'s manifest (None: none named, a manifest of an earlier version)."""
+    try:
+        lines = (folder / MANIFEST_NAME).read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError:
+        return None
+    return next((ln[len(_COMMAND):].strip() for ln in lines[:3] if ln.startswith(_COMMAND)), None)
+
+
+def claim(folder: str | os.PathLike[str], *, flag: str = "--out", command: str | None = None) -> Path:
     """Take ``folder`` for this command: create it, or clear what ctilc wrote there before.
+
+    ``command`` (the subcommand) is recorded in the manifest; a folder another subcommand wrote is
+    refused rather than cleared (``dob --out`` into a ``run`` folder deleted its trials: review finding).
 
     Raises
     ------
     InvalidParameter
-        ``folder`` is a file, or a non-empty folder without a manifest.
+        ``folder`` is a file, a non-empty folder without a manifest, or one another subcommand wrote.
     """
     path = Path(folder)
     created = not path.exists()
@@ -92,6 +106,10 @@ def claim(folder: str | os.PathLike[str], *, flag: str = "--out") -> Path:
         raise InvalidParameter(f"{flag}: expected a usable path (a folder), got the existing file {str(path)!r}")
     if path.is_dir():
         if (path / MANIFEST_NAME).is_file():
+            other = _writer(path)
+            if command is not None and other is not None and other != command:
+                raise InvalidParameter(f"{flag}: expected a new folder or one `ctilc {command}` wrote, got "
+                                       f"{str(path)!r}, written by `ctilc {other}` (its files would be replaced)")
             moved = _move_aside(path)
         else:
             moved = []
@@ -102,7 +120,7 @@ def claim(folder: str | os.PathLike[str], *, flag: str = "--out") -> Path:
     else:
         moved = []
     path.mkdir(parents=True, exist_ok=True)
-    (path / MANIFEST_NAME).write_text(_HEADER, encoding="utf-8")
+    (path / MANIFEST_NAME).write_text(_HEADER + (f"{_COMMAND} {command}\n" if command else ""), encoding="utf-8")
     _CLAIMED[path.resolve()] = (moved, created)
     return path
 
@@ -129,7 +147,9 @@ def _sort(root: Path) -> None:
     if not path.is_file():
         return
     tmp = path.with_name(MANIFEST_NAME + ".sorting")
-    tmp.write_text(_HEADER + "".join(rel + "\n" for rel in sorted(listed(root))), encoding="utf-8")
+    writer = _writer(root)
+    head = _HEADER + (f"{_COMMAND} {writer}\n" if writer else "")
+    tmp.write_text(head + "".join(rel + "\n" for rel in sorted(listed(root))), encoding="utf-8")
     os.replace(tmp, path)
 
 
