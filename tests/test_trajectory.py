@@ -173,3 +173,11 @@ def test_limit_check_raises_naming_the_joint():
         multisine_trajectory(cfg, position_limits_rad=robot.position_limits_rad)
     with pytest.raises(InvalidType, match="^config: expected TrajectoryConfig"):
         multisine_trajectory({"duration_s": 1.0})
+
+
+@pytest.mark.parametrize("ramp_s", [1e-300, 1e-9, 1e-3, 9e-3])
+def test_an_unsampled_ramp_is_refused(ramp_s):
+    """Review finding: ramp_s = 1e-300 reached MuJoCo (BADCTRL) as a finding; a ramp shorter than 10
+    sampling periods (10 ms at 1 ms) is now bad input."""
+    with pytest.raises(InvalidParameter, match=r"^ramp_s: expected >= 10 sampling periods = 0.01 s"):
+        TrajectoryConfig(ramp_s=ramp_s)

@@ -29,6 +29,9 @@ __all__ = [
     "smoothstep_window", "amplitude_bound_rad", "check_within_limits", "multisine_phases",
 ]
 
+#: Fewest sampling periods a ramp may last.
+MIN_RAMP_SAMPLES = 10
+
 #: Nominal pose (deg): upper arm tilted 20 deg forward, forearm horizontal,
 #: wrist pitched -60 deg.  Jacobian condition number about 13 at this pose:
 #: far from the wrist singularity (q5 = 0) and the elbow/shoulder ones.
@@ -90,6 +93,11 @@ class TrajectoryConfig:
         duration = positive_float("duration_s", self.duration_s)
         dt = positive_float("dt_s", self.dt_s)
         ramp = positive_float("ramp_s", self.ramp_s)
+        if ramp < MIN_RAMP_SAMPLES * dt:
+            # an unsampled ramp is a step the limit check cannot see (review finding: ramp_s = 1e-300 ran
+            # into MuJoCo's BADCTRL); 10 samples let the torque check see its peak
+            raise InvalidParameter(f"ramp_s: expected >= {MIN_RAMP_SAMPLES} sampling periods = "
+                                   f"{MIN_RAMP_SAMPLES * dt:g} s (the ramp must be sampled), got {ramp:g}")
         if ramp > duration / 2.0:
             raise InvalidParameter(        # names both: either may be the value the user changed
                 f"duration_s: expected >= 2 ramp_s = {2.0 * ramp:g} s (the ramp in and out, ramp_s = {ramp:g} s), "

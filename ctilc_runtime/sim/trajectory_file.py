@@ -268,7 +268,11 @@ def check_trajectory_limits(trajectory: Trajectory, robot: "RobotModel", pin_mod
     if not np.any(np.isfinite(limit)):
         return
     data = model.createData()
-    for k in range(0, t.size, max(1, int(stride))):
+    # every stride-th sample, plus each joint's largest |acceleration| and |velocity| samples: a short ramp's
+    # spike lies between strided samples (review finding: ramp_s = 1e-3 s saturated the motors at t = 1 ms)
+    peaks = np.concatenate([np.argmax(np.abs(trajectory.qdd_rad_s2), axis=0),
+                            np.argmax(np.abs(trajectory.qd_rad_s), axis=0)])
+    for k in sorted(set(range(0, t.size, max(1, int(stride)))) | {int(i) for i in peaks}):
         q, qd, qdd = trajectory.q_rad[k], trajectory.qd_rad_s[k], trajectory.qdd_rad_s2[k]
         tau = pin.rnea(model, data, q, qd, qdd) + robot.coulomb_friction_nm * np.sign(qd) \
             + robot.viscous_friction_nm_s_rad * qd
