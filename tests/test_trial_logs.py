@@ -260,3 +260,12 @@ def test_trial_differences_pad_the_inputs() -> None:
     dv, de = trial_differences(v, e)
     assert dv[0].shape == (10, 2) and np.array_equal(dv[0][:8], 2 * np.ones((8, 2))) and not dv[0][8:].any()
     assert np.array_equal(de[0], np.ones((10, 2)))
+
+
+def test_two_trials_need_a_noise_free_companion(tmp_path: Path) -> None:
+    """`run --iterations 2` writes 2 ILC trials plus a noise-free companion of 3, which validate takes
+    (review finding: it refused them); without a companion the set itself must hold e^0, e^1, e^2."""
+    _tiny_set(tmp_path, trials=2)
+    with pytest.raises(InvalidParameter, match=r"expected at least 3 trial files .* \(or 2 with a noise-free "
+                                               r"companion set of 3\), got 2"):
+        validate_set(tmp_path)

@@ -218,11 +218,14 @@ def validate_set(path: str | Path, *, config: str | Path | None = None, override
     """Validate one logged ILC trial set against the analysis and identify its plant (module docstring)."""
     if pairs not in ("first", "all"):
         raise InvalidParameter(f"--pairs: expected 'first' or 'all', got {pairs!r}")
-    ts = read_trial_set(path, min_trials=3)
+    ts = read_trial_set(path, min_trials=2)
+    nf = _companion(ts, "noise_free", kind=ts.kind, noise=False, min_trials=3)
+    if nf is None and len(ts.trials) < 3:      # the set itself then gives the contraction's e^0, e^1, e^2
+        raise InvalidParameter(f"--trials: expected at least 3 trial files trial_000.csv ... in {str(path)!r} "
+                               f"(or 2 with a noise-free companion set of 3), got {len(ts.trials)}")
     setup = setup_for(ts, config=config, overrides=overrides)
     _check_trial0(setup)
     s = setup.settings
-    nf = _companion(ts, "noise_free", kind=ts.kind, noise=False, min_trials=3)
     ref = _companion(ts, "reference", kind="none", noise=ts.noise, min_trials=len(ts.trials))
     contraction_set = LoggedSetup(nf, s, setup.laws, setup.coupling, setup.coupling_source) if nf else setup
     errors = ts.errors_rad()
