@@ -77,7 +77,9 @@ def build_q(dt_s: float, *, q: str | None, order: int | None, cutoff_hz: float |
         raise InvalidParameter(f"--q-order/--q-cutoff-hz: expected both, got only "
                                f"{'--q-order' if order is not None else '--q-cutoff-hz'}")
     n = bounded_int("--q-order", order, *FILTER_ORDER)
-    fc = bounded_float("--q-cutoff-hz", cutoff_hz, MIN_CUTOFF_T / dt_s, np.nextafter(0.5 / dt_s, 0), unit="Hz")
+    fc = bounded_float("--q-cutoff-hz", cutoff_hz, MIN_CUTOFF_T / dt_s, np.inf, unit="Hz")
+    if fc >= 0.5 / dt_s:                  # an open bound: "[.., 500]" read wrongly with 500 refused (review)
+        raise InvalidParameter(f"--q-cutoff-hz: expected below the Nyquist frequency {0.5 / dt_s:g} Hz, got {fc:g}")
     return robust_filter(n, fc, dt_s, zero_phase=zero_phase)
 
 

@@ -67,7 +67,7 @@ def test_text_output() -> None:
     (["--order", "2", "--cutoff-hz", "fast"], "--cutoff-hz: expected a real number, got 'fast'"),
     (["--order", "2", "--cutoff-hz", "15", "--T", "x"], "T: expected a real number, got 'x'"),
     (["--order", "2", "--cutoff-hz", "15", "--kp", "3600"], "kd: expected a number"),
-    (["--order", "2"], "cutoff_hz: expected a value"),
+    (["--order", "2"], "--cutoff-hz: expected a value"),
     (["--max-cutoff", "--alpha-min", "0"], "--alpha-min: expected a value in [0.001, 1000], got 0"),
     (["--max-cutoff", "--delay-samples", "-1"], "--delay-samples: expected an integer in [0, 50], got -1"),
     (["--max-cutoff", "--alpha-min", "2", "--alpha-max", "1"], "--alpha-max: expected a value >= alpha_min"),

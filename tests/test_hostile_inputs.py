@@ -199,7 +199,7 @@ CASES: list[tuple[list[str], str]] = [
     (["ilc", "--plant-num", "0.1", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "q-type", "--trial-samples",
       "100"], "--law: expected one of"),
     (["ilc", "--plant-num", "0.1", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "p", "--gain", "1",
-      "--q-order", "2", "--q-cutoff-hz", "600", "--trial-samples", "100"], "--q-cutoff-hz: expected a value in"),
+      "--q-order", "2", "--q-cutoff-hz", "600", "--trial-samples", "100"], "--q-cutoff-hz: expected below the Nyquist frequency 500 Hz, got 600"),
     (["ilc", "--plant-num", "0.1", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "p", "--gain", "1",
       "--q-order", "99", "--q-cutoff-hz", "10", "--trial-samples", "100"], "--q-order: expected an integer in [1, 10]"),
     (["ilc", "--plant-num", "0.1", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "norm-optimal",
@@ -357,6 +357,9 @@ def test_messages_name_the_flag_the_user_passed() -> None:
     msg = "delay_samples: expected an integer in [0, 50], got 99"
     assert _as_flag(msg, flags, ["dob", "--delay-samples", "99"]) == "--delay-samples" + msg[len("delay_samples"):]
     assert _as_flag(msg, flags, ["dob", "--delay-samples=99"]).startswith("--delay-samples: ")
-    assert _as_flag(msg, flags, ["dob"]) == msg                      # not passed by the flag: unchanged
+    assert _as_flag(msg, flags, ["dob"]).startswith("--delay-samples: ")   # no --set: only the flag gives it
+    with_set = {**flags, "overrides": "--set"}
+    assert _as_flag(msg, with_set, ["run"]) == msg                    # --set exists, flag not passed: unchanged
+    assert _as_flag(msg, with_set, ["run", "--delay-samples", "3"]).startswith("--delay-samples: ")
     assert _as_flag("pd.kp[0]: expected", flags, ["--kp", "1"]) == "pd.kp[0]: expected"   # a configuration key
     assert _as_flag("no colon here", flags, ["--kp", "1"]) == "no colon here"

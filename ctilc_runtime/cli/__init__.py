@@ -160,12 +160,16 @@ def _flags_of(parser: argparse.ArgumentParser, command: str) -> dict[str, str]:
 
 
 def _as_flag(message: str, flags: dict[str, str], argv: Sequence[str]) -> str:
-    """A message that begins with a Python argument name the user set by a flag names the flag instead
-    (``delay_samples: ...`` -> ``--delay-samples: ...``; review finding).  Configuration keys (dotted)
-    and names of values the user did not pass by that flag are left as they are."""
+    """A message that begins with a Python argument name of one of the command's flags names the flag
+    instead (``delay_samples: ...`` -> ``--delay-samples: ...``; review finding): always on commands
+    without ``--set`` (the value can only come from the flag or its default), else only when the user
+    passed that flag.  Configuration keys (dotted) are left as they are."""
     name, sep, rest = message.partition(":")
     flag = flags.get(name) if sep and name.isidentifier() else None
-    if flag is None or flag == name or not any(a == flag or a.startswith(flag + "=") for a in argv):
+    if flag is None or flag == name:
+        return message
+    passed = any(a == flag or a.startswith(flag + "=") for a in argv)
+    if not passed and "--set" in flags.values():      # the value may have come from the configuration
         return message
     return flag + sep + rest
 
