@@ -70,7 +70,9 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
                             progress=None if quiet else (lambda m: sys.stderr.write(f"[run] {m}\n")))
     wall_s = time.perf_counter() - t0
     if args.json:
-        data = result.to_dict()
+        from ctilc_runtime.experiment.run import relative_paths
+
+        data = result.to_dict() if args.out is None else relative_paths(result.to_dict(), args.out)
         data["wall_s"] = wall_s
         out.write(dumps_json(data))
     else:

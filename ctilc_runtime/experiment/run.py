@@ -33,7 +33,7 @@ from ctilc_runtime.experiment.jobs import SPECS, Arm, Job, JobResult, learning_l
 from ctilc_runtime.experiment.config import RunSettings
 from ctilc_runtime.experiment.validation import Validation, coupling_matrix, validate
 
-__all__ = ["plan_jobs", "baseline_jobs", "ConfigurationResult", "ExperimentResult", "run_experiment", "table1", "table1_markdown"]
+__all__ = ["plan_jobs", "baseline_jobs", "relative_paths", "ConfigurationResult", "ExperimentResult", "run_experiment", "table1", "table1_markdown"]
 
 #: Noise-free trials run per ILC type for the contraction (e^0, e^1, e^2).
 CONTRACTION_TRIALS = 3
@@ -254,5 +254,16 @@ def _write(result: ExperimentResult, out_dir: Path, figures: FigureWriter | None
     result = ExperimentResult(result.configurations, result.table, result.table_trial, result.coupling,
                               result.settings, result.errors_rad, result.time_s, tuple(paths))
     write_text(out_dir / "table1.md", table1_markdown(result.table))
-    write_json(out_dir / "results.json", result.to_dict())
+    write_json(out_dir / "results.json", relative_paths(result.to_dict(), out_dir))
     return result
+
+
+def relative_paths(data: dict[str, Any], out_dir: str | Path) -> dict[str, Any]:
+    """results.json with its trial and figure paths relative to ``out_dir``: the same run into two folders
+    writes the same file (review finding: absolute paths made them differ)."""
+    root = Path(out_dir).resolve()
+    rel = lambda f: Path(f).resolve().relative_to(root).as_posix() if root in Path(f).resolve().parents else f  # noqa: E731
+    for conf in data["configurations"].values():
+        conf["files"] = [rel(f) for f in conf.get("files", [])]
+    data["figures"] = [rel(f) for f in data.get("figures", [])]
+    return data
