@@ -158,6 +158,8 @@ def summarize(sections: Mapping[str, Mapping[str, Any]], passed: Mapping[str, bo
                            "sections": dict(passed)}
     out["audit"] = audit
     out["margins_below_threshold"] = margins
+    # which margin sources were not computed (an incomplete report must not read as "none below")
+    out["margins_unknown"] = [n for n in ("lemma", "dob", "analysis") if n not in sections]
     out["stability"] = stability
     out["runs"] = runs
     out["missing"] = list(missing)
@@ -198,8 +200,9 @@ def headline_lines(s: Mapping[str, Any]) -> list[str]:
     else:
         lines.append(f"Equation audit: all {a['total']} printed equations agree with their derivation")
     lines += _stability_lines(s.get("stability"))
-    m = s.get("margins_below_threshold", [])
-    lines.append(f"Margins below threshold: {len(m)}" + (": " + "; ".join(m) if m else " (none)"))
+    m, unknown = s.get("margins_below_threshold", []), s.get("margins_unknown", [])
+    lines.append(f"Margins below threshold: {len(m)}" + (": " + "; ".join(m) if m else "" if unknown else " (none)")
+                 + (f" (not known for the missing {', '.join(unknown)})" if unknown else ""))
     if s.get("runs"):
         for name, per in s["runs"].items():
             n = sum(len(js) for js in per.values())
