@@ -196,12 +196,23 @@ class JointQDesign:
         """Some cutoff satisfies the robust condition with the margin."""
         return self.designed is not None
 
+    @property
+    def at_bound(self) -> str | None:
+        """``"upper"`` / ``"lower"`` when the designed cutoff is the search grid's last / first cutoff (the
+        optimum may lie beyond the search; review finding: every RA605 design sat there unflagged)."""
+        if self.designed is None or not self.curve:
+            return None
+        f = self.designed.cutoff_hz
+        if f >= self.curve[-1].cutoff_hz * (1.0 - 1e-9):
+            return "upper"
+        return "lower" if f <= self.curve[0].cutoff_hz * (1.0 + 1e-9) else None
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (degrees)."""
         c = [p.to_dict() for p in self.curve]
         return {"joint": self.joint, "paper_cutoff_hz": self.paper.cutoff_hz,
                 "designed_cutoff_hz": None if self.designed is None else self.designed.cutoff_hz,
-                "feasible": self.feasible, "reason": self.reason,
+                "feasible": self.feasible, "designed_at_bound": self.at_bound, "reason": self.reason,
                 "curve": {k: [p[k] for p in c] for k in ("cutoff_hz", "predicted_rms_deg", "hinf_upper", "feasible")},
                 "paper": self.paper.to_dict(), "designed": None if self.designed is None else self.designed.to_dict()}
 

@@ -166,6 +166,18 @@ def test_design_is_feasible_and_optimal_on_the_grid():
     assert peak <= d.designed.hinf_upper * (1 + 1e-9) and d.designed.hinf_upper <= 1 - margin
     js = d.to_dict()
     assert js["designed_cutoff_hz"] == d.designed.cutoff_hz and len(js["curve"]["cutoff_hz"]) == len(d.curve)
+    # the constraint cuts the grid's top: the design is inside, not at a search bound
+    assert js["designed_at_bound"] is None and d.designed.cutoff_hz < d.curve[-1].cutoff_hz
+
+
+def test_a_design_at_the_grid_cap_says_so():
+    """Without an active constraint (margin 0.05, one nominal plant) the predicted RMS keeps falling with the
+    cutoff on this spectrum: the design is the grid's last cutoff, flagged (review finding)."""
+    law = _law(0.6, 0.4, 0.8, 10.0)
+    d = design_cutoff(law, joint=1, predict_plant=_plant(0.6, 0.4), set_plants=[_plant(0.6, 0.4)],
+                      spectra=_spectra(), cap_hz=30.0, margin=0.05)
+    assert d.feasible and d.designed.cutoff_hz == pytest.approx(d.curve[-1].cutoff_hz, rel=1e-9)
+    assert d.at_bound == "upper" and d.to_dict()["designed_at_bound"] == "upper"
 
 
 def test_no_feasible_cutoff_is_reported():

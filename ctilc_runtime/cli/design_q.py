@@ -151,7 +151,8 @@ def _text(data: dict[str, Any]) -> str:
                          f"configured {_f(p['predicted_rms_deg'], '.4g')} / {_f(p['measured_rms_deg'], '.4g')} / "
                          f"{_f(p['floor_rms_deg'], '.4g')} h {_f(p['hinf_upper'], '.3f')}   designed "
                          f"{_f(d.get('predicted_rms_deg'), '.4g')} / {_f(d.get('measured_rms_deg'), '.4g')} "
-                         f"h {_f(d.get('hinf_upper'), '.3f')}" + ("" if j["feasible"] else f"  ({j['reason']})"))
+                         f"h {_f(d.get('hinf_upper'), '.3f')}" + ("" if j["feasible"] else f"  ({j['reason']})")
+                         + (f"  (at the search's {j['designed_at_bound']} bound)" if j.get("designed_at_bound") else ""))
         lines += _coupled_lines(t.get("coupled"))
     ok = all(j["feasible"] for t in data["types"].values() for j in t["joints"])
     lines.append(f"verdict: {'every joint has a feasible cutoff' if ok else 'SOME JOINT HAS NO FEASIBLE CUTOFF'}")
