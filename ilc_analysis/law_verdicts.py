@@ -177,9 +177,9 @@ def _rho_reason(rho: float, rho_upper: float, how: str, asym: bool) -> str:
     if not np.isfinite(rho_upper):
         return (f"asymptotic: fails closed: no certified upper bound of rho(M) at this N "
                 f"(estimate {rho:.10g}, {how})")
-    if rho_upper != rho:
+    if how == "arnoldi" or how.startswith("upper"):          # decided on a bound, rho itself only estimated
         return f"asymptotic: rho(M) <= {rho_upper:.10g} {'<' if asym else '>='} 1 (estimate {rho:.10g}, {how})"
-    return f"asymptotic: rho(M) = {rho:.10g} ({how}) {'<' if asym else '>='} 1"
+    return f"asymptotic: rho(M) = {rho:.10g} ({how}) {'<' if asym else '>='} 1"    # exact (diagonal, dense)
 
 
 def _dense(law: Any, plant: Any, n: int) -> tuple[float, float, float, float, float, str, list[str]]:
