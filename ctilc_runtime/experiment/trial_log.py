@@ -354,8 +354,8 @@ def read_trial_csv(path: str | Path, *, joints: Sequence[str], kind: str, dt_s: 
     bad = np.flatnonzero(np.abs(step - dt_s) > TIME_RTOL * dt_s)
     if bad.size:
         k = int(bad[0]) + 1
-        raise InvalidParameter(f"{path}: column 't_s', row {k + 1}: expected uniform time steps of dt_s = {dt_s!r} s "
-                               f"(to {TIME_RTOL:g} dt_s), got a step of {step[k - 1]!r} s")
+        raise InvalidParameter(f"{path}: column 't_s', row {k + 1}: expected uniform time steps of dt_s = {float(dt_s):g} s "
+                               f"(to {TIME_RTOL:g} dt_s), got a step of {float(step[k - 1]):.10g} s")
     block = lambda p: np.column_stack([col[f"{p}.{j}"] for j in joints])  # noqa: E731
     has_tau = all(f"tau.{j}" in col for j in joints)
     v = block("v") if kind != "none" else None
