@@ -30,7 +30,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from .exceptions import InvalidParameter
-from .ilc import LearningLaw
+from .ilc import LearningLaw, learner_stability
 from .norms import certified_hinf
 from .operators import delay
 from .sampled import LOOP_INPUTS, LoopFactor
@@ -145,6 +145,11 @@ def coupled_condition(laws: Sequence[LearningLaw], factors: Sequence[LoopFactor]
     ws, ts = np.asarray(couplings, dtype=np.float64), np.asarray(times_s, dtype=np.float64)
     best = (-1.0, -1.0, float("nan"), float("nan"))
     uppers, reason = [], ""
+    for j, law in enumerate(laws, 1):
+        verdict = learner_stability(law)
+        if verdict is not None and not verdict.holds:       # the circle bounds a stable E only (review finding)
+            return CoupledCondition(kind, float("inf"), float("inf"), False, float("nan"), float("nan"), 0, (),
+                                    f"fails closed: learning filter of joint {j} not stable: {verdict.reason}")
     seen: dict[bytes, tuple[float, float, float]] = {}
     for w, t in zip(ws, ts):
         key = w.tobytes()

@@ -29,7 +29,7 @@ from .sections import checked_sos, sosfilt_last
 from .systems import Lti, as_lti
 
 __all__ = ["LtiFilter", "lti_filter", "LearningLaw", "make_law", "error_operator", "Convergence",
-           "convergence", "simulate_trials", "converged_error_spectrum", "default_law"]
+           "convergence", "learner_stability", "simulate_trials", "converged_error_spectrum", "default_law"]
 
 
 @dataclass(frozen=True)
@@ -285,7 +285,7 @@ def convergence(law: LearningLaw, plant: Any, *, grid_points: int = 1000) -> Con
     n = linf_norm(error_operator(law, plant), grid_points=grid_points)
     if not stable.holds:
         return Convergence(float("inf"), False, float("-inf"), float("nan"), n, f"plant not stable: {stable.reason}")
-    learner = _learner_stability(law)
+    learner = learner_stability(law)
     if learner is not None and not learner.holds:
         # The norm on the unit circle bounds the trial map only for a stable E: an unstable L's lifted
         # trial map grows with N whatever the circle says (review finding: certified "0.998" at 1e65).
@@ -300,7 +300,7 @@ def convergence(law: LearningLaw, plant: Any, *, grid_points: int = 1000) -> Con
     return Convergence(n.upper, holds, 1.0 - n.upper, n.peak_hz, n, why)
 
 
-def _learner_stability(law: Any) -> Any:
+def learner_stability(law: Any) -> Any:
     """Stability verdict of the law's own causal dynamics: L's causal part (filter laws), or the nominal
     plant the gradient and norm-optimal updates apply (None when the law has neither)."""
     causal = getattr(getattr(law, "k", None), "causal", None)

@@ -163,12 +163,19 @@ class LiftedVerdicts:
                 "reasons": list(self.reasons)}
 
 
+def _est(value: float) -> str:
+    """An estimate for a reason text: the number, or why there is none (no 'nan' in a sentence)."""
+    if np.isfinite(value):
+        return f"{value:.10g}"
+    return "beyond the float range" if value == np.inf else "not computed"
+
+
 def _verdict(name: str, what: str, value: float, upper: float) -> tuple[bool, str]:
     if upper < 1.0:
         return True, f"{name}: {what} <= {upper:.10g} < 1 (certified)"
     if np.isfinite(upper):
-        return False, f"{name}: {what} upper bound {upper:.10g} >= 1 (computed {value:.10g})"
-    return False, f"{name}: fails closed: no certified upper bound of {what} at this N (estimate {value:.10g})"
+        return False, f"{name}: {what} upper bound {upper:.10g} >= 1 (computed {_est(value)})"
+    return False, f"{name}: fails closed: no certified upper bound of {what} at this N (estimate {_est(value)})"
 
 
 def _rho_reason(rho: float, rho_upper: float, how: str, asym: bool) -> str:
@@ -176,10 +183,10 @@ def _rho_reason(rho: float, rho_upper: float, how: str, asym: bool) -> str:
     below 1 was printed as ">= 1")."""
     if not np.isfinite(rho_upper):
         return (f"asymptotic: fails closed: no certified upper bound of rho(M) at this N "
-                f"(estimate {rho:.10g}, {how})")
+                f"(estimate {_est(rho)}, {how})")
     if how == "arnoldi" or how.startswith("upper"):          # decided on a bound, rho itself only estimated
-        return f"asymptotic: rho(M) <= {rho_upper:.10g} {'<' if asym else '>='} 1 (estimate {rho:.10g}, {how})"
-    return f"asymptotic: rho(M) = {rho:.10g} ({how}) {'<' if asym else '>='} 1"    # exact (diagonal, dense)
+        return f"asymptotic: rho(M) <= {rho_upper:.10g} {'<' if asym else '>='} 1 (estimate {_est(rho)}, {how})"
+    return f"asymptotic: rho(M) = {_est(rho)} {'<' if asym else '>='} 1; {how}"    # exact (diagonal, dense)
 
 
 def _dense(law: Any, plant: Any, n: int) -> tuple[float, float, float, float, float, str, list[str]]:
@@ -360,7 +367,10 @@ def set_lifted_verdicts(law: Any, plants: dict[float, Any], n: int, *, worst: fl
         if all(d is not None for d in diags):
             rho = max(float(np.max(np.abs(d))) for d in diags)
             op = lifted_operator(law, plant_w, n)
-            s_low = _rayleigh(op, _window_sine(n, plant_w.dt_s, peak_hz), CHEAP_POWER_STEPS)
+            # no certified peak (e.g. an unstable L, failing closed): no start vector, no estimate (review:
+            # a vacuous 0.0 was reported)
+            s_low = (_rayleigh(op, _window_sine(n, plant_w.dt_s, peak_hz), CHEAP_POWER_STEPS)
+                     if np.isfinite(peak_hz) and np.isfinite(hinf_upper) else float("nan"))
             mon, why = _verdict("monotone_error", "sigma_max(M_e) = sigma_max(M_v) <= ||E||_inf", s_low, hinf_upper)
             mon_i, why_i = _verdict("monotone_input", "sigma_max(M_v) <= ||E||_inf", s_low, hinf_upper)
             rho_up = rho * (1 + DIAGONAL_SLACK) + DIAGONAL_SLACK
@@ -377,9 +387,10 @@ def set_lifted_verdicts(law: Any, plants: dict[float, Any], n: int, *, worst: fl
     op = lifted_operator(law, plant_w, n)
     rng = np.random.default_rng(seed)
     # one Rayleigh quotient only: a mat-vec of norm-optimal ILC is a PCG solve, and no verdict rests on it
-    s_in = _rayleigh(op, _window_sine(n, plant_w.dt_s, peak_hz) + 1e-3 * rng.standard_normal(n), 1)
+    s_in = (_rayleigh(op, _window_sine(n, plant_w.dt_s, peak_hz) + 1e-3 * rng.standard_normal(n), 1)
+            if np.isfinite(peak_hz) else float("nan"))
     no = f"fails closed: no certified bound for this law/filter at N = {n} > {DENSE_MAX_N} (dense limit)"
     lv = LiftedVerdicts(n, float("nan"), float("inf"), s_in, float("inf"), float("nan"), "not computed", False,
                         False, False, (f"monotone_error: {no}", f"monotone_input: {no} (Rayleigh lower bound "
-                                       f"{s_in:.6g})", f"asymptotic: {no}; rho not computed in analyze"))
+                                       f"{_est(s_in)})", f"asymptotic: {no}; rho not computed in analyze"))
     return lv, where

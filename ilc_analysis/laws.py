@@ -164,10 +164,11 @@ def _check_realization(num_name: str, den_name: str, b: NDArray[np.float64], a: 
     got = lti_filter(sys).apply(impulse)
     err = float(np.max(np.abs(got - ref)) / max(float(np.max(np.abs(ref))), 1e-300))
     if not err <= REALIZATION_RTOL:
+        got = f"{err:.2e}" if np.isfinite(err) else "a realization that is not finite"
         raise InvalidParameter(
             f"{num_name}: expected coefficients (with {den_name}) whose zeros and poles reproduce them (impulse "
-            f"response within {REALIZATION_RTOL:g} relative), got {err:.1e}: the roots are ill-conditioned "
-            f"(many or clustered); give fewer coefficients")
+            f"response within {REALIZATION_RTOL:g} relative), got {got}: ill-conditioned roots (many or "
+            f"clustered) or coefficients near the float limits")
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,7 @@ from .exceptions import InvalidParameter
 from .ilc import LearningLaw, lti_filter
 from .ilc_filters import RobustFilter, learning_operator, robust_filter, unit_filter
 from .law_verdicts import MAX_TRIAL_SAMPLES, LawVerdicts, law_verdicts
-from .laws import gradient_law, lti_law, p_law, pd_law, tf_to_lti
+from .laws import gradient_law, lti_law, p_law, pd_law, relative_degree, tf_to_lti
 from .limits import FILTER_ORDER, ILC_ADVANCE, ILC_GAIN, MIN_CUTOFF_T, T_S
 from .norm_optimal import norm_optimal_law
 from .properties import stability_verdict
@@ -127,8 +127,16 @@ def build_law(law: str, nominal: Any, q: RobustFilter, *, gain: float | None = N
             raise InvalidParameter("--l-num/--l-den: expected both for --law lti, got "
                                    f"{'neither' if l_num is None and l_den is None else 'only one'}")
         factor = 1.0 if gain is None else _gain("--gain", gain)             # a factor on L, as ilc.gain on the arm
+        if factor == 0.0:
+            raise InvalidParameter("--gain: expected a non-zero factor on L, got 0")
         num = [factor * c for c in parse_coefficients("--l-num", l_num)]
-        return lti_law(q, num=num, den=parse_coefficients("--l-den", l_den), advance=0 if m is None else m)
+        if max(abs(c) for c in num) > MAX_COEFFICIENT:                   # the bound holds for the scaled L too
+            raise InvalidParameter(f"--gain: expected --gain x --l-num of magnitude <= {MAX_COEFFICIENT:g}, got "
+                                   f"{max(abs(c) for c in num):g}")
+        num = [c + 0.0 for c in num]                                       # no -0.0 in the law's JSON
+        # the default advance is the nominal's relative degree, as ilc.advance on the arm (review finding: 0)
+        return lti_law(q, num=num, den=parse_coefficients("--l-den", l_den),
+                       advance=relative_degree(nominal) if m is None else m)
     if name == "gradient":
         beta = _gain("--gain", gain)
         if beta <= 0:

@@ -23,7 +23,8 @@ import pytest
 
 from ctilc_runtime.cli import main
 
-JOINT_KEYS = {"joint", "paper_cutoff_hz", "designed_cutoff_hz", "feasible", "reason", "curve", "paper", "designed"}
+JOINT_KEYS = {"joint", "paper_cutoff_hz", "designed_cutoff_hz", "feasible", "designed_at_bound", "reason", "curve",
+              "paper", "designed"}
 COUPLED_KEYS = {"configured_hinf_upper", "designed_hinf_upper", "configured_holds", "designed_holds", "plant", "mode",
                 "scale", "per_joint_cutoff_hz", "designed_cutoff_hz", "tried"}
 SHORT = ["--iterations", "2", "--duration", "1"]
@@ -55,6 +56,9 @@ def test_contract_and_measured_figures(measured):
         assert set(c) == {"cutoff_hz", "predicted_rms_deg", "hinf_upper", "feasible"}
         assert len(set(len(v) for v in c.values())) == 1 and np.all(np.diff(c["cutoff_hz"]) > 0)
         assert c["cutoff_hz"][0] <= j["designed_cutoff_hz"] <= c["cutoff_hz"][-1] * (1 + 1e-12)
+        at_cap = j["designed_cutoff_hz"] >= c["cutoff_hz"][-1] * (1 - 1e-9)      # the flag, from the curve itself
+        assert j["designed_at_bound"] == ("upper" if at_cap else j["designed_at_bound"]) and (
+            at_cap or j["designed_at_bound"] != "upper")
         assert j["designed"]["hinf_upper"] <= 1 - 0.05
         best = min(p for p, ok in zip(c["predicted_rms_deg"], c["feasible"]) if ok)
         assert j["designed"]["predicted_rms_deg"] <= best * (1 + 1e-12)

@@ -72,7 +72,22 @@ def test_lti_gain_scales_l_as_on_the_arm():
     for g in (1.0, 0.01):
         out = io.StringIO()
         main(["ilc", "--plant-num", "0.1", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "lti", "--l-num", "1",
-              "--l-den", "1", "--gain", str(g), "--trial-samples", "50", "--json"], out=out)
+              "--l-den", "1", "--gain", str(g), "--advance", "0", "--trial-samples", "50", "--json"], out=out)
         d = json.loads(out.getvalue())
         assert d["law"]["l_num"] == [g]
         assert d["frequency_condition"]["hinf_upper"] == pytest.approx(1 + 0.1 * g / 1.9, rel=1e-9)
+
+
+def test_lti_default_advance_is_the_relative_degree():
+    """As ilc.advance on the arm (review finding: 0).  Reference: P = 0.1/(z - 0.9) has relative degree 1;
+    L = 1 (static): rho = |1 - h_1| = |1 - 0.1| = 0.9, the lifted diagonal."""
+    import io
+    import json
+
+    from ctilc_runtime.cli import main
+
+    out = io.StringIO()
+    main(["ilc", "--plant-num", "0.1", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "lti", "--l-num", "1",
+          "--l-den", "1", "--trial-samples", "100", "--json"], out=out)
+    d = json.loads(out.getvalue())
+    assert d["law"]["advance"] == 1 and d["lifted"]["rho"] == pytest.approx(0.9, rel=1e-12)

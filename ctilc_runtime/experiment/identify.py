@@ -52,7 +52,7 @@ import scipy.stats as st
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.ilc import LearningLaw
+from ilc_analysis.ilc import LearningLaw, learner_stability
 from ilc_analysis.laws import frequency_terms
 from ilc_analysis.systems import Lti
 
@@ -239,6 +239,9 @@ def condition_on_identified(law: LearningLaw, est: FrfEstimate, *, model: Lti | 
     holds = bool(np.isfinite(hu) and hu < 1.0)
     why = "" if holds else (f"max over the identified frequencies of |Q|(|1 - zLH| + |zL| r) = {hu:.4g} at "
                             f"{est.f_hz[i]:.4g} Hz: not < 1 (|H| / r there {est.snr[i]:.3g})")
+    learner = learner_stability(law)
+    if learner is not None and not learner.holds:       # the frequency bound needs a stable L (review finding)
+        holds, why = False, f"fails closed: learning filter not stable: {learner.reason}"
     band_lo = float(np.max(lower[sel])) if np.any(sel) else float("nan")
     band_hi = float(np.max(upper[sel])) if np.any(sel) else float("nan")
     return IdentifiedCondition(band_lo, hu, band_hi, float(est.f_hz[i]), holds, frac, why)

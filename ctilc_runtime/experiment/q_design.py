@@ -129,7 +129,7 @@ class QDesignResult:
             for i, d in enumerate(ds):
                 full = d.to_dict()
                 joints.append({k: full[k] for k in ("joint", "paper_cutoff_hz", "designed_cutoff_hz", "feasible",
-                                                    "reason", "curve")}
+                                                    "designed_at_bound", "reason", "curve")}
                               | {"paper": self._entry(kind, "paper", i, d),
                                  "designed": self._entry(kind, "designed", i, d)})
             types[kind] = {"joints": joints}

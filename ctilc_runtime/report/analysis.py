@@ -6,6 +6,8 @@ from pathlib import Path
 
 from typing import Any
 
+import numpy as np
+
 from ilc_analysis.analysis import Analysis
 from ilc_analysis.config import Config
 from ilc_analysis.plant_set import PlantSet
@@ -16,7 +18,7 @@ __all__ = ["analysis_markdown", "write_analysis", "analysis_figures", "plant_mar
 
 
 def _fmt(x: Any) -> str:
-    return "n/a" if x is None else f"{x:.3g}"
+    return "n/a" if x is None else f"{x:.4g}"
 
 
 def plant_markdown(result: Analysis) -> list[str]:
@@ -26,8 +28,9 @@ def plant_markdown(result: Analysis) -> list[str]:
     for j in result.joints:
         lo, hi = j.plant.get("inertia_ratio_range", [float("nan")] * 2)
         c, m = j.ilc["control"], j.ilc["command"]
-        lines.append(f"| {j.joint} | [{lo:.3f}, {hi:.3f}] | {c.sampled.hinf:.3g} @ {c.worst_inertia_ratio:.3f} | "
-                     f"{m.sampled.hinf:.3g} @ {m.worst_inertia_ratio:.3f} |")
+        worst = lambda v: (f"{v.sampled.hinf:.3g} @ {v.worst_inertia_ratio:.3f}"  # noqa: E731
+                           if np.isfinite(v.sampled.hinf) else "no certified bound")
+        lines.append(f"| {j.joint} | [{lo:.3f}, {hi:.3f}] | {worst(c)} | {worst(m)} |")
     if result.coupled is None:
         return lines + ["", "Coupled condition: not evaluated (no plant set of an arm given)."]
     lines += ["", "Coupled multi-joint condition ||Q (I - z L P_W)||_inf < 1, W = M^-1 M0 of the arm frozen at "
@@ -54,7 +57,8 @@ def analysis_markdown(result: Analysis) -> str:
              "|---|---|---|---|---|---|---|---|"]
     for j in result.joints:
         c, m = j.ilc["control"], j.ilc["command"]
-        cell = lambda v: f"{v.hinf:.3g} @ {v.peak_hz:.3g} Hz {'ok' if v.holds else '**FAIL**'}"  # noqa: E731
+        cell = lambda v: (f"{v.hinf:.3g} @ {v.peak_hz:.3g} Hz {'ok' if v.holds else '**FAIL**'}"  # noqa: E731
+                          if np.isfinite(v.hinf) else "no certified bound (fails closed) **FAIL**")
         lines.append(f"| {j.joint} | {'ok' if j.lemma.passes else '**FAIL**'} | {j.dob_proper} | "
                      f"{j.sampled_stable.holds} ({j.sampled_spectral_radius:.4f}) | {cell(c.nominal)} | "
                      f"{cell(c.sampled)} | {cell(m.nominal)} | {cell(m.sampled)} |")
