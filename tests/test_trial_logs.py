@@ -269,3 +269,18 @@ def test_two_trials_need_a_noise_free_companion(tmp_path: Path) -> None:
     with pytest.raises(InvalidParameter, match=r"expected at least 3 trial files .* \(or 2 with a noise-free "
                                                r"companion set of 3\), got 2"):
         validate_set(tmp_path)
+
+
+def test_learn_never_overwrites_its_trials_or_another_commands_files(run_dir, tmp_path: Path, capsys) -> None:
+    """Review finding: `learn --out` replaced the trial log it read and a run's results.json."""
+    folder = run_dir[0] / "ct_dob_ctrl_ilc" / "trials"
+    before = {p: p.read_bytes() for p in (folder / "trial_001.csv", run_dir[0] / "results.json")}
+    for target, needle in ((folder / "trial_001.csv", "expected a path outside the trial set"),
+                           (run_dir[0] / "results.json", "written by `ctilc run`")):
+        capsys.readouterr()
+        code, _ = cli(["learn", "--trials", str(folder), "--out", str(target)])
+        assert code == 2 and needle in capsys.readouterr().err
+    assert all(p.read_bytes() == b for p, b in before.items())
+    target = tmp_path / "next.csv"
+    assert cli(["learn", "--trials", str(folder), "--out", str(target)])[0] == 0
+    assert cli(["learn", "--trials", str(folder), "--out", str(target)])[0] == 0      # a rerun over its own file

@@ -40,6 +40,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
     if args.out_file.is_dir():
         raise InvalidParameter(f"--out: expected a CSV file path, got the folder {str(args.out_file)!r}")
+    _refuse_overwrite(args.out_file, args.trials)
     ts = trial_log.read_trial_set(args.trials)
     setup = validate_logs.setup_for(ts, config=args.config, overrides=args.overrides)
     k = -1
@@ -61,3 +62,20 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
                   f"ILC condition on the configured plant: "
                   f"{'holds on every joint' if result['holds'] else 'FAILS on a joint'}\n")
     return 0 if result["holds"] else 1
+
+
+def _refuse_overwrite(target: Path, trials: Path) -> None:
+    """No --out inside the trial set it reads, nor onto a file another ctilc command wrote (review finding:
+    learn replaced the trial log it was reading and a run's results.json)."""
+    from ilc_analysis.exceptions import InvalidParameter
+    from ctilc_runtime.output.manifest import written_by
+
+    full, src = target.resolve(), Path(trials).resolve()
+    if src == full.parent or src in full.parents:
+        raise InvalidParameter(f"--out: expected a path outside the trial set --trials {str(trials)!r}, got "
+                               f"{str(target)!r}")
+    writer = written_by(full) if full.exists() else None
+    if writer is not None and writer != "learn":
+        raise InvalidParameter(f"--out: expected a new file or one `ctilc learn` wrote, got {str(target)!r}, "
+                               f"written by `ctilc {writer}`")
+

@@ -30,7 +30,7 @@ from pathlib import Path
 
 from ilc_analysis.exceptions import InvalidParameter
 
-__all__ = ["MANIFEST_NAME", "PREVIOUS_NAME", "claim", "record", "release", "listed"]
+__all__ = ["MANIFEST_NAME", "PREVIOUS_NAME", "claim", "record", "release", "listed", "written_by"]
 
 MANIFEST_NAME = ".ctilc-manifest"
 #: Where the previous run's files wait until the command has written something.
@@ -123,6 +123,16 @@ def claim(folder: str | os.PathLike[str], *, flag: str = "--out", command: str |
     (path / MANIFEST_NAME).write_text(_HEADER + (f"{_COMMAND} {command}\n" if command else ""), encoding="utf-8")
     _CLAIMED[path.resolve()] = (moved, created)
     return path
+
+
+def written_by(target: str | os.PathLike[str]) -> str | None:
+    """The subcommand whose output folder lists ``target`` in its manifest (``"ctilc"`` when the manifest
+    names none), or None when no ancestor folder's manifest lists it."""
+    full = Path(target).resolve()
+    for folder in full.parents:
+        if (folder / MANIFEST_NAME).is_file() and full.relative_to(folder).as_posix() in listed(folder):
+            return _writer(folder) or "ctilc"
+    return None
 
 
 def record(target: str | os.PathLike[str]) -> None:
