@@ -201,8 +201,11 @@ def headline_lines(s: Mapping[str, Any]) -> list[str]:
         lines.append(f"Equation audit: all {a['total']} printed equations agree with their derivation")
     lines += _stability_lines(s.get("stability"))
     m, unknown = s.get("margins_below_threshold", []), s.get("margins_unknown", [])
-    lines.append(f"Margins below threshold: {len(m)}" + (": " + "; ".join(m) if m else "" if unknown else " (none)")
-                 + (f" (not known for the missing {', '.join(unknown)})" if unknown else ""))
+    if unknown and not m:
+        lines.append(f"Margins below threshold: not known (missing {', '.join(unknown)})")
+    else:
+        lines.append(f"Margins below threshold: {len(m)}" + (": " + "; ".join(m) if m else " (none)")
+                     + (f" (not known for the missing {', '.join(unknown)})" if unknown else ""))
     if s.get("runs"):
         for name, per in s["runs"].items():
             n = sum(len(js) for js in per.values())
