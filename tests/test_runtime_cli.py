@@ -85,6 +85,12 @@ def test_printed_law_diverges_exit_1_naming_joint_and_iteration(capsys, tmp_path
     assert "ILCDiverged" in err and "joint" in err and "iteration" in err and "t = " in err
     assert len(err.strip().splitlines()) == 1
     assert (tmp_path / "ct_dob_ctrl_ilc" / "trial_000.npz").exists()                 # completed trials kept
+    # with --json the divergence is one JSON object on stdout too (second review: stdout was empty)
+    code, text = run(["--iterations", "6", "--duration-s", "1", "--set", "ilc.learning=printed", "--json",
+                      "--out", str(tmp_path)])
+    d = json.loads(text)
+    assert code == 1 and d["passed"] is False and d["error"]["type"] == "ILCDiverged"
+    assert {"joint", "iteration", "time_s"} <= set(d["error"]) and "ILC diverged" in d["error"]["message"]
 
 
 @pytest.mark.parametrize("argv,fragment", [

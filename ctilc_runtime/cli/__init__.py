@@ -204,6 +204,12 @@ def _call(args: argparse.Namespace, argv: Sequence[str], out: IO[str],
         where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
         return 2, f"{cmd}: error: expected a usable path, got{where}: {exc.strerror or _first_line(exc)}"
     except CtilcError as exc:
+        if getattr(args, "json", False):       # --json stays one JSON object (second review: stdout was empty)
+            from ctilc_runtime.output.atomic import dumps_json
+
+            where = {k: getattr(exc, k) for k in ("joint", "iteration", "time_s") if getattr(exc, k, None) is not None}
+            out.write(dumps_json({"error": {"type": type(exc).__name__, "message": _first_line(exc, 400), **where},
+                                  "passed": False}))
         return 1, f"{cmd}: {type(exc).__name__}: {_first_line(exc, 400)}"
     except KeyboardInterrupt:
         return _common.INTERRUPT.exit_code, f"{cmd}: interrupted"
