@@ -275,7 +275,7 @@ def test_learn_never_overwrites_its_trials_or_another_commands_files(run_dir, tm
     """Review finding: `learn --out` replaced the trial log it read and a run's results.json."""
     folder = run_dir[0] / "ct_dob_ctrl_ilc" / "trials"
     before = {p: p.read_bytes() for p in (folder / "trial_001.csv", run_dir[0] / "results.json")}
-    for target, needle in ((folder / "trial_001.csv", "expected a path outside the trial set"),
+    for target, needle in ((folder / "trial_001.csv", "expected a new file that is not a trial log of the set"),
                            (run_dir[0] / "results.json", "written by `ctilc run`")):
         capsys.readouterr()
         code, _ = cli(["learn", "--trials", str(folder), "--out", str(target)])
@@ -284,3 +284,4 @@ def test_learn_never_overwrites_its_trials_or_another_commands_files(run_dir, tm
     target = tmp_path / "next.csv"
     assert cli(["learn", "--trials", str(folder), "--out", str(target)])[0] == 0
     assert cli(["learn", "--trials", str(folder), "--out", str(target)])[0] == 0      # a rerun over its own file
+    assert cli(["learn", "--trials", str(folder), "--out", str(folder / "trial_099.csv")])[0] == 2   # a fake trial

@@ -71,9 +71,11 @@ def _refuse_overwrite(target: Path, trials: Path) -> None:
     from ctilc_runtime.output.manifest import written_by
 
     full, src = target.resolve(), Path(trials).resolve()
-    if src == full.parent or src in full.parents:
-        raise InvalidParameter(f"--out: expected a path outside the trial set --trials {str(trials)!r}, got "
-                               f"{str(target)!r}")
+    inside = src == full.parent or src in full.parents
+    if inside and (full.exists() or full.name == "meta.toml" or (full.name.startswith("trial_")
+                                                                   and full.suffix == ".csv")):
+        raise InvalidParameter(f"--out: expected a new file that is not a trial log of the set --trials "
+                               f"{str(trials)!r}, got {str(target)!r}")
     writer = written_by(full) if full.exists() else None
     if writer is not None and writer != "learn":
         raise InvalidParameter(f"--out: expected a new file or one `ctilc learn` wrote, got {str(target)!r}, "
