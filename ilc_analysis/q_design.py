@@ -49,7 +49,7 @@ import scipy.optimize as opt
 from numpy.typing import NDArray
 
 from .exceptions import InvalidParameter
-from .ilc import convergence
+from .ilc import convergence, learner_stability
 from .ilc_filters import robust_filter
 from .limits import MIN_CUTOFF_T
 from .systems import Lti
@@ -335,6 +335,10 @@ def design_cutoff(law: Any, *, joint: int, predict_plant: Lti, set_plants: Seque
     curve = tuple(ev.point(f) for f in cutoff_grid(cap_hz, law.q.dt_s, f_min_hz=f_min_hz, n_grid=n_grid))
     paper = ev.point(law.q.cutoff_hz)
     ok = [i for i, p in enumerate(curve) if p.feasible and np.isfinite(p.predicted_rms_rad)]
+    learner = learner_stability(law)
+    if learner is not None and not learner.holds:     # no cutoff certifies an unstable L (third review)
+        return JointQDesign(joint, str(getattr(law, "kind", "")), float(margin), paper, None, curve,
+                            f"fails closed: learning filter not stable: {learner.reason}")
     if not ok:
         smallest = min(curve, key=lambda p: p.hinf_upper)
         why = (f"no cutoff in [{curve[0].cutoff_hz:.4g}, {curve[-1].cutoff_hz:.4g}] Hz has hinf_upper <= "

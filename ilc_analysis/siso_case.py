@@ -98,7 +98,7 @@ def _weights(text: Any) -> tuple[float, float, float]:
 def _gain(flag: str, value: Any) -> float:
     if value is None:
         raise InvalidParameter(f"{flag}: expected a learning gain for this law, got none")
-    return bounded_float(flag, value, -MAX_GAIN, MAX_GAIN)
+    return bounded_float(flag, value, -MAX_GAIN, MAX_GAIN) + 0.0          # + 0.0: no -0.0 in the law's JSON
 
 
 def build_law(law: str, nominal: Any, q: RobustFilter, *, gain: float | None = None, gain_d: float | None = None,
@@ -119,9 +119,15 @@ def build_law(law: str, nominal: Any, q: RobustFilter, *, gain: float | None = N
         k = learning_operator(nominal)
         return LearningLaw("siso", q, k, lti_filter(k.causal), -1.0, "inversion", ())
     if name == "p":
-        return p_law(nominal, q, gain=_gain("--gain", gain), advance=m)
+        gamma = _gain("--gain", gain)
+        if gamma == 0.0:                                  # L = 0 learns nothing (as ilc.gain = 0 on the arm)
+            raise InvalidParameter("--gain: expected a non-zero learning gain, got 0")
+        return p_law(nominal, q, gain=gamma, advance=m)
     if name == "pd":
-        return pd_law(nominal, q, gain=_gain("--gain", gain), gain_d=_gain("--gain-d", gain_d), advance=m)
+        gp, gd = _gain("--gain", gain), _gain("--gain-d", gain_d)
+        if gp == 0.0 and gd == 0.0:
+            raise InvalidParameter("--gain, --gain-d: expected a non-zero gain of the two, got both 0")
+        return pd_law(nominal, q, gain=gp, gain_d=gd, advance=m)
     if name == "lti":
         if l_num is None or l_den is None:
             raise InvalidParameter("--l-num/--l-den: expected both for --law lti, got "

@@ -188,6 +188,8 @@ CASES: list[tuple[list[str], str]] = [
       "--trial-samples", "100"], "--plant-num: expected a real number"),
     (["ilc", "--plant-num", "1,2,3", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "p", "--gain", "1",
       "--trial-samples", "100"], "--plant-num: expected a proper transfer function"),
+    (["ilc", "--plant-num", "0.1", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "p", "--gain=-0",
+      "--trial-samples", "50"], "--gain: expected a non-zero learning gain, got 0"),
     (["ilc", "--plant-num", "1e20", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "inversion",
       "--trial-samples", "50"], "--plant-num: expected coefficients of magnitude <= 1e+12"),
     (["ilc", "--plant-num", "0.1", "--plant-den", "1,-0.9", "--dt", "1e-3", "--law", "lti", "--l-num", "1",

@@ -216,3 +216,15 @@ def test_sympy_derivation_is_proven():
     proof = q_design_error.prove()
     assert proof.proven, [i for i in proof.items if not i.proven]
     assert {i.id for i in proof.items} == {"R1", "R2", "N1", "N2", "N3", "N4", "N5"}
+
+
+def test_an_unstable_learning_filter_gets_no_design():
+    """Third review: design-q predicted RMS figures and reported 'smallest inf' for an L with a pole at 1.5.
+    Reference: the pole given; no cutoff of Q can make an unstable L's trial map bounded."""
+    from ilc_analysis.ilc_filters import robust_filter
+    from ilc_analysis.laws import lti_law
+
+    law = lti_law(robust_filter(2, 10.0, DT_S), num=[-0.001, 0.0], den=[1.0, -1.5], advance=1)
+    d = design_cutoff(law, joint=1, predict_plant=_plant(0.6, 0.4), set_plants=[_plant(0.6, 0.4)],
+                      spectra=_spectra(), cap_hz=30.0, n_grid=4)
+    assert not d.feasible and d.designed is None and d.reason.startswith("fails closed: learning filter not stable")

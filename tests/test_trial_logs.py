@@ -275,8 +275,11 @@ def test_learn_never_overwrites_its_trials_or_another_commands_files(run_dir, tm
     """Review finding: `learn --out` replaced the trial log it read and a run's results.json."""
     folder = run_dir[0] / "ct_dob_ctrl_ilc" / "trials"
     before = {p: p.read_bytes() for p in (folder / "trial_001.csv", run_dir[0] / "results.json")}
+    other = run_dir[0] / "ct_dob_cmd_ilc" / "trials" / "TRIAL_099.csv"           # another set of the run folder
     for target, needle in ((folder / "trial_001.csv", "expected a new file that is not a trial log of the set"),
-                           (run_dir[0] / "results.json", "written by `ctilc run`")):
+                           (run_dir[0] / "results.json", "written by `ctilc run`"),
+                           (other, "expected a new file that is not a trial log"),
+                           (run_dir[0] / "next.csv", "expected a path outside folders another ctilc command wrote")):
         capsys.readouterr()
         code, _ = cli(["learn", "--trials", str(folder), "--out", str(target)])
         assert code == 2 and needle in capsys.readouterr().err
@@ -285,3 +288,4 @@ def test_learn_never_overwrites_its_trials_or_another_commands_files(run_dir, tm
     assert cli(["learn", "--trials", str(folder), "--out", str(target)])[0] == 0
     assert cli(["learn", "--trials", str(folder), "--out", str(target)])[0] == 0      # a rerun over its own file
     assert cli(["learn", "--trials", str(folder), "--out", str(folder / "trial_099.csv")])[0] == 2   # a fake trial
+    assert not other.exists() and not (run_dir[0] / "next.csv").exists()

@@ -23,7 +23,7 @@ def register(subs: argparse._SubParsersAction) -> None:
     p.add_argument("--law", required=True, help="inversion, p, pd, lti, norm-optimal or gradient")
     p.add_argument("--gain", type=float, default=None, help="gamma (p), gamma_p (pd) or beta (gradient)")
     p.add_argument("--gain-d", type=float, default=None, help="gamma_d (pd)")
-    p.add_argument("--advance", type=int, default=None, help="advance m of L (default: relative degree; lti: 0)")
+    p.add_argument("--advance", type=int, default=None, help="advance m of L (default: the relative degree of the nominal plant)")
     p.add_argument("--l-num", default=None, help="L numerator (lti)")
     p.add_argument("--l-den", default=None, help="L denominator (lti)")
     p.add_argument("--q", default=None, help="'none' for Q = 1 (the default without --q-order)")

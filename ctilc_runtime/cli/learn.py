@@ -65,19 +65,20 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
 
 def _refuse_overwrite(target: Path, trials: Path) -> None:
-    """No --out inside the trial set it reads, nor onto a file another ctilc command wrote (review finding:
-    learn replaced the trial log it was reading and a run's results.json)."""
+    """No --out onto the trial logs (of the set it reads or of any trial-log folder), nor into a folder another
+    ctilc command wrote (review findings: learn replaced its own trial log, a run's results.json, and dropped
+    a file into another trial set of a run folder)."""
     from ilc_analysis.exceptions import InvalidParameter
-    from ctilc_runtime.output.manifest import written_by
+    from ctilc_runtime.output.manifest import writer_of
 
-    full, src = target.resolve(), Path(trials).resolve()
-    inside = src == full.parent or src in full.parents
-    if inside and (full.exists() or full.name == "meta.toml" or (full.name.startswith("trial_")
-                                                                   and full.suffix == ".csv")):
-        raise InvalidParameter(f"--out: expected a new file that is not a trial log of the set --trials "
-                               f"{str(trials)!r}, got {str(target)!r}")
-    writer = written_by(full) if full.exists() else None
-    if writer is not None and writer != "learn":
-        raise InvalidParameter(f"--out: expected a new file or one `ctilc learn` wrote, got {str(target)!r}, "
-                               f"written by `ctilc {writer}`")
-
+    full = target.resolve()
+    name = full.name.lower()
+    log_name = name == "meta.toml" or (name.startswith("trial_") and name.endswith(".csv"))
+    if (full.parent / "meta.toml").is_file() and (log_name or full.exists()):
+        raise InvalidParameter(f"--out: expected a new file that is not a trial log of the set in "
+                               f"{str(full.parent)!r}, got {str(target)!r}")
+    for folder in full.parents:
+        writer = writer_of(folder)
+        if writer is not None:
+            raise InvalidParameter(f"--out: expected a path outside folders another ctilc command wrote, got "
+                                   f"{str(target)!r} inside {str(folder)!r} (written by `ctilc {writer}`)")

@@ -30,7 +30,7 @@ from pathlib import Path
 
 from ilc_analysis.exceptions import InvalidParameter
 
-__all__ = ["MANIFEST_NAME", "PREVIOUS_NAME", "claim", "record", "release", "listed", "written_by"]
+__all__ = ["MANIFEST_NAME", "PREVIOUS_NAME", "claim", "record", "release", "listed", "written_by", "writer_of"]
 
 MANIFEST_NAME = ".ctilc-manifest"
 #: Where the previous run's files wait until the command has written something.
@@ -123,6 +123,13 @@ def claim(folder: str | os.PathLike[str], *, flag: str = "--out", command: str |
     (path / MANIFEST_NAME).write_text(_HEADER + (f"{_COMMAND} {command}\n" if command else ""), encoding="utf-8")
     _CLAIMED[path.resolve()] = (moved, created)
     return path
+
+
+def writer_of(folder: str | os.PathLike[str]) -> str | None:
+    """The subcommand a ctilc output folder's manifest names (``"ctilc"`` when it names none; None: no
+    manifest, not a ctilc output folder)."""
+    path = Path(folder)
+    return (_writer(path) or "ctilc") if (path / MANIFEST_NAME).is_file() else None
 
 
 def written_by(target: str | os.PathLike[str]) -> str | None:

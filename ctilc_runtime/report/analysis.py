@@ -68,7 +68,8 @@ def analysis_markdown(result: Analysis) -> str:
     for j in result.joints:
         for kind, v in j.ilc.items():
             lines.append(f"| {j.joint} | {kind} | " + " | ".join(
-                f"{p.hinf:.3g}{'' if p.holds else ' **FAIL**'}" for p in v.perturbed.values()) + " |")
+                (f"{p.hinf:.3g}" if np.isfinite(p.hinf) else "no bound") + ("" if p.holds else " **FAIL**")
+                for p in v.perturbed.values()) + " |")
     lines += ["", "Predicted converged-error gain |e_inf / d'| on the sampled plant:", "",
               "| joint | type | " + " | ".join(result.joints[0].ilc["control"].e_inf_gain) + " |",
               "|---|---|" + "---|" * len(result.joints[0].ilc["control"].e_inf_gain)]
