@@ -30,7 +30,7 @@ from pathlib import Path
 
 from ilc_analysis.exceptions import InvalidParameter
 
-__all__ = ["MANIFEST_NAME", "PREVIOUS_NAME", "claim", "record", "release", "listed", "written_by", "writer_of"]
+__all__ = ["MANIFEST_NAME", "PREVIOUS_NAME", "claim", "record", "release", "listed", "writer_of"]
 
 MANIFEST_NAME = ".ctilc-manifest"
 #: Where the previous run's files wait until the command has written something.
@@ -130,16 +130,6 @@ def writer_of(folder: str | os.PathLike[str]) -> str | None:
     manifest, not a ctilc output folder)."""
     path = Path(folder)
     return (_writer(path) or "ctilc") if (path / MANIFEST_NAME).is_file() else None
-
-
-def written_by(target: str | os.PathLike[str]) -> str | None:
-    """The subcommand whose output folder lists ``target`` in its manifest (``"ctilc"`` when the manifest
-    names none), or None when no ancestor folder's manifest lists it."""
-    full = Path(target).resolve()
-    for folder in full.parents:
-        if (folder / MANIFEST_NAME).is_file() and full.relative_to(folder).as_posix() in listed(folder):
-            return _writer(folder) or "ctilc"
-    return None
 
 
 def record(target: str | os.PathLike[str]) -> None:
