@@ -15,7 +15,7 @@ from .lifted import LiftedAnalysis, lifted_analysis, lifted_converged_error
 from .norms import NormResult, linf_norm
 from .operators import Advanced
 from .dob import DobFilters, QFilter, design_q, dob_filters
-from .dob_robust import cutoff_report, max_stable_cutoff
+from .dob_cutoff import cutoff_report, max_stable_cutoff
 from .sampled import (DiscreteDob, SampledLoop, delay_line, discretize_dob, paper_sampled_loops, pd_discrete, plant_zoh,
                       sampled_loop, sampled_loop_ss)
 from .loops import PdGains, loop_G, loop_Gr, paper_gains

@@ -14,7 +14,7 @@ the joint's inertia-ratio range [a_min, a_max] widened to
    worst-case phase margin >= :data:`DOB_PHASE_MARGIN_DEG` over the widened
    range).  2 wn / 2 pi is the paper's median ratio of DOB cutoff to PD
    bandwidth (1.4-2.5 over its six joints); the factor 0.5 keeps a margin
-   of two on the stability bound of :func:`ilc_analysis.dob_robust.max_stable_cutoff`.
+   of two on the stability bound of :func:`ilc_analysis.dob_cutoff.max_stable_cutoff`.
 3. **ILC robust filter** (second-order Butterworth, causal): the largest
    cutoff in [1 Hz, 4 wn / 2 pi] for which the sampled ILC condition of
    BOTH types (plant-inversion law of the impulse-invariant nominal)
@@ -35,7 +35,8 @@ import numpy as np
 
 from .discretize import impulse_invariant
 from .dob import design_q
-from .dob_robust import loop_margins, max_stable_cutoff
+from .dob_cutoff import max_stable_cutoff
+from .dob_robust import loop_margins
 from .exceptions import InvalidParameter
 from .ilc import convergence, make_law
 from .ilc_filters import robust_filter

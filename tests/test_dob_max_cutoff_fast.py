@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from ilc_analysis.dob import design_q
-from ilc_analysis.dob_robust import _screen_unstable, cutoff_report, robust_stability
+from ilc_analysis.dob_cutoff import _screen_unstable, cutoff_report
+from ilc_analysis.dob_robust import robust_stability
 from ilc_analysis.loops import paper_gains
 from ilc_analysis import paper
 from ilc_analysis.sampled import loop_factor

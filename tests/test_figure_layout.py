@@ -64,7 +64,7 @@ def _fake_run(n_joints: int, n_iter: int = 10, n_samples: int = 4000):
 
 def _report_figures(config):
     from ilc_analysis.dob import design_q
-    from ilc_analysis.dob_robust import margin_sweep
+    from ilc_analysis.dob_cutoff import margin_sweep
     from ilc_analysis.loops import PdGains
     from ctilc_runtime.report.plots_analysis import ilc_condition_figure, pole_zero_figure, robust_filter_figure
     from ctilc_runtime.report.plots_dob import margin_figure, sensitivity_figure

@@ -95,7 +95,7 @@ def test_ilc_condition_names_the_curves_below_the_axis_floor(config):
 
 def test_dob_figures_group_equal_filters_and_reach_the_stability_limit():
     from ilc_analysis.dob import design_q
-    from ilc_analysis.dob_robust import max_stable_cutoff, margin_sweep
+    from ilc_analysis.dob_cutoff import max_stable_cutoff, margin_sweep
     from ilc_analysis.loops import PdGains
     from ctilc_runtime.report.plots_dob import margin_figure, sensitivity_figure
 

@@ -154,7 +154,7 @@ def _run_filters(args: argparse.Namespace, out: IO[str]) -> int:
 
 def _run_max_cutoff(args: argparse.Namespace, out: IO[str]) -> int:
     from ilc_analysis import limits
-    from ilc_analysis.dob_robust import cutoff_report
+    from ilc_analysis.dob_cutoff import cutoff_report
     from ilc_analysis.sampled import MAX_DELAY_SAMPLES
     from ilc_analysis.validation import as_float, bounded_float, bounded_int
 
@@ -203,7 +203,7 @@ def _write_figures(report: Any, directory: Path, common: dict[str, Any]) -> list
     import numpy as np
 
     from ilc_analysis.dob import design_q
-    from ilc_analysis.dob_robust import margin_sweep
+    from ilc_analysis.dob_cutoff import margin_sweep
     from ilc_analysis.loops import PdGains
     from ilc_analysis.sampled import disturbance_ratio
 

@@ -187,7 +187,7 @@ def _lemma(config: Config, _ctx: SectionContext | None = None) -> Section:
 
 def _dob(config: Config, ctx: SectionContext | None = None) -> Section:
     from ilc_analysis.dob import design_q
-    from ilc_analysis.dob_robust import cutoff_report, margin_sweep
+    from ilc_analysis.dob_cutoff import cutoff_report, margin_sweep
     from ilc_analysis.loops import PdGains
     from proofs.dob_properness import prove
 

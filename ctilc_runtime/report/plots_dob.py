@@ -1,6 +1,6 @@
 """DOB figures: disturbance sensitivity |1 - Q| and stability margin versus cutoff.
 
-Computation lives in :mod:`ilc_analysis.dob` and :mod:`ilc_analysis.dob_robust`;
+Computation lives in :mod:`ilc_analysis.dob` and :mod:`ilc_analysis.dob_robust` / :mod:`ilc_analysis.dob_cutoff`;
 these functions only draw (Agg backend) and return a ``Figure``.
 """
 
@@ -13,7 +13,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import MultipleLocator  # noqa: E402
 
 from ilc_analysis.dob import QFilter  # noqa: E402
-from ilc_analysis.dob_robust import CutoffBound, MarginSweep  # noqa: E402
+from ilc_analysis.dob_cutoff import CutoffBound, MarginSweep  # noqa: E402
 
 from ctilc_runtime.report.figures import Margins, fixed_grid  # noqa: E402
 
