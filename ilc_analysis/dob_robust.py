@@ -323,6 +323,7 @@ def loop_margins(fac: LoopFactor, *, alpha_min: float, alpha_max: float,
     --------
     >>> from ilc_analysis.loops import PdGains
     >>> from ilc_analysis.dob import design_q
+    >>> from ilc_analysis.sampled import loop_factor
     >>> fac = loop_factor(PdGains(3600, 120), design_q(2, 15.0), dt_s=1e-3, delay_samples=1)
     >>> m = loop_margins(fac, alpha_min=0.5, alpha_max=2.0, cutoff_hz=15.0)
     >>> m.robust.holds, round(m.worst_phase_margin_deg)
