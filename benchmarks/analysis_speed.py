@@ -26,12 +26,12 @@ from pathlib import Path
 import numpy as np
 
 from ilc_analysis.analysis import analyze, joint_plants
-from ilc_analysis.config import load_config
-from ilc_analysis.discretize import impulse_invariant
+from ilc_analysis.config.schema import load_config
+from ilc_analysis.systems.discretize import impulse_invariant
 from _targets import emit, judge
-from ilc_analysis.ilc import convergence, default_law
-from ilc_analysis.lifted import dense_matrix, lifted_analysis, lifted_operator
-from ilc_analysis.loops import loop_G
+from ilc_analysis.ilc.convergence import convergence, default_law
+from ilc_analysis.ilc.lifted import dense_matrix, lifted_analysis, lifted_operator
+from ilc_analysis.systems.pd_loops import loop_G
 
 
 def _best(fn, repeats: int) -> float:
@@ -51,7 +51,7 @@ import json, os, sys, time
 t0 = time.perf_counter()
 from ilc_analysis.analysis import analyze
 from ctilc_runtime.experiment.arm_config import load_arm_config
-from ctilc_runtime.experiment.plant_set import arm_plant_set
+from ctilc_runtime.experiment.arm_plants import arm_plant_set
 from ctilc_runtime.output.atomic import dumps_json
 t1 = time.perf_counter()
 c1, k1 = time.process_time(), os.times()

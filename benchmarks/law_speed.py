@@ -14,14 +14,14 @@ import time
 import numpy as np
 
 from ilc_analysis.analysis import joint_plants
-from ilc_analysis.config import load_config
-from ilc_analysis.discretize import impulse_invariant
-from ilc_analysis.ilc import default_law
-from ilc_analysis.ilc_filters import robust_filter, unit_filter
-from ilc_analysis.laws import gradient_law, p_law, pd_law
-from ilc_analysis.lifted import _sigma_max, lifted_operator
-from ilc_analysis.loops import loop_G
-from ilc_analysis.norm_optimal import norm_optimal_law
+from ilc_analysis.config.schema import load_config
+from ilc_analysis.systems.discretize import impulse_invariant
+from ilc_analysis.ilc.convergence import default_law
+from ilc_analysis.ilc.filters import robust_filter, unit_filter
+from ilc_analysis.ilc.laws import gradient_law, p_law, pd_law
+from ilc_analysis.ilc.lifted import _sigma_max, lifted_operator
+from ilc_analysis.systems.pd_loops import loop_G
+from ilc_analysis.ilc.norm_optimal import norm_optimal_law
 from _targets import emit, judge
 
 N = 10_000

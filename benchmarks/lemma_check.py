@@ -15,8 +15,8 @@ import time
 
 import numpy as np
 
-from ilc_analysis.second_order import check_gains_vectorized
-from ilc_analysis.gain_check import check_gain_pair
+from ilc_analysis.systems.second_order import check_gains_vectorized
+from ilc_analysis.verdicts.gain_check import check_gain_pair
 from _targets import emit, judge
 
 

@@ -12,7 +12,7 @@ import time
 
 import ilc_analysis.analysis as analysis
 from ctilc_runtime import load_runtime_config
-from ctilc_runtime.experiment.plant_set import arm_plant_set
+from ctilc_runtime.experiment.arm_plants import arm_plant_set
 from _targets import emit, judge
 
 

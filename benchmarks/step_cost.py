@@ -27,7 +27,7 @@ import pinocchio as pin
 
 from ctilc_runtime.experiment.jobs import Arm, learning_laws
 from ctilc_runtime.sim.robot.disturbance import disturbance_trial
-from ctilc_runtime.experiment.config import load_runtime_config, run_settings
+from ctilc_runtime.experiment.runtime_config import load_runtime_config, run_settings
 from _targets import emit, judge
 
 

@@ -24,7 +24,7 @@ import os
 import resource
 import time
 
-from ilc_analysis.sweep_spec import parse_spec
+from ilc_analysis.config.sweep_spec import parse_spec
 from ctilc_runtime.experiment.sweep import run_sweep
 from _targets import emit, judge
 

@@ -25,17 +25,18 @@ _API = {
     "DisturbanceConfig": "ctilc_runtime.sim.robot", "ControllerSettings": "ctilc_runtime.sim.controller",
     "Trajectory": "ctilc_runtime.sim.trajectory", "TrajectoryConfig": "ctilc_runtime.sim.trajectory",
     "multisine_trajectory": "ctilc_runtime.sim.trajectory", "ClosedLoop": "ctilc_runtime.sim.trial",
-    "RunSettings": "ctilc_runtime.experiment.config", "load_runtime_config": "ctilc_runtime.experiment.config",
-    "run_settings": "ctilc_runtime.experiment.config", "Arm": "ctilc_runtime.experiment.jobs",
+    "RunSettings": "ctilc_runtime.experiment.runtime_config", "load_runtime_config": "ctilc_runtime.experiment.runtime_config",
+    "run_settings": "ctilc_runtime.experiment.runtime_config", "Arm": "ctilc_runtime.experiment.jobs",
     "learning_laws": "ctilc_runtime.experiment.jobs", "run_experiment": "ctilc_runtime.experiment.run",
     "ExperimentResult": "ctilc_runtime.experiment.run", "Validation": "ctilc_runtime.experiment.validation",
     "validate": "ctilc_runtime.experiment.validation", "coupling_matrix": "ctilc_runtime.experiment.validation",
     "run_sweep": "ctilc_runtime.experiment.sweep", "SweepResult": "ctilc_runtime.experiment.sweep",
     "build_report": "ctilc_runtime.report.build", "write_report": "ctilc_runtime.report.build",
     "main": "ctilc_runtime.cli",
+    "__version__": "ilc_analysis",
 }
 
-__all__ = sorted(_API)
+__all__ = sorted(n for n in _API if n != "__version__")
 
 
 def __getattr__(name: str) -> Any:

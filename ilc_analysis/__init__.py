@@ -1,26 +1,46 @@
 """ilc_analysis: symbolic and numeric frequency-domain analysis of CT + DOB + PD + ILC loops.
 
-No simulation, no files, no CLI: :mod:`ctilc_runtime` builds on this package.
+No simulation and no CLI: :mod:`ctilc_runtime` builds on this package.  The
+sub-packages follow the theory, each importing only those listed before it:
+
+* :mod:`ilc_analysis.systems` -- the LTI object, discretization, operators, the PD loops G and Gr;
+* :mod:`ilc_analysis.norms` -- certified H-infinity intervals and root isolation;
+* :mod:`ilc_analysis.dob` -- the DOB's design, the sampled PD + DOB loop, robust stability, cutoffs;
+* :mod:`ilc_analysis.ilc` -- learning laws, filters, convergence, lifted and coupled operators;
+* :mod:`ilc_analysis.verdicts` -- gain checks, sampling, the minimum-phase region, law verdicts, sweeps;
+* :mod:`ilc_analysis.config` -- the configuration and sweep-spec file formats (the only file reading);
+* :mod:`ilc_analysis.analysis` -- the stability report of all joints;
+* :mod:`ilc_analysis.design` -- gains, robust-filter cutoffs and law rules designed from the analysis.
+
+Below them all, the foundation: :mod:`~ilc_analysis.exceptions`,
+:mod:`~ilc_analysis.arguments` (argument checks), :mod:`~ilc_analysis.limits`,
+:mod:`~ilc_analysis.paper` and :mod:`~ilc_analysis.compute` (BLAS threads, workers).
 """
 
-from .analysis import Analysis, analyze
-from .config import Config, load_config
-from .discretize import discretize, impulse_invariant, tustin, zoh
-from .exceptions import (ConditionViolated, ConfigError, CtilcError, ILCDiverged, InvalidParameter, InvalidType,
+#: The toolkit's version (also ``ctilc_runtime.__version__`` and the ``ctilc`` distribution's).
+__version__ = "0.2.0"
+
+from ilc_analysis.analysis import Analysis, analyze
+from ilc_analysis.config.schema import Config, load_config
+from ilc_analysis.systems.discretize import discretize, impulse_invariant, tustin, zoh
+from ilc_analysis.exceptions import (ConditionViolated, ConfigError, CtilcError, ILCDiverged, InvalidParameter, InvalidType,
                          SimulationDiverged)
-from .gain_check import GainCheck, check_gain_pair
-from .ilc import Convergence, LearningLaw, convergence, error_operator, make_law, simulate_trials
-from .ilc_filters import RobustFilter, learning_operator, robust_filter
-from .lifted import LiftedAnalysis, lifted_analysis, lifted_converged_error
-from .norms import NormResult, linf_norm
-from .operators import Advanced
-from .dob import DobFilters, QFilter, design_q, dob_filters
-from .dob_cutoff import cutoff_report, max_stable_cutoff
-from .sampled import (DiscreteDob, SampledLoop, delay_line, discretize_dob, paper_sampled_loops, pd_discrete, plant_zoh,
+from ilc_analysis.verdicts.gain_check import GainCheck, check_gain_pair
+from ilc_analysis.ilc.convergence import Convergence, LearningLaw, convergence, error_operator, make_law, simulate_trials
+from ilc_analysis.ilc.filters import RobustFilter, learning_operator, robust_filter
+from ilc_analysis.ilc.laws import GradientLaw, gradient_law, lti_law, p_law, pd_law, tf_to_lti
+from ilc_analysis.ilc.norm_optimal import NormOptimalLaw, norm_optimal_law
+from ilc_analysis.ilc.coupled import CoupledCondition, coupled_condition
+from ilc_analysis.ilc.lifted import LiftedAnalysis, lifted_analysis, lifted_converged_error
+from ilc_analysis.norms.certified import NormResult, linf_norm
+from ilc_analysis.systems.operators import Advanced
+from ilc_analysis.dob.observer import DobFilters, QFilter, design_q, dob_filters
+from ilc_analysis.dob.cutoff import cutoff_report, max_stable_cutoff
+from ilc_analysis.dob.sampled_loop import (DiscreteDob, SampledLoop, delay_line, discretize_dob, paper_sampled_loops, pd_discrete, plant_zoh,
                       sampled_loop, sampled_loop_ss)
-from .loops import PdGains, loop_G, loop_Gr, paper_gains
-from .properties import SystemProperties, Verdict, system_properties
-from .systems import Lti, as_lti, feedback_unity, from_zpk, series
+from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr, paper_gains
+from ilc_analysis.systems.properties import SystemProperties, Verdict, system_properties
+from ilc_analysis.systems.lti import Lti, as_lti, feedback_unity, from_zpk, series
 
 __all__ = [
     "Lti", "as_lti", "from_zpk", "series", "feedback_unity",
@@ -29,6 +49,8 @@ __all__ = [
     "Verdict", "SystemProperties", "system_properties",
     "GainCheck", "check_gain_pair",
     "RobustFilter", "robust_filter", "learning_operator", "LearningLaw", "make_law", "error_operator",
+    "p_law", "pd_law", "lti_law", "tf_to_lti", "GradientLaw", "gradient_law", "NormOptimalLaw", "norm_optimal_law",
+    "CoupledCondition", "coupled_condition",
     "Convergence", "convergence", "simulate_trials", "LiftedAnalysis", "lifted_analysis", "lifted_converged_error",
     "NormResult", "linf_norm", "Advanced",
     "QFilter", "design_q", "DobFilters", "dob_filters", "max_stable_cutoff", "cutoff_report",

@@ -7,7 +7,7 @@ against
 * ``nominal``: the impulse-invariant model the paper uses;
 * ``sampled``: the loop the controller really drives (ZOH-held plant,
   discrete PD and DOB, ``plant.delay_samples``), worst case over the
-  inertia ratios of the plant set: with a :class:`~ilc_analysis.plant_set.PlantSet`
+  inertia ratios of the plant set: with a :class:`~ilc_analysis.verdicts.plant_set.PlantSet`
   (the arm's ranges, computed by the runtime) :data:`N_ALPHA_POINTS` ratios
   spanning each joint's range, endpoints included; without one the
   configured ``plant.inertia_ratio``;
@@ -15,7 +15,7 @@ against
   ratio halved and doubled, the DOB cutoff halved and doubled, and one more
   sample of delay;
 * ``coupled`` (with a plant set): the multi-joint condition with the arm's
-  W = M^-1 M0 frozen at each coupling sample (:mod:`ilc_analysis.coupled`).
+  W = M^-1 M0 frozen at each coupling sample (:mod:`ilc_analysis.ilc.coupled`).
 
 Verdicts that decide the exit status: the lemma check (with sampling and
 invertibility), DOB properness and sampled-loop stability, both ILC
@@ -36,22 +36,22 @@ from typing import Any
 
 import numpy as np
 
-from .blas_threads import single_threaded_blas
-from .config import Config
-from .coupled import CoupledCondition, coupled_condition
-from .discretize import impulse_invariant
-from .dob import design_q, dob_filters
-from .gain_check import GainCheck, check_gain_pair
-from .ilc import Convergence, LearningLaw, convergence, make_law
-from .ilc_filters import causality_requirement, robust_filter
-from .configured_law import configured_law
-from .laws import frequency_terms
-from .loops import PdGains, loop_G, loop_Gr
-from .properties import Verdict, system_properties
-from .plant_set import PlantSet
-from .sampled import DiscreteDob, discretize_dob, loop_factor, sampled_loop_ss
-from .systems import Lti
-from .workers import run_tasks
+from ilc_analysis.compute.blas_threads import single_threaded_blas
+from ilc_analysis.config.schema import Config
+from ilc_analysis.ilc.coupled import CoupledCondition, coupled_condition
+from ilc_analysis.systems.discretize import impulse_invariant
+from ilc_analysis.dob.observer import design_q, dob_filters
+from ilc_analysis.verdicts.gain_check import GainCheck, check_gain_pair
+from ilc_analysis.ilc.convergence import Convergence, LearningLaw, convergence, make_law
+from ilc_analysis.ilc.filters import causality_requirement, robust_filter
+from ilc_analysis.ilc.configured_law import configured_law
+from ilc_analysis.ilc.laws import frequency_terms
+from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
+from ilc_analysis.systems.properties import Verdict, system_properties
+from ilc_analysis.verdicts.plant_set import PlantSet
+from ilc_analysis.dob.sampled_loop import DiscreteDob, discretize_dob, loop_factor, sampled_loop_ss
+from ilc_analysis.systems.lti import Lti
+from ilc_analysis.compute.workers import run_tasks
 
 __all__ = ["IlcVerdicts", "JointAnalysis", "Analysis", "analyze", "joint_plants", "E_INF_FREQUENCIES_HZ"]
 
@@ -118,7 +118,7 @@ class JointAnalysis:
 
     @property
     def sampling(self) -> dict[str, Any]:
-        """Pathological-sampling verdict of the joint's PD loop (:mod:`ilc_analysis.sampling`)."""
+        """Pathological-sampling verdict of the joint's PD loop (:mod:`ilc_analysis.verdicts.pathological_sampling`)."""
         s = self.lemma.sampling
         return {"pathological": s.pathological, "reason": s.reason} if s is not None else {}
 
@@ -262,10 +262,10 @@ def _ilc_verdicts(config: Config, joint: int, kind: str, sampled: dict[float, An
 
 
 def _lifted(config: Config, law: Any, plants: dict[float, Lti], worst: float, verdict: Convergence) -> dict | None:
-    """Lifted verdicts (:func:`ilc_analysis.law_verdicts.set_lifted_verdicts`) for the trial the runtime runs:
+    """Lifted verdicts (:func:`ilc_analysis.verdicts.law_convergence.set_lifted_verdicts`) for the trial the runtime runs:
     N = experiment.duration_s / T + 1 recorded samples minus the law's advance (None without the runtime's
     ``experiment`` section)."""
-    from .law_verdicts import set_lifted_verdicts
+    from ilc_analysis.verdicts.law_convergence import set_lifted_verdicts
 
     duration = config.values.get("experiment", {}).get("duration_s")
     if duration is None:
@@ -341,7 +341,7 @@ def _coupled_kind(config: Config, plant_set: PlantSet, kind: str) -> CoupledCond
 
 
 def _analysis_task(task: str, config: Config, plant_set: PlantSet | None, arg: Any) -> Any:
-    """One independent part of :func:`analyze` (module level: run by :func:`ilc_analysis.workers.run_tasks`)."""
+    """One independent part of :func:`analyze` (module level: run by :func:`ilc_analysis.compute.workers.run_tasks`)."""
     if task == "coupled":
         return _coupled_kind(config, plant_set, arg)
     return analyze_joint(config, arg, plant_set=plant_set)
@@ -382,18 +382,18 @@ def analyze(config: Config, *, plant_set: PlantSet | None = None, workers: int |
     config : Config
     plant_set : PlantSet, keyword-only, optional
         The inertia-ratio ranges and couplings of the arm (computed by the
-        runtime, :func:`ctilc_runtime.experiment.plant_set.arm_plant_set`);
+        runtime, :func:`ctilc_runtime.experiment.arm_plants.arm_plant_set`);
         ``None`` analyses the configured ``plant.inertia_ratio`` alone and
         no coupled condition.
     workers : int, keyword-only, optional
         Processes for the independent parts (each joint, each type's
         coupled condition): ``None`` uses up to ``os.cpu_count()``, 1 runs
         serially; serial inside a worker process or without ``fork``
-        (:mod:`ilc_analysis.workers`).  The result does not depend on it.
+        (:mod:`ilc_analysis.compute.workers`).  The result does not depend on it.
 
     Examples
     --------
-    >>> from ilc_analysis.config import load_config
+    >>> from ilc_analysis.config.schema import load_config
     >>> a = analyze(load_config())
     >>> len(a.joints), a.holds
     (6, True)
@@ -402,7 +402,7 @@ def analyze(config: Config, *, plant_set: PlantSet | None = None, workers: int |
     # the coupled conditions first: the longest tasks, so that the pool's last tasks are short joints
     tasks = [("coupled", config, plant_set, k) for k in (KINDS if plant_set is not None else ())]
     tasks += [("joint", config, plant_set, j) for j in range(n)]
-    with single_threaded_blas():       # small matrices: BLAS threads only contend (ilc_analysis/blas_threads.py)
+    with single_threaded_blas():       # small matrices: BLAS threads only contend (ilc_analysis/compute/blas_threads.py)
         results = run_tasks(_analysis_task, tasks, workers=workers)
     coupled, joints = dict(zip(KINDS, results[:len(tasks) - n])), results[len(tasks) - n:]
     if plant_set is None:

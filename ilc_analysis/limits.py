@@ -35,7 +35,7 @@ KP = (1e-6, 1e10)
 KD = (1e-6, 1e5)
 #: Smallest cutoff * T_s (dimensionless): cutoff_hz >= MIN_CUTOFF_T / T_s.
 MIN_CUTOFF_T = 1e-6
-#: Butterworth orders of Q_DOB and of the robust filter (``ilc_analysis.dob.MAX_ORDER``).
+#: Butterworth orders of Q_DOB and of the robust filter (``ilc_analysis.dob.observer.MAX_ORDER``).
 FILTER_ORDER = (1, 10)
 #: Inertia ratio alpha = M_true / M_nominal.
 INERTIA_RATIO = (1e-3, 1e3)

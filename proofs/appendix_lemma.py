@@ -19,7 +19,7 @@ from typing import Any
 
 import sympy as sp
 
-from ilc_analysis.symbolic import finite_zeros, impulse_invariant_symbolic, partial_fractions, relative_degree
+from ilc_analysis.systems.symbolic import finite_zeros, impulse_invariant_symbolic, partial_fractions, relative_degree
 from proofs._cli import proof_main
 from proofs.cache import cached_proof
 from proofs.recheck import recheck_lemma
@@ -162,7 +162,7 @@ def _printed() -> dict[str, sp.Expr]:
 
 
 @functools.lru_cache(maxsize=None)
-@cached_proof('appendix_lemma', modules=['proofs.appendix_lemma', 'ilc_analysis.symbolic', 'proofs.mathml'],
+@cached_proof('appendix_lemma', modules=['proofs.appendix_lemma', 'ilc_analysis.systems.symbolic', 'proofs.mathml'],
               recheck=recheck_lemma)
 def prove() -> LemmaProof:
     """Derive G_bar, Gr_bar and establish the lemma step by step.

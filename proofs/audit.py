@@ -24,10 +24,10 @@ from typing import Any
 import numpy as np
 
 from ilc_analysis import paper
-from ilc_analysis.discretize import impulse_invariant
-from ilc_analysis.ilc import convergence, default_law, error_operator, simulate_trials
-from ilc_analysis.loops import PdGains, loop_G, loop_Gr
-from ilc_analysis.norms import linf_norm
+from ilc_analysis.systems.discretize import impulse_invariant
+from ilc_analysis.ilc.convergence import convergence, default_law, error_operator, simulate_trials
+from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
+from ilc_analysis.norms.certified import linf_norm
 
 __all__ = ["AuditItem", "audit", "REQUIRED_IDS", "main", "to_markdown", "math_of"]
 

@@ -361,7 +361,7 @@ def _loop_charpoly(q: sp.Expr, realization: str) -> sp.Expr:
         u_dob = (C1 * xs[0])[0] + D1 * y + (C2 * xs[1])[0] + D2 * u_sig
         dots = list(A1 * xs[0] + B1 * y) + list(A2 * xs[1] + B2 * u_sig)
     else:
-        # u_DOB = G_E (s q~ - eta), eta' = u  (ilc_analysis.dob docstring)
+        # u_DOB = G_E (s q~ - eta), eta' = u  (ilc_analysis.dob.observer docstring)
         (AE, BE, CE, DE), = blocks
         xe, eta = xs[0][:-1, 0], xs[0][-1]
         u_dob = (CE * xe)[0] + (CE * BE)[0] * y
@@ -438,7 +438,7 @@ def _items(eq3: dict[str, Any], eq5: sp.Expr, eq6: sp.Expr, eq7: sp.Expr, paper_
 
 
 @functools.lru_cache(maxsize=None)
-@cached_proof('dob_properness', modules=['proofs.dob_properness', 'ilc_analysis.symbolic'],
+@cached_proof('dob_properness', modules=['proofs.dob_properness', 'ilc_analysis.systems.symbolic'],
               recheck=recheck_dob, inputs=lambda *, max_order=4: max_order)
 def prove(*, max_order: int = 4) -> DobProof:
     """Derive (3), (5), (6), (7) and establish the filters' properties.

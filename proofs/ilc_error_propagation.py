@@ -25,7 +25,7 @@ from typing import Any
 
 import sympy as sp
 
-from ilc_analysis.symbolic import relative_degree
+from ilc_analysis.systems.symbolic import relative_degree
 from proofs import appendix_lemma
 from proofs._cli import proof_main
 
@@ -163,7 +163,7 @@ def _filter_items(G_bar: sp.Expr, Gr_bar: sp.Expr, zz: sp.Symbol) -> list[IlcIte
 
 
 @functools.lru_cache(maxsize=None)
-@cached_proof('ilc_error_propagation', modules=['proofs.ilc_error_propagation', 'proofs.appendix_lemma', 'ilc_analysis.symbolic'],
+@cached_proof('ilc_error_propagation', modules=['proofs.ilc_error_propagation', 'proofs.appendix_lemma', 'ilc_analysis.systems.symbolic'],
               recheck=recheck_ilc)
 def prove() -> IlcProof:
     """Derive the ILC operators and compare with the printed section.

@@ -11,7 +11,7 @@ Toeplitz operators): trial j has the error and the update
 with e0 the repetitive error (the error without learning), n_j the
 non-repetitive part, independent across trials, zero mean, spectrum S_n.
 The toolkit's code writes the same loop as e = P v + d and
-v+ = Q (v + s K e) (:mod:`ilc_analysis.ilc`, s = -1 for the derived law):
+v+ = Q (v + s K e) (:mod:`ilc_analysis.ilc.convergence`, s = -1 for the derived law):
 the map is G = -P, L = s K.
 
 Derived here (complex symbols written as x + i y with real x, y; every
@@ -35,7 +35,7 @@ N4  Q = 1: the amplification is 1 + |G L|^2 / (1 - |1 - L G|^2).
 N5  for |A| < 1 the amplification is >= 1 (the added term is a ratio of a square
     and a positive number); for |A| >= 1 the variance recursion has no finite fixed point.
 
-These are the formulas :mod:`ilc_analysis.q_design` evaluates on the sampled loop.
+These are the formulas :mod:`ilc_analysis.design.q_cutoff` evaluates on the sampled loop.
 
 References
 ----------

@@ -8,7 +8,7 @@ A cached proof is accepted only when
   at a random point, so the relative threshold 1e-15 separates them),
 - the cached closed forms agree with a fresh numeric evaluation
   independent of sympy (lemma: impulse invariance in
-  :mod:`ilc_analysis.discretize`; DOB: ``scipy.signal.butter`` poles;
+  :mod:`ilc_analysis.systems.discretize`; DOB: ``scipy.signal.butter`` poles;
   ILC: the loop algebra evaluated in complex numbers), and
 - the cached overall verdict equals the conjunction of the rechecked claims.
 
@@ -113,8 +113,8 @@ def recheck_lemma(proof: Any) -> str | None:
     import numpy as np
     import sympy as sp
 
-    from ilc_analysis.discretize import impulse_invariant
-    from ilc_analysis.loops import PdGains, loop_G, loop_Gr
+    from ilc_analysis.systems.discretize import impulse_invariant
+    from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
 
     why = recheck_items(proof.items)
     if why:

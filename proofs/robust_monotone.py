@@ -2,8 +2,8 @@
 
 Run ``python -m proofs.robust_monotone [--json]``.
 
-Setting (textbook sign, e = r - y; :mod:`ilc_analysis.laws`,
-:mod:`ilc_analysis.norm_optimal`): the true plant is P = P_nom U with U the
+Setting (textbook sign, e = r - y; :mod:`ilc_analysis.ilc.laws`,
+:mod:`ilc_analysis.ilc.norm_optimal`): the true plant is P = P_nom U with U the
 multiplicative uncertainty.  On the infinite-trial (Toeplitz-symbol) level,
 at every frequency the trial-to-trial factor is
 
@@ -26,7 +26,7 @@ N3  |U - 1| < 1 implies |U - 1 - w_dv/a| < 1 + w_dv/a <= 1 + c/a: a relative
     model error below 1 suffices for every choice of weights.
 Q   a robust filter with |Q| <= 1 keeps each condition sufficient (|Q E| <= |E|).
 
-These are the conditions ``ilc_analysis.law_verdicts`` evaluates numerically
+These are the conditions ``ilc_analysis.verdicts.law_convergence`` evaluates numerically
 (certified) on each plant of the plant set; the lifted, finite-trial bounds
 are computed separately.
 

@@ -22,13 +22,13 @@ import pytest
 import scipy.linalg as sla
 
 from ilc_analysis.analysis import _law_of, analyze, joint_plants
-from ilc_analysis.coupled import coupled_error_operator
-from ilc_analysis.ilc import error_operator
-from ilc_analysis.loops import PdGains
-from ilc_analysis.norms import certified_hinf
+from ilc_analysis.ilc.coupled import coupled_error_operator
+from ilc_analysis.ilc.convergence import error_operator
+from ilc_analysis.systems.pd_loops import PdGains
+from ilc_analysis.norms.certified import certified_hinf
 
-from ctilc_runtime.experiment.config import load_runtime_config
-from ctilc_runtime.experiment.plant_set import arm_plant_set
+from ctilc_runtime.experiment.runtime_config import load_runtime_config
+from ctilc_runtime.experiment.arm_plants import arm_plant_set
 
 REL = 2e-11
 
@@ -97,7 +97,7 @@ def test_coupled_intervals_reproduce_the_committed_report(paper):
 
 
 def _mp_sigma(a, b, c, d, dt_s: float, w_rad_s: float) -> mp.mpf:
-    """sigma_max of C (zI - A)^-1 B + D at 30 digits (dense mpmath, independent of ilc_analysis.norms)."""
+    """sigma_max of C (zI - A)^-1 B + D at 30 digits (dense mpmath, independent of ilc_analysis.norms.certified)."""
     z = mp.exp(1j * mp.mpf(w_rad_s) * mp.mpf(dt_s))
     am, bm, cm, dm = (mp.matrix(np.asarray(x, float).tolist()) for x in (a, b, c, d))
     h = cm * mp.inverse(z * mp.eye(am.rows) - am) * bm + dm

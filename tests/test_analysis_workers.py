@@ -10,10 +10,10 @@ import pytest
 
 from ilc_analysis.analysis import analyze
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.workers import nested_worker, resolve_workers, run_tasks
+from ilc_analysis.compute.workers import nested_worker, resolve_workers, run_tasks
 
-from ctilc_runtime.experiment.config import load_runtime_config
-from ctilc_runtime.experiment.plant_set import arm_plant_set
+from ctilc_runtime.experiment.runtime_config import load_runtime_config
+from ctilc_runtime.experiment.arm_plants import arm_plant_set
 from ctilc_runtime.output.atomic import dumps_json
 
 

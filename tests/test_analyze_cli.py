@@ -108,7 +108,7 @@ def test_unstable_sampled_loop_fails_the_ilc_condition():
     """kp = 1e6, kd = 2000 at T = 1 ms: the sampled PD + DOB loop is unstable (a pole at |z| ~ 1.26,
     checked independently below from the loop's A matrix), so no finite H-infinity norm exists."""
     import numpy as np
-    from ilc_analysis.config import load_config
+    from ilc_analysis.config.schema import load_config
     from ilc_analysis.analysis import joint_plants
 
     cfg = load_config(overrides=["pd.kp=1e6", "pd.kd=2000"])

@@ -17,9 +17,9 @@ from hypothesis import given, strategies as st
 
 from ctilc_runtime import load_runtime_config
 from ilc_analysis.analysis import analyze, joint_plants
-from ilc_analysis.ilc_filters import robust_filter
-from ilc_analysis.law_verdicts import DENSE_MAX_N, set_lifted_verdicts
-from ilc_analysis.laws import p_law
+from ilc_analysis.ilc.filters import robust_filter
+from ilc_analysis.verdicts.law_convergence import DENSE_MAX_N, set_lifted_verdicts
+from ilc_analysis.ilc.laws import p_law
 
 T_S = 1e-3
 
@@ -77,7 +77,7 @@ def test_cheap_lifted_verdicts_bracket_the_dense_svd_and_give_its_spectral_radiu
     dense = {a: _p_dense(p, gamma, 20.0, n, 1) for a, p in plants.items()}
     sig_dense = {a: float(np.linalg.svd(d, compute_uv=False)[0]) for a, d in dense.items()}
     worst = max(sig_dense, key=sig_dense.get)
-    from ilc_analysis.ilc import convergence
+    from ilc_analysis.ilc.convergence import convergence
 
     conv = {a: convergence(law, p) for a, p in plants.items()}
     wa = max(conv, key=lambda a: conv[a].hinf)
@@ -107,7 +107,7 @@ def test_p_type_lifted_spectral_radius_closed_form_for_all_gains(gamma):
 
 
 def test_laws_without_a_certified_bound_fail_closed_above_the_dense_limit():
-    from ilc_analysis.laws import gradient_law
+    from ilc_analysis.ilc.laws import gradient_law
 
     plants = _plants((1.0,))
     law = gradient_law(plants[1.0], robust_filter(2, 20.0, T_S), beta=1.0e7)
@@ -116,7 +116,7 @@ def test_laws_without_a_certified_bound_fail_closed_above_the_dense_limit():
     assert any("fails closed" in r for r in lv.reasons)
     # `ctilc ilc` (lifted_verdicts) at the same N: rho is only estimated (ARPACK), so the asymptotic verdict
     # fails closed, and its reason says so rather than printing the estimate as ">= 1" (review finding).
-    from ilc_analysis.law_verdicts import lifted_verdicts
+    from ilc_analysis.verdicts.law_convergence import lifted_verdicts
 
     lv_ilc = lifted_verdicts(law, plants[1.0], DENSE_MAX_N + 100)
     (r_a,) = [r for r in lv_ilc.reasons if r.startswith("asymptotic")]

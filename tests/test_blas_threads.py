@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
-from ilc_analysis.blas_threads import openblas_libraries, single_threaded_blas
+from ilc_analysis.compute.blas_threads import openblas_libraries, single_threaded_blas
 
 
 def test_one_thread_inside_previous_counts_after():

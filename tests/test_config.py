@@ -3,7 +3,7 @@
 import pytest
 
 from ilc_analysis import paper
-from ilc_analysis.config import load_config, parse_override
+from ilc_analysis.config.schema import load_config, parse_override
 from ilc_analysis.exceptions import ConfigError
 
 

@@ -6,7 +6,7 @@ and its hinf_upper satisfies the stated margin; the repetitive error of the
 runtime's spectra reproduces, by Parseval, the RMS of the record (the arm's
 CT+DOB trial); the exit status follows feasibility (a margin no cutoff can
 meet gives exit 1); the "coupled" object equals the coupled condition of
-ilc_analysis.coupled called here on laws and loop factors built here (the
+ilc_analysis.ilc.coupled called here on laws and loop factors built here (the
 documented construction: plant inversion of the impulse-invariant nominal,
 Butterworth Q at the cutoffs, the arm's couplings), and with --coupled
 the designed bound is no worse than the configured one and the cutoffs lie
@@ -75,7 +75,7 @@ def test_contract_and_measured_figures(measured):
 @pytest.mark.slow
 def test_spectra_reproduce_the_record_rms():
     from ctilc_runtime.experiment.arm_config import load_arm_config
-    from ctilc_runtime.experiment.config import run_settings
+    from ctilc_runtime.experiment.runtime_config import run_settings
     from ctilc_runtime.experiment.jobs import Job, run_jobs
     from ctilc_runtime.experiment.q_design import measure_spectra
 
@@ -101,16 +101,16 @@ def test_no_feasible_cutoff_exits_1(capsys):
 
 
 def _independent_coupled(kind: str, cutoffs_hz):
-    """The coupled condition of ilc_analysis.coupled on laws and factors built here from the configuration."""
+    """The coupled condition of ilc_analysis.ilc.coupled on laws and factors built here from the configuration."""
     from ctilc_runtime.experiment.arm_config import load_arm_config
-    from ctilc_runtime.experiment.plant_set import arm_plant_set
-    from ilc_analysis.coupled import coupled_condition
-    from ilc_analysis.discretize import impulse_invariant
-    from ilc_analysis.dob import design_q
-    from ilc_analysis.ilc import make_law
-    from ilc_analysis.ilc_filters import robust_filter
-    from ilc_analysis.loops import PdGains, loop_G, loop_Gr
-    from ilc_analysis.sampled import discretize_dob, loop_factor
+    from ctilc_runtime.experiment.arm_plants import arm_plant_set
+    from ilc_analysis.ilc.coupled import coupled_condition
+    from ilc_analysis.systems.discretize import impulse_invariant
+    from ilc_analysis.dob.observer import design_q
+    from ilc_analysis.ilc.convergence import make_law
+    from ilc_analysis.ilc.filters import robust_filter
+    from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
+    from ilc_analysis.dob.sampled_loop import discretize_dob, loop_factor
 
     cfg = load_arm_config(None, ["experiment.iterations=2", "experiment.duration_s=1.0"])
     ps = arm_plant_set(cfg)

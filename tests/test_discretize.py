@@ -6,9 +6,9 @@ import pytest
 import scipy.signal as sig
 from hypothesis import given
 
-from ilc_analysis.discretize import discretize, impulse_invariant, tustin, zoh
+from ilc_analysis.systems.discretize import discretize, impulse_invariant, tustin, zoh
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.loops import loop_G, loop_Gr
+from ilc_analysis.systems.pd_loops import loop_G, loop_Gr
 from strategies import log_uniform
 
 # Hypothesis space: kp in [1e-2, 1e7], T in [1e-5, 1e-1], damping zeta in [0.1, 5], each

@@ -87,8 +87,8 @@ def test_argparse_errors_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_max_cutoff_for_given_gains() -> None:
     """--kp/--kd: one joint; the JSON carries the bound and the margins at --cutoff-hz."""
-    from ilc_analysis.dob_cutoff import max_stable_cutoff
-    from ilc_analysis.loops import PdGains
+    from ilc_analysis.dob.cutoff import max_stable_cutoff
+    from ilc_analysis.systems.pd_loops import PdGains
 
     code, text = run(["--max-cutoff", "--kp", "3600", "--kd", "120", "--alpha-min", "0.5", "--alpha-max", "2",
                       "--delay-samples", "1", "--cutoff-hz", "15", "--json"])

@@ -12,12 +12,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ilc_analysis.dob import design_q
-from ilc_analysis.dob_cutoff import _screen_unstable, cutoff_report
-from ilc_analysis.dob_robust import robust_stability
-from ilc_analysis.loops import paper_gains
+from ilc_analysis.dob.observer import design_q
+from ilc_analysis.dob.cutoff import _screen_unstable, cutoff_report
+from ilc_analysis.dob.robust import robust_stability
+from ilc_analysis.systems.pd_loops import paper_gains
 from ilc_analysis import paper
-from ilc_analysis.sampled import loop_factor
+from ilc_analysis.dob.sampled_loop import loop_factor
 
 from test_dob_numeric import growth, simulate_loop
 

@@ -16,12 +16,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ilc_analysis import paper
-from ilc_analysis.dob import (continuous_loop_modes, design_q, dob_filters, dob_state_space, paper_q_filters)
-from ilc_analysis.dob_cutoff import max_stable_cutoff
-from ilc_analysis.dob_robust import alpha_stability_interval, loop_margins, robust_stability
+from ilc_analysis.dob.observer import (continuous_loop_modes, design_q, dob_filters, dob_state_space, paper_q_filters)
+from ilc_analysis.dob.cutoff import max_stable_cutoff
+from ilc_analysis.dob.robust import alpha_stability_interval, loop_margins, robust_stability
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
-from ilc_analysis.loops import PdGains, paper_gains
-from ilc_analysis.sampled import discretize_dob, disturbance_ratio, loop_factor, sampled_loop, sampled_loop_ss
+from ilc_analysis.systems.pd_loops import PdGains, paper_gains
+from ilc_analysis.dob.sampled_loop import discretize_dob, disturbance_ratio, loop_factor, sampled_loop, sampled_loop_ss
 
 T = paper.SAMPLING_PERIOD_S
 

@@ -42,7 +42,7 @@ def _check_layout(fig) -> None:
 
 @pytest.fixture(scope="module")
 def config():
-    from ctilc_runtime.experiment.config import load_runtime_config
+    from ctilc_runtime.experiment.runtime_config import load_runtime_config
 
     return load_runtime_config(None, [])
 
@@ -63,9 +63,9 @@ def _fake_run(n_joints: int, n_iter: int = 10, n_samples: int = 4000):
 
 
 def _report_figures(config):
-    from ilc_analysis.dob import design_q
-    from ilc_analysis.dob_cutoff import margin_sweep
-    from ilc_analysis.loops import PdGains
+    from ilc_analysis.dob.observer import design_q
+    from ilc_analysis.dob.cutoff import margin_sweep
+    from ilc_analysis.systems.pd_loops import PdGains
     from ctilc_runtime.report.plots_analysis import ilc_condition_figure, pole_zero_figure, robust_filter_figure
     from ctilc_runtime.report.plots_dob import margin_figure, sensitivity_figure
     from ctilc_runtime.report.plots_runs import error_vs_time_figure, rms_vs_iteration_figure, table1_figure

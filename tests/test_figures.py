@@ -54,7 +54,7 @@ def _check_axes(fig) -> None:
 
 @pytest.fixture(scope="module")
 def config():
-    from ctilc_runtime.experiment.config import load_runtime_config
+    from ctilc_runtime.experiment.runtime_config import load_runtime_config
 
     return load_runtime_config(None, [])
 
@@ -81,7 +81,7 @@ def test_pole_zero_map_has_a_zoom_inset_at_one_per_joint(config):
 
 
 def test_ilc_condition_names_the_curves_below_the_axis_floor(config):
-    from ctilc_runtime.experiment.plant_set import arm_plant_set
+    from ctilc_runtime.experiment.arm_plants import arm_plant_set
     from ctilc_runtime.report.plots_analysis import AXIS_FLOOR, ilc_condition_figure
 
     fig = ilc_condition_figure(config, plant_set=arm_plant_set(config))
@@ -94,9 +94,9 @@ def test_ilc_condition_names_the_curves_below_the_axis_floor(config):
 
 
 def test_dob_figures_group_equal_filters_and_reach_the_stability_limit():
-    from ilc_analysis.dob import design_q
-    from ilc_analysis.dob_cutoff import max_stable_cutoff, margin_sweep
-    from ilc_analysis.loops import PdGains
+    from ilc_analysis.dob.observer import design_q
+    from ilc_analysis.dob.cutoff import max_stable_cutoff, margin_sweep
+    from ilc_analysis.systems.pd_loops import PdGains
     from ctilc_runtime.report.plots_dob import margin_figure, sensitivity_figure
 
     fig = sensitivity_figure([design_q(2, c) for c in (15.0, 15.0, 8.0)])
@@ -155,7 +155,7 @@ def test_run_figures_for_any_number_of_joints(n_joints):
 
 
 def test_region_figure_layout():
-    from ilc_analysis.region import minimum_phase_region
+    from ilc_analysis.verdicts.min_phase_region import minimum_phase_region
     from ctilc_runtime.report.plots_region import region_figure
 
     maps = [minimum_phase_region("G", m, n_zeta=5, n_wn_t=7) for m in ("impulse", "zoh")]

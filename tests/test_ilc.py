@@ -13,13 +13,13 @@ import scipy.signal as sig
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ilc_analysis.discretize import impulse_invariant, zoh
+from ilc_analysis.systems.discretize import impulse_invariant, zoh
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.ilc import (convergence, converged_error_spectrum, default_law, error_operator, lti_filter,
+from ilc_analysis.ilc.convergence import (convergence, converged_error_spectrum, default_law, error_operator, lti_filter,
                               make_law, simulate_trials)
-from ilc_analysis.ilc_filters import causality_requirement, learning_operator, robust_filter
-from ilc_analysis.lifted import lifted_converged_error
-from ilc_analysis.loops import PdGains, loop_G, loop_Gr
+from ilc_analysis.ilc.filters import causality_requirement, learning_operator, robust_filter
+from ilc_analysis.ilc.lifted import lifted_converged_error
+from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
 from strategies import log_uniform
 
 T = 1e-3
@@ -178,7 +178,7 @@ def test_lti_filter_of_a_long_fir_matches_lfilter(taps):
 def test_coefficients_their_roots_do_not_reproduce_are_refused(num, den):
     """The zpk route of tf_to_lti is refused when its impulse response is not the coefficients' own recursion
     (scipy.signal.lfilter, the reference) to 1e-8, instead of silently becoming another filter."""
-    from ilc_analysis.laws import tf_to_lti
+    from ilc_analysis.ilc.laws import tf_to_lti
 
     with pytest.raises(InvalidParameter, match=r"^l_num: expected coefficients \(with l_den\) whose zeros"):
         tf_to_lti("l_num", num, "l_den", den, 1e-3)

@@ -6,7 +6,7 @@ Hessian, and the validation's per-column ``column_stack`` of the old updates.  T
 equality (``np.array_equal``), not a tolerance: caching reuses the very same sections, and ``sosfilt`` along
 the last axis of a stacked (joints, n) array runs the same recursion on each row as on the row alone.
 The laws are those of the paper's setup (the arm's nominal G_bar / Gr_bar per joint, the paper's robust
-filter Q) with the report's rule gains (ilc_analysis/law_rules.py) for every law.
+filter Q) with the report's rule gains (ilc_analysis/design/law_rules.py) for every law.
 """
 
 from __future__ import annotations
@@ -25,11 +25,11 @@ from ctilc_runtime import load_runtime_config, run_settings
 from ctilc_runtime.experiment.jobs import learning_laws
 from ctilc_runtime.experiment.validation import converged_error, coupled_loop, predicted_trials
 from ilc_analysis.exceptions import ConditionViolated, InvalidParameter
-from ilc_analysis.ilc import lti_filter
-from ilc_analysis.ilc_filters import robust_filter
-from ilc_analysis.law_rules import RULE_LAWS, rule_overrides
-from ilc_analysis.laws import GradientLaw, _shifted, update_joints
-from ilc_analysis.norm_optimal import PCG_MAXITER, PCG_RTOL, NormOptimalLaw
+from ilc_analysis.ilc.convergence import lti_filter
+from ilc_analysis.ilc.filters import robust_filter
+from ilc_analysis.design.law_rules import RULE_LAWS, rule_overrides
+from ilc_analysis.ilc.laws import GradientLaw, _shifted, update_joints
+from ilc_analysis.ilc.norm_optimal import PCG_MAXITER, PCG_RTOL, NormOptimalLaw
 
 N_SAMPLES = 600          # a 0.6 s trial at T = 1 ms: long enough for every filter's transient
 
@@ -127,7 +127,7 @@ def test_lifted_nominal_sections_are_built_once_and_give_the_old_products(law, m
     ref_g = [_old_g(lw.nominal, x) for lw in laws]
     ref_gt = [_old_gt(lw.nominal, x) for lw in laws]
     calls = []
-    import ilc_analysis.laws as laws_module
+    import ilc_analysis.ilc.laws as laws_module
     monkeypatch.setattr(laws_module, "lti_filter", lambda s: calls.append(s))   # any rebuild would be seen
     for lw, g, gt in zip(laws, ref_g, ref_gt):
         assert np.array_equal(lw.nominal.g(x), g) and np.array_equal(lw.nominal.gt(x), gt)
@@ -190,7 +190,7 @@ def test_fresh_run_reproduces_the_committed_validation_figures(tmp_path):
     (reports/ra605_paper/sections/runs.json, the output of an independent earlier run) to every printed digit.
 
     ``hinf_siso`` is left out of the comparison on purpose: it is the certified ||E||_inf upper bound of
-    :func:`ilc_analysis.ilc.convergence` (ilc_analysis/norms.py bisection), which no code of this issue touches,
+    :func:`ilc_analysis.ilc.convergence.convergence` (ilc_analysis/norms/certified.py bisection), which no code of this issue touches,
     and main's later norm refinement moved its 12th printed digit on two joints since the report was generated.
     """
     ref = json.loads(REFERENCE_RUNS.read_text())

@@ -15,12 +15,12 @@ import scipy.signal as sig
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ilc_analysis.ilc import LearningLaw, lti_filter, simulate_trials
-from ilc_analysis.ilc_filters import learning_operator, robust_filter, unit_filter
-from ilc_analysis.law_verdicts import law_verdicts, lifted_verdicts
-from ilc_analysis.laws import gradient_law, lti_law, p_law, pd_law, tf_to_lti
-from ilc_analysis.lifted import dense_matrix, lifted_operator
-from ilc_analysis.norm_optimal import norm_optimal_law
+from ilc_analysis.ilc.convergence import LearningLaw, lti_filter, simulate_trials
+from ilc_analysis.ilc.filters import learning_operator, robust_filter, unit_filter
+from ilc_analysis.verdicts.law_convergence import law_verdicts, lifted_verdicts
+from ilc_analysis.ilc.laws import gradient_law, lti_law, p_law, pd_law, tf_to_lti
+from ilc_analysis.ilc.lifted import dense_matrix, lifted_operator
+from ilc_analysis.ilc.norm_optimal import norm_optimal_law
 
 T = 1e-3
 
@@ -55,7 +55,7 @@ def test_p_type_first_order_closed_form(a, b, gamma):
     hinf = max(abs((c - a) / (1 - a)), abs((c + a) / (1 + a)))
     res = law_verdicts(law, p, 120)
     f = res.frequency_condition
-    # The certified interval has relative width <= 1e-6 (ilc_analysis.norms) around the true norm.
+    # The certified interval has relative width <= 1e-6 (ilc_analysis.norms.certified) around the true norm.
     assert f.hinf_lower <= hinf * (1 + 1e-9) and f.hinf_upper >= hinf * (1 - 1e-12)
     assert f.hinf_upper == pytest.approx(hinf, rel=1e-6)
     assert res.lifted.rho == pytest.approx(abs(c), rel=1e-12, abs=1e-15)
@@ -169,8 +169,8 @@ def test_gradient_and_norm_optimal_operators_match_dense(qkind):
 
 def test_norm_optimal_update_is_the_dense_minimiser_on_an_arm_joint():
     """The update minimises J: against numpy's dense solve of the normal equations (N = 400, a sampled PD loop)."""
-    from ilc_analysis.discretize import impulse_invariant
-    from ilc_analysis.loops import PdGains, loop_G
+    from ilc_analysis.systems.discretize import impulse_invariant
+    from ilc_analysis.systems.pd_loops import PdGains, loop_G
 
     nominal = impulse_invariant(loop_G(PdGains(kp=3600.0, kd=120.0)), T)
     law = norm_optimal_law(nominal, unit_filter(T), w_e=1.0, w_dv=1e-6, w_v=1e-8)
@@ -234,9 +234,9 @@ def test_an_unstable_learning_filter_fails_closed():
     """L = -0.001 z / (z - 1.5) (pole at 1.5): the norm on the unit circle is below 1 (0.998), but the lifted
     trial map grows like 1.5^N, so no certificate may be issued (review finding: 'certified 0.998' with a
     measured sigma_max of 1e65).  Reference: the pole given, and the dense lifted matrix's growth."""
-    from ilc_analysis.ilc_filters import robust_filter
-    from ilc_analysis.law_verdicts import frequency_condition, lifted_verdicts
-    from ilc_analysis.laws import lti_law
+    from ilc_analysis.ilc.filters import robust_filter
+    from ilc_analysis.verdicts.law_convergence import frequency_condition, lifted_verdicts
+    from ilc_analysis.ilc.laws import lti_law
     import scipy.signal as sig
 
     plant = sig.dlti([0.1], [1.0, -0.9], dt=1e-3)

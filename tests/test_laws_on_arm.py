@@ -67,7 +67,7 @@ import scipy.linalg as sla  # noqa: E402
 import scipy.signal as sig  # noqa: E402
 
 from ctilc_runtime.experiment.jobs import Job, run_job  # noqa: E402
-from ilc_analysis.law_rules import RULE_LAWS, rule_overrides  # noqa: E402
+from ilc_analysis.design.law_rules import RULE_LAWS, rule_overrides  # noqa: E402
 
 SHORT = ["experiment.duration_s=1.0", "experiment.iterations=2"]
 
@@ -110,8 +110,8 @@ def _dense_update(law_name: str, params: dict, kind: str, kp: float, kd: float, 
 
 
 def test_closed_form_nominal_markov_parameters_match_the_toolkits_models():
-    from ilc_analysis.ilc import lti_filter
-    from ilc_analysis.law_rules import nominal_of
+    from ilc_analysis.ilc.convergence import lti_filter
+    from ilc_analysis.design.law_rules import nominal_of
 
     cfg = load_runtime_config(None, [])
     for kind in ("control", "command"):

@@ -4,9 +4,15 @@ The import graph is read from the source (every ``import`` statement, at
 module level or inside functions, so lazy imports count too) without
 importing anything.  Layers of :mod:`ctilc_runtime`, lowest first:
 ``output`` < ``sim`` < ``experiment`` < ``report`` < ``cli``; a module may
-import its own layer and the layers below.  :mod:`ilc_analysis` imports
-neither :mod:`ctilc_runtime` nor :mod:`proofs`; :mod:`proofs` imports only
-:mod:`ilc_analysis`; matplotlib is imported only under ``report``.
+import its own layer and the layers below.  Sub-packages of
+:mod:`ilc_analysis`, lowest first (:data:`ANALYSIS_RANKS`): the foundation
+(``exceptions``, ``arguments``, ``limits``, ``paper``, ``compute``) <
+``systems`` < ``norms`` = ``dob`` < ``ilc`` < ``verdicts`` < ``config`` <
+``analysis`` < ``design``; a module may import its own sub-package and those
+of a strictly lower rank (so ``norms`` and ``dob`` never import each other).
+:mod:`ilc_analysis` imports neither :mod:`ctilc_runtime` nor :mod:`proofs`;
+:mod:`proofs` imports only :mod:`ilc_analysis`; matplotlib is imported only
+under ``report``.
 """
 
 from __future__ import annotations
@@ -19,6 +25,14 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("ilc_analysis", "ctilc_runtime", "proofs")
 LAYERS = ("output", "sim", "experiment", "report", "cli")
+
+#: Rank of each part of :mod:`ilc_analysis` (the first name under the package); a module may import
+#: its own part and parts of a strictly lower rank (the foundation, rank 0, may also import itself).  The
+#: package's ``__init__`` may import every part.
+ANALYSIS_RANKS = {
+    "exceptions": 0, "arguments": 0, "limits": 0, "paper": 0, "compute": 0,
+    "systems": 1, "norms": 2, "dob": 2, "ilc": 3, "verdicts": 4, "config": 5, "analysis": 6, "design": 7,
+}
 
 
 def _modules() -> dict[str, Path]:
@@ -183,3 +197,82 @@ def test_public_api_resolves():
         for name in pkg.__all__:
             assert getattr(pkg, name) is not None, (pkg.__name__, name)
     assert {"design_q", "sampled_loop", "sampled_loop_ss", "plant_zoh", "pd_discrete"} <= set(ilc_analysis.__all__)
+
+
+def _part(module: str) -> str | None:
+    """The sub-package (or top-level module) of :mod:`ilc_analysis` that ``module`` belongs to."""
+    parts = module.split(".")
+    return parts[1] if parts[0] == "ilc_analysis" and len(parts) > 1 else None
+
+
+def forbidden_analysis_imports(graph: dict[str, set[str]]) -> list[tuple[str, str]]:
+    """Edges of ``graph`` that break the ranks of :data:`ANALYSIS_RANKS` (unknown parts are forbidden)."""
+    bad = []
+    for module, targets in graph.items():
+        mine = _part(module)
+        if mine is None:
+            continue
+        for t in sorted(targets):
+            theirs = _part(t)
+            if theirs is None or theirs == mine:
+                continue
+            if mine not in ANALYSIS_RANKS or theirs not in ANALYSIS_RANKS:
+                bad.append((module, t))
+                continue
+            r_mine, r_theirs = ANALYSIS_RANKS[mine], ANALYSIS_RANKS[theirs]
+            if r_theirs > r_mine or (r_theirs == r_mine and r_mine > 0):   # the foundation may import itself
+                bad.append((module, t))
+    return bad
+
+
+def test_every_analysis_module_has_a_rank():
+    parts = {_part(m) for m in MODULES if _part(m) is not None}
+    assert parts == set(ANALYSIS_RANKS), parts ^ set(ANALYSIS_RANKS)
+
+
+def test_analysis_imports_point_down():
+    assert forbidden_analysis_imports(GRAPH) == []
+
+
+@pytest.mark.parametrize("edge", [
+    ("ilc_analysis.systems.lti", "ilc_analysis.ilc.laws"),          # upward: systems is below ilc
+    ("ilc_analysis.norms.certified", "ilc_analysis.dob.observer"),  # sideways: norms and dob share a rank
+    ("ilc_analysis.ilc.coupled", "ilc_analysis.analysis"),          # upward to the top module
+    ("ilc_analysis.arguments", "ilc_analysis.systems.lti"),         # the foundation imports no theory
+])
+def test_layout_check_rejects_a_forbidden_import(edge):
+    """The rank check can fail: one forbidden edge added to the real graph is reported, and only it."""
+    module, target = edge
+    graph = {m: set(t) for m, t in GRAPH.items()}
+    graph[module].add(target)
+    assert forbidden_analysis_imports(graph) == [edge]
+
+
+def test_every_analysis_subpackage_documents_itself_and_declares_its_api():
+    import importlib
+
+    for part in sorted(p for p in ANALYSIS_RANKS if _is_package(f"ilc_analysis.{p}")):
+        mod = importlib.import_module(f"ilc_analysis.{part}")
+        doc = ast.get_docstring(ast.parse(MODULES[f"ilc_analysis.{part}"].read_text(encoding="utf-8")))
+        assert doc and len(doc.split()) >= 20, part
+        assert mod.__all__ and all(getattr(mod, n) is not None for n in mod.__all__), part
+
+
+def test_top_level_keeps_a_handful_of_modules():
+    top = sorted(m for m in MODULES if m.count(".") == 1 and m.startswith("ilc_analysis.") and not _is_package(m))
+    assert len(top) <= 6, top
+
+
+def test_no_two_modules_share_a_name():
+    """Module names are unique across the project (and never a sub-package's name), except the CLI,
+    whose ``cli/<subcommand>.py`` modules are named after their subcommands."""
+    seen: dict[str, str] = {}
+    clashes = []
+    for m in sorted(MODULES):
+        if m.startswith("ctilc_runtime.cli") or m in PACKAGES:
+            continue
+        name = m.rpartition(".")[2]
+        if name in seen:
+            clashes.append((seen[name], m))
+        seen[name] = m
+    assert clashes == [], clashes

@@ -13,11 +13,11 @@ import pytest
 import sympy as sp
 from hypothesis import given
 
-from ilc_analysis.discretize import impulse_invariant
-from ilc_analysis.gain_check import check_gain_pair
-from ilc_analysis.loops import loop_G, loop_Gr
-from ilc_analysis.second_order import check_gains_vectorized, impulse_invariant_pair
-from ilc_analysis.symbolic import impulse_invariant_symbolic, partial_fractions, z_transform_power_exp
+from ilc_analysis.systems.discretize import impulse_invariant
+from ilc_analysis.verdicts.gain_check import check_gain_pair
+from ilc_analysis.systems.pd_loops import loop_G, loop_Gr
+from ilc_analysis.systems.second_order import check_gains_vectorized, impulse_invariant_pair
+from ilc_analysis.systems.symbolic import impulse_invariant_symbolic, partial_fractions, z_transform_power_exp
 from proofs import appendix_lemma
 from strategies import log_uniform
 

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from ilc_analysis.discretize import impulse_invariant, zoh
-from ilc_analysis.ilc import convergence, default_law
-from ilc_analysis.ilc_filters import robust_filter
-from ilc_analysis.lifted import dense_matrix, lifted_analysis, lifted_operator
-from ilc_analysis.loops import PdGains, loop_G, loop_Gr
-from ilc_analysis.norms import linf_norm
-from ilc_analysis.operators import Advanced, delay
+from ilc_analysis.systems.discretize import impulse_invariant, zoh
+from ilc_analysis.ilc.convergence import convergence, default_law
+from ilc_analysis.ilc.filters import robust_filter
+from ilc_analysis.ilc.lifted import dense_matrix, lifted_analysis, lifted_operator
+from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
+from ilc_analysis.norms.certified import linf_norm
+from ilc_analysis.systems.operators import Advanced, delay
 
 T = 1e-3
 G = PdGains(kp=3600.0, kd=120.0)

@@ -1,12 +1,12 @@
 """Boundary semantics of the minimum-phase verdicts: a zero *on* the unit circle is not minimum phase.
 
 The lemma says "minimum phase" = every finite zero strictly inside the unit
-circle; :mod:`ilc_analysis.properties` calls a root within ``tol`` of the
+circle; :mod:`ilc_analysis.systems.properties` calls a root within ``tol`` of the
 circle marginal, i.e. not minimum phase.  These tests put Gr_bar's zero z0
 exactly on the circle (and at a known distance inside and outside it) and
-check both routes -- the closed form of :mod:`ilc_analysis.second_order`
+check both routes -- the closed form of :mod:`ilc_analysis.systems.second_order`
 (used by the sweep and ``lemma_verdicts``) and the Rosenbrock pencil of
-:func:`ilc_analysis.gain_check.check_gain_pair`.
+:func:`ilc_analysis.verdicts.gain_check.check_gain_pair`.
 
 Reference: z0 at 50 digits from the residues of Gr(s) and the crossing
 wn T found by mpmath root finding (tests/references.py); nothing of the code
@@ -15,9 +15,9 @@ wn T = 0.2013509777858...
 
 Mutations these tests kill (the first one passed every other test of the suite, issue 18):
 
-* ``ilc_analysis/second_order.py``: ``gr_min_phase=np.abs(z0) < 1.0 - tol`` ->
+* ``ilc_analysis/systems/second_order.py``: ``gr_min_phase=np.abs(z0) < 1.0 - tol`` ->
   ``< 1.0 + tol`` (the closed form accepts zeros on the circle);
-* ``ilc_analysis/properties.py``: ``if dist[worst] >= -tol:`` -> ``>= tol`` (the
+* ``ilc_analysis/systems/properties.py``: ``if dist[worst] >= -tol:`` -> ``>= tol`` (the
   pencil route accepts zeros within tol inside the circle).
 """
 
@@ -29,9 +29,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ilc_analysis.gain_check import check_gain_pair
-from ilc_analysis.second_order import check_gains_vectorized, impulse_invariant_pair
-from ilc_analysis.verdicts import lemma_verdicts
+from ilc_analysis.verdicts.gain_check import check_gain_pair
+from ilc_analysis.systems.second_order import check_gains_vectorized, impulse_invariant_pair
+from ilc_analysis.verdicts.operating_point import lemma_verdicts
 from references import gr_zero_mpmath, unit_circle_crossing_wn_t
 from strategies import log_uniform
 

@@ -30,7 +30,7 @@ def test_the_list_has_at_least_eleven_mutations_that_all_apply(tool) -> None:
 
 def _write(tmp_path: Path, original: str, tests: str = '["tests/test_ilc.py"]') -> Path:
     p = tmp_path / "list.toml"
-    p.write_text(f'[[mutation]]\nid = "X1"\nfile = "ilc_analysis/ilc.py"\ndescription = "d"\n'
+    p.write_text(f'[[mutation]]\nid = "X1"\nfile = "ilc_analysis/ilc/convergence.py"\ndescription = "d"\n'
                  f'original = "{original}"\nreplacement = "changed"\ntests = {tests}\n', encoding="utf-8")
     return p
 
@@ -39,13 +39,13 @@ def test_a_missing_original_text_fails_loudly(tool, tmp_path: Path, capsys) -> N
     lst = _write(tmp_path, "this text is not in ilc.py")
     assert tool.main(["--list", str(lst), "--no-baseline"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("mutation: mutation X1: original text not found in ilc_analysis/ilc.py")
+    assert err.startswith("mutation: mutation X1: original text not found in ilc_analysis/ilc/convergence.py")
     assert err.count("\n") == 1
 
 
 def test_an_ambiguous_original_text_and_a_bad_entry_are_refused(tool, tmp_path: Path, capsys) -> None:
     assert tool.main(["--list", str(_write(tmp_path, "import")), "--no-baseline"]) == 2
-    assert "original text not unique in ilc_analysis/ilc.py" in capsys.readouterr().err
+    assert "original text not unique in ilc_analysis/ilc/convergence.py" in capsys.readouterr().err
     assert tool.main(["--list", str(_write(tmp_path, "x", tests="[]")), "--no-baseline"]) == 2
     assert "mutation X1: tests: expected a non-empty list" in capsys.readouterr().err
     assert tool.main(["--only", "NOPE", "--no-baseline"]) == 2

@@ -24,9 +24,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import ilc_analysis.norms as norms
-from ilc_analysis.norms import linf_norm
-from ilc_analysis.systems import from_zpk
+import ilc_analysis.norms.certified as norms
+from ilc_analysis.norms.certified import linf_norm
+from ilc_analysis.systems.lti import from_zpk
 
 DT_S = 1e-3
 

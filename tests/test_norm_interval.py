@@ -11,16 +11,16 @@ import mpmath as mp
 import numpy as np
 import pytest
 
-from ilc_analysis import norms
+from ilc_analysis.norms import certified as norms
 from ilc_analysis.analysis import _q_of, joint_plants
-from ilc_analysis.config import load_config
-from ilc_analysis.discretize import impulse_invariant
-from ilc_analysis.ilc import convergence, error_operator, make_law
-from ilc_analysis.ilc_filters import robust_filter
-from ilc_analysis.loops import PdGains, loop_G, loop_Gr
-from ilc_analysis.norms import certified_hinf, linf_norm
-from ilc_analysis.operators import Advanced
-from ilc_analysis.systems import from_zpk
+from ilc_analysis.config.schema import load_config
+from ilc_analysis.systems.discretize import impulse_invariant
+from ilc_analysis.ilc.convergence import convergence, error_operator, make_law
+from ilc_analysis.ilc.filters import robust_filter
+from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
+from ilc_analysis.norms.certified import certified_hinf, linf_norm
+from ilc_analysis.systems.operators import Advanced
+from ilc_analysis.systems.lti import from_zpk
 
 mp.mp.dps = 50
 
@@ -133,7 +133,7 @@ def test_grid_cross_check_catches_a_broken_level_test(monkeypatch):
     Only the independent grid (norms.hessenberg_freqresp) sees the truth, so the verdict must fail closed.
 
     Mutation this test kills: making the grid_consistent slack vacuous
-    (``GRID_ABS_SLACK = 1e-9`` -> ``1e9`` in ilc_analysis/norms.py) gives holds = True.
+    (``GRID_ABS_SLACK = 1e-9`` -> ``1e9`` in ilc_analysis/norms/certified.py) gives holds = True.
     """
     gains = PdGains.critically_damped(3600.0)
     p = impulse_invariant(loop_G(gains), 1e-3)
@@ -157,7 +157,7 @@ def test_robust_order_50_fails_closed_or_is_verified():
     the verdict on a numerically hostile realization.
     """
     from ilc_analysis.exceptions import ConfigError
-    from ilc_analysis.ilc_filters import robust_filter
+    from ilc_analysis.ilc.filters import robust_filter
 
     with pytest.raises(ConfigError, match=r"^ilc\.robust_order: expected"):
         load_config(None, ["ilc.robust_order=50"])

@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import minimize_scalar
 
-from ilc_analysis.norms import linf_norm
-from ilc_analysis.operators import Advanced, delay
-from ilc_analysis.systems import as_lti, from_zpk
+from ilc_analysis.norms.certified import linf_norm
+from ilc_analysis.systems.operators import Advanced, delay
+from ilc_analysis.systems.lti import as_lti, from_zpk
 
 
 def _refined_peak(sys, dt):
@@ -87,8 +87,8 @@ def test_hessenberg_grid_route_matches_mpmath_on_random_stable_systems():
     systems is accurate to ~1e-13; mpmath is exact to 30 digits."""
     import mpmath as mp
 
-    from ilc_analysis.norms import hessenberg_freqresp
-    from ilc_analysis.systems import Lti
+    from ilc_analysis.norms.certified import hessenberg_freqresp
+    from ilc_analysis.systems.lti import Lti
 
     rng = np.random.default_rng(17)
     mp.mp.dps = 30
@@ -117,7 +117,7 @@ def test_schur_evaluator_matches_mpmath_within_its_roundoff_bound(n, m, p, radiu
     and its two paths agree with each other."""
     import mpmath as mp
 
-    from ilc_analysis.norms import _Sigma
+    from ilc_analysis.norms.certified import _Sigma
 
     rng = np.random.default_rng(seed)
     a = rng.standard_normal((n, n))

@@ -1,8 +1,8 @@
 """Your own arm (issue 12): other robots through config and CLI, designed gains, trajectories from files.
 
 References: the design's claims are re-checked by the analysis
-(:func:`ilc_analysis.analysis.analyze`, :func:`ilc_analysis.dob_robust.loop_margins`),
-which do not use :mod:`ilc_analysis.design`; the file trajectory against
+(:func:`ilc_analysis.analysis.analyze`, :func:`ilc_analysis.dob.robust.loop_margins`),
+which do not use :mod:`ilc_analysis.design.gains`; the file trajectory against
 the file's own samples.
 """
 
@@ -38,12 +38,12 @@ def test_per_joint_keys_have_the_arms_length(ur5_config):
 def test_designed_gains_satisfy_the_rule_they_claim(ur5_config):
     """Checked by the analysis, independently of the design code."""
     from ilc_analysis.analysis import analyze
-    from ilc_analysis.dob import design_q
-    from ilc_analysis.dob_robust import loop_margins
-    from ilc_analysis.loops import PdGains
-    from ilc_analysis.sampled import discretize_dob, loop_factor
+    from ilc_analysis.dob.observer import design_q
+    from ilc_analysis.dob.robust import loop_margins
+    from ilc_analysis.systems.pd_loops import PdGains
+    from ilc_analysis.dob.sampled_loop import discretize_dob, loop_factor
 
-    from ctilc_runtime.experiment.plant_set import arm_plant_set
+    from ctilc_runtime.experiment.arm_plants import arm_plant_set
 
     cfg = ur5_config
     ps = arm_plant_set(cfg)
@@ -90,7 +90,7 @@ def _csv(path, t, q):
 def test_file_trajectory_is_followed_exactly_where_no_ramp_applies(tmp_path):
     """q_d equals the file's samples at the sample times to 1e-9 rad outside the 0.5 s ramps."""
     from ctilc_runtime.experiment.arm_config import load_arm_config
-    from ctilc_runtime.experiment.config import run_settings
+    from ctilc_runtime.experiment.runtime_config import run_settings
     from ctilc_runtime.experiment.jobs import Arm
 
     t = np.arange(0, 2001) * 1e-3

@@ -9,18 +9,18 @@ import numpy as np
 import pytest
 
 from ctilc_runtime.cli import main
-from ctilc_runtime.experiment.config import load_runtime_config, run_settings
+from ctilc_runtime.experiment.runtime_config import load_runtime_config, run_settings
 from ctilc_runtime.experiment.jobs import Arm, Job, learning_laws, run_jobs
-from ctilc_runtime.experiment.plant_set import arm_plant_set
+from ctilc_runtime.experiment.arm_plants import arm_plant_set
 from ctilc_runtime.experiment.validation import (MODEL_ERROR_LIMIT, coupling_matrix, inertia_ratio, validate,
                                                  verdict_of)
 from ilc_analysis.analysis import _law_of
-from ilc_analysis.coupled import coupled_error_operator, mimo_interval
+from ilc_analysis.ilc.coupled import coupled_error_operator, mimo_interval
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.ilc import convergence
-from ilc_analysis.loops import PdGains
-from ilc_analysis.sampled import discretize_dob, loop_factor, sampled_loop
-from ilc_analysis.dob import design_q
+from ilc_analysis.ilc.convergence import convergence
+from ilc_analysis.systems.pd_loops import PdGains
+from ilc_analysis.dob.sampled_loop import discretize_dob, loop_factor, sampled_loop
+from ilc_analysis.dob.observer import design_q
 
 
 @pytest.fixture(scope="module")

@@ -4,11 +4,11 @@ import control
 import numpy as np
 import pytest
 
-from ilc_analysis.discretize import tustin, zoh
-from ilc_analysis.loops import PdGains, loop_G, loop_Gr, paper_gains
+from ilc_analysis.systems.discretize import tustin, zoh
+from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr, paper_gains
 from ilc_analysis import paper
-from ilc_analysis.properties import cluster_centroids, system_properties
-from ilc_analysis.systems import from_zpk
+from ilc_analysis.systems.properties import cluster_centroids, system_properties
+from ilc_analysis.systems.lti import from_zpk
 
 
 def test_continuous_loop_properties_closed_form():

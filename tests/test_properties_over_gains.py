@@ -1,6 +1,6 @@
 """Property-based verification over gains, filters and plant perturbations.
 
-These tests use the verdict functions of :mod:`ilc_analysis.verdicts`, the
+These tests use the verdict functions of :mod:`ilc_analysis.verdicts.operating_point`, the
 same ones ``ctilc sweep`` maps (one implementation), and check them
 against references computed here: the paper's closed forms, scipy's
 impulse-invariant polynomials and analog Butterworth responses, and a
@@ -40,11 +40,11 @@ import scipy.signal as sig
 from hypothesis import event, example, given, settings
 from hypothesis import strategies as st
 
-from ilc_analysis.dob import design_q
-from ilc_analysis.loops import PdGains
-from ilc_analysis.sampled import sampled_loop_ss
-from ilc_analysis.sweep_spec import paper_defaults, resolve
-from ilc_analysis.verdicts import PointParams, dob_verdict, evaluate_point, ilc_verdicts, lemma_verdicts
+from ilc_analysis.dob.observer import design_q
+from ilc_analysis.systems.pd_loops import PdGains
+from ilc_analysis.dob.sampled_loop import sampled_loop_ss
+from ilc_analysis.config.sweep_spec import paper_defaults, resolve
+from ilc_analysis.verdicts.operating_point import PointParams, dob_verdict, evaluate_point, ilc_verdicts, lemma_verdicts
 from references import gr_zero_mpmath, unit_circle_crossing_wn_t
 from strategies import log_uniform
 
@@ -243,7 +243,7 @@ def test_sweep_certified_convergence_against_an_independently_built_error_system
     Reference: E from scipy's Butterworth, the partial-fraction nominal plant and the sampled plant
     (:func:`_independent_error_system`), its norm by python-control's ``linfnorm`` and its peak on a
     dense grid of 20001 frequencies by dense solves.  Mutation this kills (the test it replaces
-    compared the sweep's convergence with ``ilc.convergence``, which it calls): ``ilc_analysis/ilc.py``
+    compared the sweep's convergence with ``ilc.convergence``, which it calls): ``ilc_analysis/ilc/convergence.py``
     ``Convergence(n.value, bool(n.value < 1.0), ...)`` -> ``Convergence(n.grid_value, ...)`` (the
     uncertified grid value reported as certified).
     """

@@ -1,9 +1,9 @@
-"""The coupled condition at substituted cutoffs (ilc_analysis/q_coupled.py) and the coupled design rule.
+"""The coupled condition at substituted cutoffs (ilc_analysis/design/q_coupled.py) and the coupled design rule.
 
 Oracles: ``analyze``'s own code path (``ilc_analysis.analysis._coupled`` on the
 configuration with the cutoffs substituted); with W = I (no coupling) the
 per-joint SISO condition of each joint at inertia ratio 1, computed through
-``ilc_analysis.ilc.convergence`` on the per-joint sampled loop
+``ilc_analysis.ilc.convergence.convergence`` on the per-joint sampled loop
 (``joint_plants``: a different realization, no coupling code); the segment
 f(s) = f_c^(1-s) f_d^s worked here in numpy.
 """
@@ -15,10 +15,10 @@ import math
 import numpy as np
 import pytest
 
-from ilc_analysis.config import load_config
+from ilc_analysis.config.schema import load_config
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.plant_set import PlantSet
-from ilc_analysis.q_coupled import coupled_at, coupled_design, with_cutoffs
+from ilc_analysis.verdicts.plant_set import PlantSet
+from ilc_analysis.design.q_coupled import coupled_at, coupled_design, with_cutoffs
 
 #: Cutoffs (Hz) away from the paper's 20, 13, 20, 10, 13, 13 (ilc_analysis/data/paper.toml).
 CUTOFFS_HZ = (15.0, 10.0, 25.0, 8.0, 13.0, 11.0)
@@ -31,7 +31,7 @@ def _identity_set(n: int = 6) -> PlantSet:
 def _arm():
     """The paper's runtime configuration and the arm's plant set with 2 coupling samples (small)."""
     from ctilc_runtime.experiment.arm_config import load_arm_config
-    from ctilc_runtime.experiment.plant_set import arm_plant_set
+    from ctilc_runtime.experiment.arm_plants import arm_plant_set
 
     config = load_arm_config(None, [])
     return config, arm_plant_set(config, n_coupling_samples=2)
@@ -55,8 +55,8 @@ def test_with_cutoffs_replaces_only_the_cutoffs():
 def test_decoupled_arm_is_the_worst_joint(kind):
     """W = I: the coupled norm is the largest per-joint norm at inertia ratio 1 (block-diagonal system)."""
     from ilc_analysis.analysis import _law_of, joint_plants
-    from ilc_analysis.ilc import convergence
-    from ilc_analysis.loops import PdGains
+    from ilc_analysis.ilc.convergence import convergence
+    from ilc_analysis.systems.pd_loops import PdGains
 
     cfg = with_cutoffs(load_config(), CUTOFFS_HZ)
     c = coupled_at(load_config(), _identity_set(), kind, CUTOFFS_HZ)

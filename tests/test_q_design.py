@@ -1,4 +1,4 @@
-"""Robust-filter design (ilc_analysis/q_design.py): the spectral formulas against an independent
+"""Robust-filter design (ilc_analysis/design/q_cutoff.py): the spectral formulas against an independent
 Monte-Carlo of the lifted trial recursion, closed forms at Q = 1, the design's optimality and
 feasibility, and the sympy derivation (proofs/q_design_error.py).
 
@@ -18,11 +18,11 @@ import scipy.signal as sig
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ilc_analysis.ilc_filters import robust_filter
-from ilc_analysis.laws import p_law
-from ilc_analysis.q_design import (Spectra, cutoff_grid, design_cutoff, noise_amplification, predicted_rms,
+from ilc_analysis.ilc.filters import robust_filter
+from ilc_analysis.ilc.laws import p_law
+from ilc_analysis.design.q_cutoff import (Spectra, cutoff_grid, design_cutoff, noise_amplification, predicted_rms,
                                    repetitive_gain)
-from ilc_analysis.systems import Lti
+from ilc_analysis.systems.lti import Lti
 from proofs import q_design_error
 
 DT_S = 1e-3
@@ -221,8 +221,8 @@ def test_sympy_derivation_is_proven():
 def test_an_unstable_learning_filter_gets_no_design():
     """Third review: design-q predicted RMS figures and reported 'smallest inf' for an L with a pole at 1.5.
     Reference: the pole given; no cutoff of Q can make an unstable L's trial map bounded."""
-    from ilc_analysis.ilc_filters import robust_filter
-    from ilc_analysis.laws import lti_law
+    from ilc_analysis.ilc.filters import robust_filter
+    from ilc_analysis.ilc.laws import lti_law
 
     law = lti_law(robust_filter(2, 10.0, DT_S), num=[-0.001, 0.0], den=[1.0, -1.5], advance=1)
     d = design_cutoff(law, joint=1, predict_plant=_plant(0.6, 0.4), set_plants=[_plant(0.6, 0.4)],

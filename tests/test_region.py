@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from ilc_analysis.region import minimum_phase_region, zero_margin
-from ilc_analysis.second_order import impulse_invariant_pair
+from ilc_analysis.verdicts.min_phase_region import minimum_phase_region, zero_margin
+from ilc_analysis.systems.second_order import impulse_invariant_pair
 
 
 def test_impulse_gr_boundary_is_a_true_crossing():
@@ -12,7 +12,7 @@ def test_impulse_gr_boundary_is_a_true_crossing():
     assert m.verdict == "boundary" and m.boundary
     for b in m.boundary:
         # At the refined boundary the closed-form zero (independent route,
-        # ilc_analysis.second_order) has |z0| = 1 to within the brentq xtol
+        # ilc_analysis.systems.second_order) has |z0| = 1 to within the brentq xtol
         # on log(wnT) times the slope (|d|z0|/d log wnT| < 1e2 here).
         z0 = float(impulse_invariant_pair(b.wn_T ** 2, 2 * b.zeta * b.wn_T, 1.0).gr_zero)
         assert abs(abs(z0) - 1.0) < 1e-7

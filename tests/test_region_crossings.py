@@ -1,6 +1,6 @@
 """The region map's crossings cannot be lost inside a grid cell; the map is vectorised.
 
-References are independent of ilc_analysis.region_forms: scipy.signal.cont2discrete
+References are independent of ilc_analysis.verdicts.region_forms: scipy.signal.cont2discrete
 (impulse with the paper's convention h[k] = T g(kT), ZOH, bilinear) + numpy.roots
 on the transfer-function numerator, and sympy for the derivative formulas.
 """
@@ -14,9 +14,9 @@ import sympy as sp
 from hypothesis import example, given, strategies as st
 from mpmath import iv
 
-from ilc_analysis.interval_roots import ScalarFunction, isolate_roots, refine_root
-from ilc_analysis.region import minimum_phase_region
-from ilc_analysis.region_forms import crossing_functions, margin_grid
+from ilc_analysis.norms.roots import ScalarFunction, isolate_roots, refine_root
+from ilc_analysis.verdicts.min_phase_region import minimum_phase_region
+from ilc_analysis.verdicts.region_forms import crossing_functions, margin_grid
 
 SCIPY_METHOD = {"impulse": "impulse", "zoh": "zoh", "tustin": "bilinear"}
 

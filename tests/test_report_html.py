@@ -125,7 +125,7 @@ def test_audit_markdown_puts_expressions_in_math_and_prose_in_code():
 
 @pytest.fixture(scope="module")
 def page():
-    from ctilc_runtime.experiment.config import load_runtime_config
+    from ctilc_runtime.experiment.runtime_config import load_runtime_config
     from ctilc_runtime.report import build
     from ctilc_runtime.report.html import render_html
     from ctilc_runtime.report.provenance import provenance

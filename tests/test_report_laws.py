@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ctilc_runtime import load_runtime_config
-from ctilc_runtime.report import laws as laws_mod
+from ctilc_runtime.report import laws_section as laws_mod
 from ctilc_runtime.report.build import SECTION_ORDER
 
 

@@ -26,7 +26,7 @@ def _quiet_section(_config, _ctx=None):
 def test_section_warnings_reach_the_caller(monkeypatch, workers):
     monkeypatch.setattr(build, "SECTIONS", (build.SectionSpec("lemma", f"{__name__}:_warning_section"),
                                             build.SectionSpec("audit", f"{__name__}:_quiet_section")))
-    from ctilc_runtime.experiment.config import load_runtime_config
+    from ctilc_runtime.experiment.runtime_config import load_runtime_config
 
     config = load_runtime_config(None, [])
     with warnings.catch_warnings(record=True) as caught:

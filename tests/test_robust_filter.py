@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 import scipy.signal as sig
 
-import ilc_analysis.ilc_filters as ilc_filters
+import ilc_analysis.ilc.filters as ilc_filters
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.ilc_filters import robust_filter
-from ilc_analysis.systems import from_zpk
+from ilc_analysis.ilc.filters import robust_filter
+from ilc_analysis.systems.lti import from_zpk
 
 
 @pytest.mark.parametrize("order", [1, 2, 3, 8, 20, 50, 51])

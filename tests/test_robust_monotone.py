@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import pytest
 
-from ilc_analysis.ilc_filters import unit_filter
-from ilc_analysis.law_verdicts import frequency_condition
-from ilc_analysis.laws import gradient_law, tf_to_lti
-from ilc_analysis.norm_optimal import norm_optimal_law
+from ilc_analysis.ilc.filters import unit_filter
+from ilc_analysis.verdicts.law_convergence import frequency_condition
+from ilc_analysis.ilc.laws import gradient_law, tf_to_lti
+from ilc_analysis.ilc.norm_optimal import norm_optimal_law
 from proofs import robust_monotone
 
 T = 1e-3

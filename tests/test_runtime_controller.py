@@ -18,16 +18,16 @@ from ctilc_runtime.sim.controller import W_SLICES, ControllerSettings, linear_la
 from ctilc_runtime.experiment.jobs import Arm
 from ctilc_runtime.sim.robot import load_robot, nominal_friction, nominal_pin_model, Mismatch
 from ctilc_runtime.sim.robot.disturbance import DisturbanceConfig
-from ctilc_runtime.experiment.config import load_runtime_config, run_settings
+from ctilc_runtime.experiment.runtime_config import load_runtime_config, run_settings
 from ctilc_runtime.sim.sensors import VelocityEstimator
 from ctilc_runtime.sim.trial import ClosedLoop
 from ctilc_runtime.experiment.validation import rms, sampling_floor
 from ilc_analysis import paper
-from ilc_analysis.dob import design_q
+from ilc_analysis.dob.observer import design_q
 from ilc_analysis.exceptions import InvalidParameter, InvalidType, SimulationDiverged
-from ilc_analysis.ilc import lti_filter
-from ilc_analysis.loops import paper_gains
-from ilc_analysis.sampled import discretize_dob, pd_discrete, sampled_loop
+from ilc_analysis.ilc.convergence import lti_filter
+from ilc_analysis.systems.pd_loops import paper_gains
+from ilc_analysis.dob.sampled_loop import discretize_dob, pd_discrete, sampled_loop
 
 T = paper.SAMPLING_PERIOD_S
 EXACT = ["mismatch.payload_mass_kg=0", "mismatch.payload_inertia_kgm2=0", "mismatch.link_mass_scale=1",
@@ -83,7 +83,7 @@ def test_linear_law_equals_the_analysis_blocks_step_by_step(vel_hz):
 @pytest.mark.parametrize("kind,delay,alpha", [("u_ilc", 0, 1.0), ("u_ilc", 1, 1.4), ("r", 0, 1.7), ("r", 2, 0.8)])
 def test_law_on_an_ideal_double_integrator_is_the_sampled_loop(kind, delay, alpha):
     """Closing the law around a ZOH double integrator of inertia ratio alpha gives exactly
-    ilc_analysis.sampled.sampled_loop from u_ilc / r to q~ (with the velocity filter on:
+    ilc_analysis.dob.sampled_loop.sampled_loop from u_ilc / r to q~ (with the velocity filter on:
     it feeds only rnea, not the loop)."""
     settings = _settings(delay=delay, vel_hz=50.0)
     law = linear_law(settings)

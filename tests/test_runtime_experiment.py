@@ -1,6 +1,6 @@
 """The four configurations on the simulated arm, the ILC loop and its validation.
 
-Claims checked against the analysis (ilc_analysis.sampled / lifted) or against
+Claims checked against the analysis (ilc_analysis.dob.sampled_loop / lifted) or against
 each other, never against numbers produced by the code under test alone.
 """
 
@@ -14,9 +14,9 @@ import pytest
 from ctilc_runtime.experiment.run import plan_jobs, run_experiment, table1_markdown
 from ctilc_runtime.experiment.jobs import Job, learning_laws, run_job, run_jobs
 from ctilc_runtime.output.records import npz_bytes
-from ctilc_runtime.experiment.config import RUNTIME_SCHEMA, load_runtime_config, run_settings
+from ctilc_runtime.experiment.runtime_config import RUNTIME_SCHEMA, load_runtime_config, run_settings
 from ilc_analysis import paper
-from ilc_analysis.config import ANALYSIS_SCHEMA
+from ilc_analysis.config.schema import ANALYSIS_SCHEMA
 from ilc_analysis.exceptions import ConfigError, ILCDiverged, InvalidParameter
 
 SHORT = ["experiment.duration_s=2.0", "experiment.iterations=4"]

@@ -7,8 +7,8 @@ import numpy as np
 import scipy.signal as sig
 
 from ctilc_runtime.cli import main
-from ilc_analysis.loops import PdGains
-from ilc_analysis.sampling import SAMPLING_RHO_MIN, sampling_verdict
+from ilc_analysis.systems.pd_loops import PdGains
+from ilc_analysis.verdicts.pathological_sampling import SAMPLING_RHO_MIN, sampling_verdict
 
 
 def _run(*argv):

@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.sections import FAST_PATH, checked_sos, sosfilt_last
+from ilc_analysis.systems.sos_filter import FAST_PATH, checked_sos, sosfilt_last
 
 
 def test_the_fast_path_is_taken_with_this_scipy():

@@ -14,12 +14,12 @@ from concurrent.futures import ProcessPoolExecutor
 import pytest
 
 from ctilc_runtime import load_runtime_config
-from ctilc_runtime.experiment.config import run_settings
+from ctilc_runtime.experiment.runtime_config import run_settings
 from ctilc_runtime.experiment.jobs import run_jobs
 from ctilc_runtime.experiment.run import baseline_jobs, run_experiment
-from ctilc_runtime.report import laws as laws_mod
+from ctilc_runtime.report import laws_section as laws_mod
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.workers import resolve_workers
+from ilc_analysis.compute.workers import resolve_workers
 
 SHORT = ["experiment.iterations=2", "experiment.duration_s=1.0", "experiment.workers=1"]
 

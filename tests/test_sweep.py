@@ -19,10 +19,10 @@ import pytest
 
 from ctilc_runtime.cli import main
 from ctilc_runtime.experiment.sweep import complexity, flatten, region_cells, run_sweep, shrink_point
-from ctilc_runtime.report.sweep import write_outputs
+from ctilc_runtime.report.sweep_section import write_outputs
 from ilc_analysis.exceptions import ConfigError
-from ilc_analysis.sweep_spec import parse_spec, paper_defaults, resolve
-from ilc_analysis.verdicts import evaluate_point
+from ilc_analysis.config.sweep_spec import parse_spec, paper_defaults, resolve
+from ilc_analysis.verdicts.operating_point import evaluate_point
 
 #: Fails where wn T = 1 (the sampled loop is unstable there); robust_cutoff_hz and zeta are
 #: irrelevant to that failure, so shrinking must drop them.

@@ -16,7 +16,7 @@ distributed = pytest.importorskip("distributed")
 
 from ctilc_runtime.cli import main  # noqa: E402
 from ctilc_runtime.experiment.sweep import run_sweep  # noqa: E402
-from ilc_analysis.sweep_spec import parse_spec  # noqa: E402
+from ilc_analysis.config.sweep_spec import parse_spec  # noqa: E402
 
 SPEC = {"sweep": {"kind": "random", "seed": 5, "samples": 80, "max_counterexamples": 2,
                   "ranges": {"zeta": [0.5, 1.5], "wn_T": [0.02, 1.2], "inertia_ratio": [0.7, 2.5],

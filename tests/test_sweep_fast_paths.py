@@ -21,11 +21,11 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.optimize import minimize_scalar
 
-from ilc_analysis import norm_kernels, norms
+from ilc_analysis.norms import certified as norms, kernels as norm_kernels
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.ilc_filters import robust_filter
-from ilc_analysis.operators import _parallel
-from ilc_analysis.systems import Lti, series
+from ilc_analysis.ilc.filters import robust_filter
+from ilc_analysis.systems.operators import _parallel
+from ilc_analysis.systems.lti import Lti, series
 
 from strategies import log_uniform
 
@@ -286,7 +286,7 @@ def test_grid_evaluator_swaps_rows_as_before(seed, n, scale):
 @given(seed=SEEDS, n1=st.integers(0, 5), n2=st.integers(0, 5), adv1=st.integers(0, 3), adv2=st.integers(0, 3))
 def test_advanced_sum_is_the_sum_over_delayed_sides(seed, n1, n2, adv1, adv2):
     """plus() with one side already at the common advance used as is == the old series with z^0."""
-    from ilc_analysis.operators import Advanced, delay
+    from ilc_analysis.systems.operators import Advanced, delay
 
     rng = np.random.default_rng(seed)
     x, y = Advanced(_lti(rng, n1, 1e-3), adv1), Advanced(_lti(rng, n2, 1e-3), adv2)

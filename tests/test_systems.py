@@ -6,7 +6,7 @@ import pytest
 import scipy.signal as sig
 
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
-from ilc_analysis.systems import Lti, as_lti, feedback_unity, from_zpk, series
+from ilc_analysis.systems.lti import Lti, as_lti, feedback_unity, from_zpk, series
 
 
 def assert_roots_close(actual, desired, *, atol):

@@ -18,7 +18,7 @@ import scipy.signal as sig
 
 from ctilc_runtime.cli import main
 from ctilc_runtime.experiment import trial_log
-from ctilc_runtime.experiment.config import load_runtime_config, run_settings
+from ctilc_runtime.experiment.runtime_config import load_runtime_config, run_settings
 from ctilc_runtime.experiment.identify import identify_frf, trial_differences
 from ctilc_runtime.experiment.jobs import learning_laws
 from ctilc_runtime.experiment.validate_logs import validate_set

@@ -8,7 +8,7 @@ import threading
 from pathlib import Path
 from typing import Any
 
-from ilc_analysis.config import Config
+from ilc_analysis.config.schema import Config
 
 
 def add_config_args(p: argparse.ArgumentParser, *, trajectory: bool = False) -> None:
@@ -112,6 +112,6 @@ def add_executor_args(p: argparse.ArgumentParser) -> None:
 def workers_from_args(args: argparse.Namespace) -> int | None:
     """``--workers`` bounded by ``ilc_analysis.limits.WORKERS`` (None: the executor's default)."""
     from ilc_analysis import limits
-    from ilc_analysis.validation import bounded_int
+    from ilc_analysis.arguments import bounded_int
 
     return None if args.workers is None else bounded_int("workers", args.workers, 0, limits.WORKERS[1])

@@ -29,8 +29,8 @@ def register(subs: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ilc_analysis.analysis import analyze
 
-    from ctilc_runtime.experiment.plant_set import arm_plant_set
-    from ctilc_runtime.report.analysis import analysis_markdown, write_analysis
+    from ctilc_runtime.experiment.arm_plants import arm_plant_set
+    from ctilc_runtime.report.analysis_section import analysis_markdown, write_analysis
     from ctilc_runtime.output.atomic import dumps_json
 
     config = config_from_args(args)

@@ -44,7 +44,7 @@ def register(subs: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
-    from ilc_analysis.validation import bounded_int
+    from ilc_analysis.arguments import bounded_int
 
     from ctilc_runtime.output.atomic import dumps_json
     from ctilc_runtime.experiment.campaign import run_campaign

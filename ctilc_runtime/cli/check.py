@@ -26,7 +26,7 @@ def _check_bounds(args: argparse.Namespace) -> None:
     import sys
 
     from ilc_analysis import limits
-    from ilc_analysis.validation import bounded_float
+    from ilc_analysis.arguments import bounded_float
 
     for name, value, (low, high), unit in (("kp", args.kp, limits.KP, "1/s^2"), ("kd", args.kd, limits.KD, "1/s"),
                                            ("T", args.T, limits.T_S, "s")):
@@ -35,7 +35,7 @@ def _check_bounds(args: argparse.Namespace) -> None:
 
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
-    from ilc_analysis.gain_check import check_gain_pair
+    from ilc_analysis.verdicts.gain_check import check_gain_pair
 
     _check_bounds(args)
     res = check_gain_pair(args.kp, args.kd, args.T)

@@ -1,7 +1,7 @@
 """``ctilc design [--robot MODEL] [--config FILE] [--set K=V ...] [--json]``: designed gains of an arm.
 
 Per joint: the critically damped PD gains, the DOB and ILC robust-filter
-cutoffs that the rule of :mod:`ilc_analysis.design` gives for the arm's
+cutoffs that the rule of :mod:`ilc_analysis.design.gains` gives for the arm's
 inertia-ratio range (the plant set of the configured mismatch along the
 trajectory) and the configured delay, with the figures that decided them.
 For the RA605 it shows what the rule would give beside the paper's gains

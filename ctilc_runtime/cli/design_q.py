@@ -11,7 +11,7 @@ condition (what ``analyze`` reports as "coupled") is evaluated at the
 configured and at the designed cutoffs; --coupled scales the designed
 cutoffs towards the configured ones, f(s) = f_c^(1-s) f_d^s with one
 common s in [0, 1] (bisection), so that its certified bound is no worse
-than at the configured cutoffs (ilc_analysis/q_coupled.py).  Then (unless
+than at the configured cutoffs (ilc_analysis/design/q_coupled.py).  Then (unless
 --no-measure) the ILC runs on the arm with the configured and with the
 designed cutoffs, and the measured converged RMS and floor are reported.
 --no-measure still runs the CT+DOB trials the spectra come from.
@@ -59,8 +59,8 @@ def _kinds(text: str) -> tuple[str, ...]:
 
 def _margin(text: str | None) -> float:
     from ilc_analysis.exceptions import InvalidParameter
-    from ilc_analysis.q_design import DEFAULT_MARGIN
-    from ilc_analysis.validation import as_float
+    from ilc_analysis.design.q_cutoff import DEFAULT_MARGIN
+    from ilc_analysis.arguments import as_float
 
     if text is None:
         return DEFAULT_MARGIN
@@ -72,7 +72,7 @@ def _margin(text: str | None) -> float:
 
 def _overrides(args: argparse.Namespace) -> list[str]:
     from ilc_analysis.exceptions import InvalidParameter
-    from ilc_analysis.validation import positive_float, positive_int
+    from ilc_analysis.arguments import positive_float, positive_int
 
     extra = []
     if args.iterations is not None:
@@ -88,7 +88,7 @@ def _overrides(args: argparse.Namespace) -> list[str]:
 def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ctilc_runtime.experiment.arm_config import load_arm_config
     from ctilc_runtime.experiment.budget import check_budget
-    from ctilc_runtime.experiment.config import run_settings
+    from ctilc_runtime.experiment.runtime_config import run_settings
     from ctilc_runtime.experiment.q_design import design_q_on_arm
     from ctilc_runtime.output.atomic import dumps_json, write_json
 

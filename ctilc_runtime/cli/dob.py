@@ -52,8 +52,8 @@ def register(subs: argparse._SubParsersAction) -> None:
 def _gains(args: argparse.Namespace) -> Any:
     from ilc_analysis import limits
     from ilc_analysis.exceptions import InvalidParameter
-    from ilc_analysis.loops import PdGains
-    from ilc_analysis.validation import bounded_float
+    from ilc_analysis.systems.pd_loops import PdGains
+    from ilc_analysis.arguments import bounded_float
 
     if args.kp is None and args.kd is None:
         return None
@@ -67,7 +67,7 @@ def _gains(args: argparse.Namespace) -> Any:
 def _period_and_order(args: argparse.Namespace, default_order: int | None) -> tuple[float, int]:
     """``--T`` and ``--order`` within their stated bounds (:mod:`ilc_analysis.limits`)."""
     from ilc_analysis import limits
-    from ilc_analysis.validation import bounded_float, bounded_int
+    from ilc_analysis.arguments import bounded_float, bounded_int
 
     order = bounded_int("order", default_order if args.order is None else args.order, *limits.FILTER_ORDER)
     return bounded_float("T", args.T, *limits.T_S, unit="s"), order
@@ -77,7 +77,7 @@ def _cutoff(args: argparse.Namespace, dt_s: float) -> float:
     """``--cutoff-hz`` below Nyquist and at least MIN_CUTOFF_T / T."""
     from ilc_analysis import limits
     from ilc_analysis.exceptions import InvalidParameter
-    from ilc_analysis.sampled import check_cutoff_below_nyquist
+    from ilc_analysis.dob.sampled_loop import check_cutoff_below_nyquist
 
     cutoff = check_cutoff_below_nyquist(args.cutoff_hz, dt_s)
     if cutoff < limits.MIN_CUTOFF_T / dt_s:     # wc T below 2 pi 1e-6: poles indistinguishable from z = 1
@@ -94,7 +94,7 @@ _MAX_CUTOFF_ONLY = (("alpha_min", "--alpha-min", "1"), ("alpha_max", "--alpha-ma
 def _check_options(args: argparse.Namespace) -> None:
     """Refuse options that would be silently ignored, and an impossible phase margin."""
     from ilc_analysis.exceptions import InvalidParameter
-    from ilc_analysis.validation import as_float
+    from ilc_analysis.arguments import as_float
 
     if not args.max_cutoff:
         for attr, flag, default in _MAX_CUTOFF_ONLY:
@@ -111,9 +111,9 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
 
 def _run_filters(args: argparse.Namespace, out: IO[str]) -> int:
-    from ilc_analysis.dob import continuous_loop_modes, design_q, dob_filters
+    from ilc_analysis.dob.observer import continuous_loop_modes, design_q, dob_filters
     from ilc_analysis.exceptions import InvalidParameter
-    from ilc_analysis.sampled import discretize_dob, sampled_loop_ss
+    from ilc_analysis.dob.sampled_loop import discretize_dob, sampled_loop_ss
 
     from ctilc_runtime.output.atomic import dumps_json
 
@@ -154,9 +154,9 @@ def _run_filters(args: argparse.Namespace, out: IO[str]) -> int:
 
 def _run_max_cutoff(args: argparse.Namespace, out: IO[str]) -> int:
     from ilc_analysis import limits
-    from ilc_analysis.dob_cutoff import cutoff_report
-    from ilc_analysis.sampled import MAX_DELAY_SAMPLES
-    from ilc_analysis.validation import as_float, bounded_float, bounded_int
+    from ilc_analysis.dob.cutoff import cutoff_report
+    from ilc_analysis.dob.sampled_loop import MAX_DELAY_SAMPLES
+    from ilc_analysis.arguments import as_float, bounded_float, bounded_int
 
     from ctilc_runtime.output.atomic import dumps_json
 
@@ -168,7 +168,7 @@ def _run_max_cutoff(args: argparse.Namespace, out: IO[str]) -> int:
                   delay_samples=bounded_int("delay_samples", args.delay_samples, 0, MAX_DELAY_SAMPLES),
                   phase_margin_deg=as_float("phase_margin_deg", args.phase_margin_deg), method=args.method)
     if gains is None:
-        from ilc_analysis.loops import PdGains
+        from ilc_analysis.systems.pd_loops import PdGains
 
         from ctilc_runtime.experiment.arm_config import load_arm_config
         cfg = load_arm_config(robot=args.robot)
@@ -202,10 +202,10 @@ def _run_max_cutoff(args: argparse.Namespace, out: IO[str]) -> int:
 def _write_figures(report: Any, directory: Path, common: dict[str, Any]) -> list[str]:
     import numpy as np
 
-    from ilc_analysis.dob import design_q
-    from ilc_analysis.dob_cutoff import margin_sweep
-    from ilc_analysis.loops import PdGains
-    from ilc_analysis.sampled import disturbance_ratio
+    from ilc_analysis.dob.observer import design_q
+    from ilc_analysis.dob.cutoff import margin_sweep
+    from ilc_analysis.systems.pd_loops import PdGains
+    from ilc_analysis.dob.sampled_loop import disturbance_ratio
 
     from ctilc_runtime.report.figures import save_png
     from ctilc_runtime.report.plots_dob import margin_figure, sensitivity_figure

@@ -37,7 +37,7 @@ def register(subs: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
-    from ilc_analysis.siso_case import siso_case
+    from ilc_analysis.verdicts.siso_case import siso_case
 
     res = siso_case(plant_num=args.plant_num, plant_den=args.plant_den, dt_s=args.dt, law=args.law,
                     trial_samples=args.trial_samples, nominal_num=args.nominal_num, nominal_den=args.nominal_den,

@@ -28,7 +28,7 @@ def register(subs: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
-    from ilc_analysis.validation import bounded_float
+    from ilc_analysis.arguments import bounded_float
 
     from ctilc_runtime.experiment.rosbag_import import import_bag
 

@@ -33,7 +33,7 @@ def register(subs: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ilc_analysis.exceptions import InvalidParameter
-    from ilc_analysis.validation import nonneg_int
+    from ilc_analysis.arguments import nonneg_int
 
     from ctilc_runtime.experiment import trial_log, validate_logs
     from ctilc_runtime.output.atomic import dumps_json

@@ -19,7 +19,7 @@ def register(subs: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
-    from ilc_analysis.region import METHODS, SYSTEMS, minimum_phase_region
+    from ilc_analysis.verdicts.min_phase_region import METHODS, SYSTEMS, minimum_phase_region
 
     from ctilc_runtime.output.atomic import dumps_json, write_json
     from ctilc_runtime.report.figures import save_png

@@ -42,7 +42,7 @@ def register(subs: argparse._SubParsersAction) -> None:
 def _run_progress(config, out: Path, forced: bool | None):
     from ctilc_runtime.experiment.run import plan_jobs
     from ctilc_runtime.output.progress import RunProgress, enabled
-    from ctilc_runtime.experiment.config import run_settings
+    from ctilc_runtime.experiment.runtime_config import run_settings
 
     if not enabled(sys.stderr, forced):
         return contextlib.nullcontext()
@@ -57,7 +57,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ctilc_runtime.experiment.budget import check_budget
     from ctilc_runtime.cli._common import robot_overrides
     from ctilc_runtime.experiment.arm_config import load_arm_config
-    from ctilc_runtime.experiment.config import run_settings
+    from ctilc_runtime.experiment.runtime_config import run_settings
 
     overrides = (list(QUICK_OVERRIDES) if args.quick else []) + robot_overrides(args)
     config = load_arm_config(args.config, overrides, robot=args.robot)

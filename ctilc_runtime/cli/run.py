@@ -36,7 +36,7 @@ def register(subs: argparse._SubParsersAction) -> None:
 
 
 def _overrides(args: argparse.Namespace) -> list[str]:
-    from ilc_analysis.validation import positive_float, positive_int
+    from ilc_analysis.arguments import positive_float, positive_int
 
     extra = []
     if args.iterations is not None:
@@ -56,7 +56,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ctilc_runtime.output.atomic import dumps_json
     from ctilc_runtime.experiment.run import run_experiment
     from ctilc_runtime.experiment.arm_config import load_arm_config
-    from ctilc_runtime.experiment.config import run_settings
+    from ctilc_runtime.experiment.runtime_config import run_settings
     from ctilc_runtime.report.plots_runs import write_run_figures
 
     settings = run_settings(load_arm_config(args.config, _overrides(args), robot=args.robot))

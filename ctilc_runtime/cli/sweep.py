@@ -2,7 +2,7 @@
 
 Property-based verification over gains, filters and plant perturbations.
 Every point of the spec (a grid or seeded random draws, see
-``ilc_analysis.sweep_spec`` and ``examples/sweep_paper.toml``) gets the
+``ilc_analysis.config.sweep_spec`` and ``examples/sweep_paper.toml``) gets the
 lemma verdicts (G_bar, Gr_bar: zeros, relative degree, minimum phase),
 DOB properness and discrete stability, and the ILC condition against the
 nominal and the sampled plant.  Failing points are shrunk towards the
@@ -39,18 +39,18 @@ def register(subs: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace, out: IO[str]) -> int:
-    from ilc_analysis.sweep_spec import load_spec
+    from ilc_analysis.config.sweep_spec import load_spec
 
     from ctilc_runtime.output.atomic import dumps_json
     from ctilc_runtime.experiment.sweep import run_sweep
 
-    from ctilc_runtime.report.sweep import write_outputs
+    from ctilc_runtime.report.sweep_section import write_outputs
 
     spec = load_spec(args.spec)
     if args.robot is not None:
         import dataclasses
 
-        from ilc_analysis.sweep_spec import config_defaults
+        from ilc_analysis.config.sweep_spec import config_defaults
 
         from ctilc_runtime.experiment.arm_config import load_arm_config
 

@@ -1,7 +1,7 @@
 """The configuration of any arm: the RA605's paper setup, or defaults and designed gains for another arm.
 
 :func:`load_arm_config` is what every command loads.  For ``robot.model =
-ra605`` (the default) it is :func:`~ctilc_runtime.experiment.config.load_runtime_config`:
+ra605`` (the default) it is :func:`~ctilc_runtime.experiment.runtime_config.load_runtime_config`:
 the paper's setup.  For another arm (``ur5``, ``ur10``, ``panda`` or a
 URDF/MJCF path, given by ``[robot] model``, ``--set robot.model=...`` or
 ``--robot``) the paper's per-joint values do not apply; its defaults are
@@ -12,10 +12,10 @@ URDF/MJCF path, given by ``[robot] model``, ``--set robot.model=...`` or
   (of |G(q0)| + 1 N m where the file gives none), ``nonrepetitive_rms_nm``
   20 % of that -- the RA605's proportions;
 * ``pd.kp``/``pd.kd``, ``dob.cutoff_hz``, ``ilc.robust_cutoff_hz``:
-  designed by :func:`ilc_analysis.design.design_joint` from the arm's
+  designed by :func:`ilc_analysis.design.gains.design_joint` from the arm's
   inertia-ratio ranges (the plant set of the configured mismatch along the
   trajectory) and the configured delay; the rule is
-  :data:`ilc_analysis.design.RULE`;
+  :data:`ilc_analysis.design.gains.RULE`;
 * ``sensors.encoder_bits = 24`` when the file has no gears (encoders on
   the joints: the joint-side resolution of the RA605's 17-bit motor
   encoders behind a ~100:1 gear);
@@ -36,11 +36,11 @@ from typing import Any, Sequence
 import numpy as np
 import pinocchio as pin
 
-from ilc_analysis.config import Config, default_toml, load_config, parse_override, read_toml
-from ilc_analysis.design import RULE, JointDesign, design_joint
+from ilc_analysis.config.schema import Config, default_toml, load_config, parse_override, read_toml
+from ilc_analysis.design.gains import RULE, JointDesign, design_joint
 from ilc_analysis.exceptions import ConfigError, InvalidParameter
 
-from ctilc_runtime.experiment.config import RUNTIME_SCHEMA, load_runtime_config, runtime_toml
+from ctilc_runtime.experiment.runtime_config import RUNTIME_SCHEMA, load_runtime_config, runtime_toml
 from ctilc_runtime.sim.robot.model import RobotModel, check_pose, load_robot
 
 if sys.version_info >= (3, 11):
@@ -166,7 +166,7 @@ def _design(model: str, dt_s: float, delay: int, ranges: tuple[tuple[float, floa
 
 def arm_design(config: Config) -> ArmDesign:
     """Design the joints of ``config``'s arm (its plant set, sampling period and delay)."""
-    from ctilc_runtime.experiment.plant_set import arm_plant_set
+    from ctilc_runtime.experiment.arm_plants import arm_plant_set
 
     ps = arm_plant_set(config)
     ranges = tuple((float(lo), float(hi)) for lo, hi in zip(ps.alpha_min, ps.alpha_max))

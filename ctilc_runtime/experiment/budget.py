@@ -1,7 +1,7 @@
 """The cost of one experiment, refused beyond a stated budget before anything is allocated.
 
 ``ctilc run`` and ``ctilc reproduce`` call :func:`check_budget` on their
-:class:`~ctilc_runtime.experiment.config.RunSettings`: the estimate is the
+:class:`~ctilc_runtime.experiment.runtime_config.RunSettings`: the estimate is the
 number of MuJoCo physics steps over every trial of every job of
 :func:`~ctilc_runtime.experiment.run.plan_jobs`, and the budget is
 :data:`ilc_analysis.limits.MAX_PHYSICS_STEPS`.
@@ -12,7 +12,7 @@ from __future__ import annotations
 from ilc_analysis import limits
 from ilc_analysis.exceptions import ConfigError
 
-from ctilc_runtime.experiment.config import RunSettings
+from ctilc_runtime.experiment.runtime_config import RunSettings
 from ctilc_runtime.experiment.run import plan_jobs
 
 __all__ = ["physics_steps", "check_budget"]

@@ -5,7 +5,7 @@ is one plant of the arm (the spec's knobs applied as ``--set`` overrides)
 and gets, in one task:
 
 * the analysis verdicts for that plant (:func:`ilc_analysis.analysis.analyze`
-  with the plant set :func:`~ctilc_runtime.experiment.plant_set.arm_plant_set`
+  with the plant set :func:`~ctilc_runtime.experiment.arm_plants.arm_plant_set`
   of that arm: per joint the ILC condition of both types, and the coupled
   six-joint condition);
 * a short validated run (:func:`~ctilc_runtime.experiment.run.run_experiment`
@@ -87,7 +87,7 @@ _NAN = float("nan")
 def _analysis_record(config: Any) -> dict[str, Any]:
     from ilc_analysis.analysis import analyze
 
-    from ctilc_runtime.experiment.plant_set import arm_plant_set
+    from ctilc_runtime.experiment.arm_plants import arm_plant_set
 
     result = analyze(config, plant_set=arm_plant_set(config))
     rec: dict[str, Any] = {"analysis.holds": bool(result.holds)}
@@ -106,7 +106,7 @@ def _analysis_record(config: Any) -> dict[str, Any]:
 
 def run_point(spec: CampaignSpec, knobs: Mapping[str, Any]) -> dict[str, Any]:
     """The validated run of one point: per type and joint its figures and verdict (module docstring)."""
-    from ctilc_runtime.experiment.config import run_settings
+    from ctilc_runtime.experiment.runtime_config import run_settings
     from ctilc_runtime.experiment.run import run_experiment
 
     settings = run_settings(spec.load(knobs))
@@ -136,7 +136,7 @@ def run_point(spec: CampaignSpec, knobs: Mapping[str, Any]) -> dict[str, Any]:
 def _import_point_modules() -> None:
     """Import what a point runs (a no-op after the first point of a process)."""
     import ilc_analysis.analysis  # noqa: F401
-    import ctilc_runtime.experiment.plant_set  # noqa: F401
+    import ctilc_runtime.experiment.arm_plants  # noqa: F401
     import ctilc_runtime.experiment.run  # noqa: F401
 
 

@@ -40,9 +40,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ilc_analysis.config import Config, read_toml
+from ilc_analysis.config.schema import Config, read_toml
 from ilc_analysis.exceptions import ConfigError, InvalidParameter
-from ilc_analysis.validation import bounded_float, bounded_int
+from ilc_analysis.arguments import bounded_float, bounded_int
 from ilc_analysis import limits
 
 __all__ = ["KNOB_PREFIXES", "DISTRIBUTIONS", "MAX_CAMPAIGN_POINTS", "Knob", "CampaignSpec", "load_campaign_spec",

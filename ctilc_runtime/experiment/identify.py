@@ -52,9 +52,9 @@ import scipy.stats as st
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.ilc import LearningLaw, learner_stability
-from ilc_analysis.laws import frequency_terms
-from ilc_analysis.systems import Lti
+from ilc_analysis.ilc.convergence import LearningLaw, learner_stability
+from ilc_analysis.ilc.laws import frequency_terms
+from ilc_analysis.systems.lti import Lti
 
 __all__ = ["FrfEstimate", "IdentifiedCondition", "default_fir_samples", "identify_frf", "condition_on_identified",
            "ESTIMATOR"]

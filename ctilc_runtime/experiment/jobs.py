@@ -41,12 +41,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ilc_analysis import paper
-from ilc_analysis.discretize import impulse_invariant
+from ilc_analysis.systems.discretize import impulse_invariant
 from ilc_analysis.exceptions import ILCDiverged, InvalidParameter, SimulationDiverged
-from ilc_analysis.ilc import LearningLaw
-from ilc_analysis.configured_law import configured_law
-from ilc_analysis.ilc_filters import robust_filter
-from ilc_analysis.loops import loop_G, loop_Gr
+from ilc_analysis.ilc.convergence import LearningLaw
+from ilc_analysis.ilc.configured_law import configured_law
+from ilc_analysis.ilc.filters import robust_filter
+from ilc_analysis.systems.pd_loops import loop_G, loop_Gr
 
 from ctilc_runtime.output.atomic import write_json, write_text
 from ctilc_runtime.sim.controller import linear_law, w_slices
@@ -54,7 +54,7 @@ from ctilc_runtime.output.records import write_npz
 from ctilc_runtime.sim.robot.disturbance import DisturbanceConfig, disturbance_trial
 from ctilc_runtime.sim.robot.mismatch import apply_payload, nominal_friction, nominal_pin_model
 from ctilc_runtime.sim.robot.model import RobotModel, load_robot
-from ctilc_runtime.experiment.config import RunSettings
+from ctilc_runtime.experiment.runtime_config import RunSettings
 from ctilc_runtime.experiment import trial_log
 from ctilc_runtime.sim.trajectory import Trajectory, multisine_trajectory
 from ctilc_runtime.sim.trajectory_file import FileTrajectoryConfig, check_trajectory_limits, file_trajectory

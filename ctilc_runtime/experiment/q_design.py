@@ -6,17 +6,17 @@
    sees without the non-repetitive disturbance), trials 0..N-1 with the
    disturbance give the non-repetitive parts n_j = e_j - e0 (exactly how
    :func:`ctilc_runtime.experiment.validation.validate` computes its floor).
-2. **Design** (:func:`ilc_analysis.q_design.configured_joint_design`) per joint
+2. **Design** (:func:`ilc_analysis.design.q_cutoff.configured_joint_design`) per joint
    and ILC type: predictions on the per-joint sampled loop at the arm's inertia
    ratio alpha_i = 1/(M^-1 M0)_ii at q_d(0) (the validation's ``siso`` plant),
    robust condition worst case over the joint's plant-set ratios (``analyze``'s
    :data:`~ilc_analysis.analysis.N_ALPHA_POINTS` over the range along q_d).
-3. **Coupled condition** (:mod:`ilc_analysis.q_coupled`): the n-joint
+3. **Coupled condition** (:mod:`ilc_analysis.design.q_coupled`): the n-joint
    condition ``analyze`` reports as ``coupled`` at the configured and at the
    designed cutoffs; with ``coupled=True`` the designed cutoffs are scaled
    towards the configured ones along the log-f segment between them until
    that condition's certified bound is no worse than at the configured
-   cutoffs (the rule of :mod:`ilc_analysis.q_coupled`), and each joint's
+   cutoffs (the rule of :mod:`ilc_analysis.design.q_coupled`), and each joint's
    point is re-evaluated at its scaled cutoff.
 4. **Measurement** (unless ``measure=False``): the ILC of each type run for N
    trials with the configured cutoffs and with the designed ones (a joint
@@ -37,16 +37,16 @@ from typing import Any, Sequence
 import numpy as np
 
 from ilc_analysis.analysis import N_ALPHA_POINTS
-from ilc_analysis.config import Config
+from ilc_analysis.config.schema import Config
 from ilc_analysis.exceptions import ILCDiverged, SimulationDiverged
-from ilc_analysis.plant_set import PlantSet
-from ilc_analysis.q_coupled import CoupledQDesign, coupled_design
-from ilc_analysis.q_design import (DEFAULT_MARGIN, JointQDesign, Spectra, configured_joint_design,
+from ilc_analysis.verdicts.plant_set import PlantSet
+from ilc_analysis.design.q_coupled import CoupledQDesign, coupled_design
+from ilc_analysis.design.q_cutoff import (DEFAULT_MARGIN, JointQDesign, Spectra, configured_joint_design,
                                    configured_joint_point)
 
-from ctilc_runtime.experiment.config import RunSettings, run_settings
+from ctilc_runtime.experiment.runtime_config import RunSettings, run_settings
 from ctilc_runtime.experiment.jobs import Arm, Job, run_jobs
-from ctilc_runtime.experiment.plant_set import arm_plant_set
+from ctilc_runtime.experiment.arm_plants import arm_plant_set
 from ctilc_runtime.experiment.validation import coupling_matrix, inertia_ratio, rms
 
 __all__ = ["MeasuredSpectra", "Measured", "QDesignResult", "measure_spectra", "measure_ilc", "design_q_on_arm",
@@ -203,7 +203,7 @@ def design_q_on_arm(config: Config, *, kinds: Sequence[str] = ("control", "comma
         Run the ILC with the configured and the designed cutoffs (else only the spectra are measured).
     coupled : bool, keyword-only
         Restrict the design so that the coupled condition's certified bound is
-        no worse than at the configured cutoffs (:mod:`ilc_analysis.q_coupled`).
+        no worse than at the configured cutoffs (:mod:`ilc_analysis.design.q_coupled`).
     workers : int, keyword-only
         Worker processes for the trial jobs.
     """

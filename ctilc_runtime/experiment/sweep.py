@@ -37,7 +37,7 @@ Outputs
 ``DIR/points.parquet`` (pyarrow, the ``parquet`` extra) or
 ``DIR/points.csv`` (flattened columns: ``Gr.minimum_phase``, ...),
 ``DIR/summary.json`` and ``DIR/map_<x>__<y>.png`` region maps, written by
-:func:`ctilc_runtime.report.sweep.write_outputs` (plotting lives in the report).
+:func:`ctilc_runtime.report.sweep_section.write_outputs` (plotting lives in the report).
 """
 
 from __future__ import annotations
@@ -56,8 +56,8 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 import numpy as np
 
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.sweep_spec import KNOBS, Defaults, SweepSpec, resolve
-from ilc_analysis.verdicts import CHECKS, evaluate_point, evaluate_points
+from ilc_analysis.config.sweep_spec import KNOBS, Defaults, SweepSpec, resolve
+from ilc_analysis.verdicts.operating_point import CHECKS, evaluate_point, evaluate_points
 
 __all__ = ["EXECUTORS", "BATCH_SIZE", "SHRINK_BUDGET", "SweepResult", "run_sweep", "evaluate_batch",
            "shrink_point", "complexity", "flatten", "RegionCells", "region_cells", "table_bytes"]

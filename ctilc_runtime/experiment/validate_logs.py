@@ -37,9 +37,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import ILCDiverged, InvalidParameter
-from ilc_analysis.ilc import LearningLaw, convergence
+from ilc_analysis.ilc.convergence import LearningLaw, convergence
 
-from ctilc_runtime.experiment.config import RunSettings, load_runtime_config, run_settings
+from ctilc_runtime.experiment.runtime_config import RunSettings, load_runtime_config, run_settings
 from ctilc_runtime.experiment.identify import (ESTIMATOR, FrfEstimate, condition_on_identified, identify_frf,
                                                trial_differences)
 from ctilc_runtime.experiment.jobs import learning_laws

@@ -3,7 +3,7 @@
 The plant the ILC drives
 ------------------------
 Per joint it is the sampled PD + DOB loop of
-:func:`ilc_analysis.sampled.sampled_loop` from v (u_ILC or r) to q~.  On the
+:func:`ilc_analysis.dob.sampled_loop.sampled_loop` from v (u_ILC or r) to q~.  On the
 arm, computed torque with the nominal model turns the commanded
 accelerations a into q'' = M(q)^-1 M0(q) a, so the six loops are coupled by
 W = M^-1 M0 (:func:`coupling_matrix`); joint i alone sees the inertia ratio
@@ -12,7 +12,7 @@ payload unknown to the model, W has off-diagonal entries up to 0.8 (joint 1
 drives joint 4), and the per-joint loops alone under-predict the
 contraction of joints 2, 4 and 5 by up to 0.16.  The prediction therefore
 uses :class:`CoupledLoop`: the same six sampled loops
-(:func:`ilc_analysis.sampled.loop_factor`), each plant driven by
+(:func:`ilc_analysis.dob.sampled_loop.loop_factor`), each plant driven by
 ``sum_j W_ij v_a,j`` with W at q_d(0) (taking W along the trajectory instead
 changes the predictions by < 0.004).  The per-joint (``*_siso``) figures and
 the certified ||Q (1 - z L P)||_inf of the analysis are reported beside it.
@@ -108,13 +108,13 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
-from ilc_analysis.coupled import coupled_plant
+from ilc_analysis.ilc.coupled import coupled_plant
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.ilc import LearningLaw, convergence, lti_filter
-from ilc_analysis.laws import update_joints
-from ilc_analysis.lifted import lifted_operator
-from ilc_analysis.sampled import loop_factor, sampled_loop
-from ilc_analysis.systems import Lti
+from ilc_analysis.ilc.convergence import LearningLaw, convergence, lti_filter
+from ilc_analysis.ilc.laws import update_joints
+from ilc_analysis.ilc.lifted import lifted_operator
+from ilc_analysis.dob.sampled_loop import loop_factor, sampled_loop
+from ilc_analysis.systems.lti import Lti
 
 from ctilc_runtime.sim.controller import ControllerSettings
 
@@ -157,7 +157,7 @@ def coupling_matrix(mj_model: mujoco.MjModel, pin_nominal: pin.Model, q_rad: Flo
 
 
 def inertia_ratio(coupling: FloatArray) -> FloatArray:
-    """``alpha_i = 1 / (M^-1 M0)_ii``: the per-joint inertia ratio of :func:`ilc_analysis.sampled.sampled_loop`."""
+    """``alpha_i = 1 / (M^-1 M0)_ii``: the per-joint inertia ratio of :func:`ilc_analysis.dob.sampled_loop.sampled_loop`."""
     return 1.0 / np.diag(np.asarray(coupling))
 
 
@@ -182,7 +182,7 @@ def siso_plants(controller: ControllerSettings, kind: str, alpha: Sequence[float
 class CoupledLoop:
     """The six sampled loops coupled by the arm: ``x+ = a x + b v``, ``q~ = c x`` (v, q~ in R^6).
 
-    Built from :func:`ilc_analysis.sampled.loop_factor`: joint i's plant
+    Built from :func:`ilc_analysis.dob.sampled_loop.loop_factor`: joint i's plant
     receives ``sum_j W_ij v_a,j`` instead of ``v_a,i / alpha_i``, with
     W = M^-1 M0 and v_a,j the command joint j's PD + DOB (+ delay) applies.
     With a diagonal W it is exactly the six :func:`sampled_loop` s.
@@ -235,7 +235,7 @@ def sampling_floor(controller: ControllerSettings, q_rad: FloatArray, qd_rad_s: 
         q~[k+1]  = q~[k] + T q~'[k] - T^2/2 v[k-D] + (q_d[k+1] - q_d[k] - T q'_d[k] - T^2/2 q''_d[k-D])
         q~'[k+1] = q~'[k]           - T v[k-D]     + (q'_d[k+1] - q'_d[k] - T q''_d[k-D]),
 
-    i.e. the sampled loop of :func:`ilc_analysis.sampled.loop_factor` (alpha = 1)
+    i.e. the sampled loop of :func:`ilc_analysis.dob.sampled_loop.loop_factor` (alpha = 1)
     driven, in its two plant states, by what the held feed-forward misses of
     the desired motion over each period.  That is the floor computed torque
     reaches with a perfect model: set by sampling and delay, not by the model.

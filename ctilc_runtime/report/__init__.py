@@ -3,7 +3,7 @@
 Owns the report of a setup (:mod:`~ctilc_runtime.report.build`: sections
 computed in order, written as they complete), its self-contained HTML
 (:mod:`~ctilc_runtime.report.html`), the analysis and sweep outputs
-(:mod:`~ctilc_runtime.report.analysis`, :mod:`~ctilc_runtime.report.sweep`)
+(:mod:`~ctilc_runtime.report.analysis_section`, :mod:`~ctilc_runtime.report.sweep_section`)
 and every figure, one ``plots_*`` module per figure family, rendered by
 :mod:`~ctilc_runtime.report.figures`.  May import
 :mod:`ctilc_runtime.experiment`, :mod:`ctilc_runtime.sim`,

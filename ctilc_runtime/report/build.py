@@ -36,7 +36,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ilc_analysis.config import Config
+from ilc_analysis.config.schema import Config
 from ilc_analysis.exceptions import SimulationDiverged
 
 from ctilc_runtime.output.atomic import write_bytes, write_json, write_text
@@ -165,7 +165,7 @@ class Report:
 
 
 def _lemma(config: Config, _ctx: SectionContext | None = None) -> Section:
-    from ilc_analysis.gain_check import check_gain_pair
+    from ilc_analysis.verdicts.gain_check import check_gain_pair
     from proofs.appendix_lemma import prove
 
     proof = prove()
@@ -186,9 +186,9 @@ def _lemma(config: Config, _ctx: SectionContext | None = None) -> Section:
 
 
 def _dob(config: Config, ctx: SectionContext | None = None) -> Section:
-    from ilc_analysis.dob import design_q
-    from ilc_analysis.dob_cutoff import cutoff_report, margin_sweep
-    from ilc_analysis.loops import PdGains
+    from ilc_analysis.dob.observer import design_q
+    from ilc_analysis.dob.cutoff import cutoff_report, margin_sweep
+    from ilc_analysis.systems.pd_loops import PdGains
     from proofs.dob_properness import prove
 
     from ctilc_runtime.report.figures import png_bytes
@@ -242,7 +242,7 @@ def _arm_analysis(config: Config) -> tuple[Any, Any]:
     """(plant set, analysis) of ``config``'s arm, computed once per configuration object."""
     from ilc_analysis.analysis import analyze
 
-    from ctilc_runtime.experiment.plant_set import arm_plant_set
+    from ctilc_runtime.experiment.arm_plants import arm_plant_set
 
     if _ARM_ANALYSIS.get("config") is not config:
         plant_set = arm_plant_set(config)
@@ -251,7 +251,7 @@ def _arm_analysis(config: Config) -> tuple[Any, Any]:
 
 
 def _analysis(config: Config, _ctx: SectionContext | None = None) -> Section:
-    from ctilc_runtime.report.analysis import analysis_figures, analysis_markdown
+    from ctilc_runtime.report.analysis_section import analysis_figures, analysis_markdown
 
     plant_set, result = _arm_analysis(config)
     md = analysis_markdown(result).replace("# Stability analysis", "## Stability analysis", 1)
@@ -264,7 +264,7 @@ def _runs(config: Config, ctx: SectionContext | None = None) -> Section:
     from ctilc_runtime.experiment.run import run_experiment, table1_markdown
     from ctilc_runtime.report.figures import png_bytes
     from ctilc_runtime.report.plots_runs import error_vs_time_figure, rms_vs_iteration_figure, table1_figure
-    from ctilc_runtime.experiment.config import run_settings
+    from ctilc_runtime.experiment.runtime_config import run_settings
 
     settings = run_settings(config)
     ctx = ctx or SectionContext()
@@ -326,9 +326,9 @@ def _reconciliation(config: Config, confs: dict[str, Any]) -> list[str]:
 
 
 def _laws(config: Config, _ctx: SectionContext | None = None) -> Section:
-    from ctilc_runtime.report.laws import laws_section      # every ILC law on the arm (issue 13)
+    from ctilc_runtime.report.laws_section import laws_section      # every ILC law on the arm (issue 13)
 
-    from ilc_analysis.law_rules import RULE_LAWS
+    from ilc_analysis.design.law_rules import RULE_LAWS
 
     # The longest pool section: its laws run in up to section_workers processes (1 when serial).
     data, md, figures = laws_section(config, workers=section_workers(len(RULE_LAWS)))
@@ -363,7 +363,7 @@ def section_workers(n_sections: int) -> int:
     overrides (1: every section in this process, one after the other)."""
     env = os.environ.get("CTILC_REPORT_WORKERS", "").strip()
     if env:
-        from ilc_analysis.validation import bounded_int
+        from ilc_analysis.arguments import bounded_int
 
         return bounded_int("CTILC_REPORT_WORKERS", env, 1, 64)
     return max(1, min(os.cpu_count() or 1, n_sections))

@@ -6,12 +6,12 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from ilc_analysis.analysis import joint_plants  # noqa: E402
-from ilc_analysis.config import Config  # noqa: E402
-from ilc_analysis.discretize import impulse_invariant  # noqa: E402
-from ilc_analysis.ilc import error_operator, make_law  # noqa: E402
-from ilc_analysis.ilc_filters import robust_filter  # noqa: E402
-from ilc_analysis.loops import loop_G, loop_Gr  # noqa: E402
-from ilc_analysis.plant_set import PlantSet  # noqa: E402
+from ilc_analysis.config.schema import Config  # noqa: E402
+from ilc_analysis.systems.discretize import impulse_invariant  # noqa: E402
+from ilc_analysis.ilc.convergence import error_operator, make_law  # noqa: E402
+from ilc_analysis.ilc.filters import robust_filter  # noqa: E402
+from ilc_analysis.systems.pd_loops import loop_G, loop_Gr  # noqa: E402
+from ilc_analysis.verdicts.plant_set import PlantSet  # noqa: E402
 
 from ctilc_runtime.report.figures import Margins, fixed_grid  # noqa: E402
 

@@ -1,6 +1,6 @@
 """DOB figures: disturbance sensitivity |1 - Q| and stability margin versus cutoff.
 
-Computation lives in :mod:`ilc_analysis.dob` and :mod:`ilc_analysis.dob_robust` / :mod:`ilc_analysis.dob_cutoff`;
+Computation lives in :mod:`ilc_analysis.dob.observer` and :mod:`ilc_analysis.dob.robust` / :mod:`ilc_analysis.dob.cutoff`;
 these functions only draw (Agg backend) and return a ``Figure``.
 """
 
@@ -12,8 +12,8 @@ import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.ticker import MultipleLocator  # noqa: E402
 
-from ilc_analysis.dob import QFilter  # noqa: E402
-from ilc_analysis.dob_cutoff import CutoffBound, MarginSweep  # noqa: E402
+from ilc_analysis.dob.observer import QFilter  # noqa: E402
+from ilc_analysis.dob.cutoff import CutoffBound, MarginSweep  # noqa: E402
 
 from ctilc_runtime.report.figures import Margins, fixed_grid  # noqa: E402
 
@@ -43,7 +43,7 @@ def sensitivity_figure(filters: Sequence[QFilter], *, f_hz: np.ndarray | None = 
     f_hz : ndarray, keyword-only
         Frequencies in Hz (default 0.1 .. 500 Hz, log).
     sampled : sequence of ndarray, keyword-only
-        Optional sampled-loop ratios (:func:`ilc_analysis.sampled.disturbance_ratio`)
+        Optional sampled-loop ratios (:func:`ilc_analysis.dob.sampled_loop.disturbance_ratio`)
         on the same grid, drawn dashed (one per filter; no grouping then).
     labels : sequence of str, keyword-only
         Curve labels (default "joint(s) i, fc Hz"; no grouping then).

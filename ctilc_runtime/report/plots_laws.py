@@ -1,6 +1,6 @@
 """Figure of the ``laws`` section: RMS error per iteration per law, one panel per ILC type and joint.
 
-Computation lives in :mod:`ctilc_runtime.report.laws`; this module only draws (Agg backend).
+Computation lives in :mod:`ctilc_runtime.report.laws_section`; this module only draws (Agg backend).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Region figure of ``ctilc region``: where the sampled PD loops stay minimum phase.
 
-Computation lives in :mod:`ilc_analysis.region`; this module only draws.
+Computation lives in :mod:`ilc_analysis.verdicts.min_phase_region`; this module only draws.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from ilc_analysis.region import RegionMap  # noqa: E402
+from ilc_analysis.verdicts.min_phase_region import RegionMap  # noqa: E402
 
 __all__ = ["region_figure"]
 

@@ -2,7 +2,7 @@
 
 Once per control period T the controller reads the quantized positions
 q_m[k] and computes, for every joint at once (the sampled loop of
-:mod:`ilc_analysis.sampled`, term by term):
+:mod:`ilc_analysis.dob.sampled_loop`, term by term):
 
     q~[k]    = q_d[k] - q_m[k]
     e[k]     = q~[k] - r[k]                                 (r: command-based ILC)
@@ -15,7 +15,7 @@ q_m[k] and computes, for every joint at once (the sampled loop of
 
 ``rnea0`` is Pinocchio's recursive Newton-Euler on the NOMINAL model:
 M0(q) acc + C0(q, qd) qd + G0(q) in one call.  ``(a, b, c, d)`` are the
-matrices of :class:`ilc_analysis.sampled.DiscreteDob` of each joint, so the
+matrices of :class:`ilc_analysis.dob.sampled_loop.DiscreteDob` of each joint, so the
 DOB the arm runs is the DOB the analysis discretized.
 
 Everything in that list except ``rnea0`` and ``F0`` is linear, so it is
@@ -31,12 +31,12 @@ product, one addition and one copy.
 
 The optional velocity low-pass (``velocity_filter_hz``) acts only on the
 velocity given to ``rnea0`` (C0 qd): the PD keeps the backward difference
-of the analysis, so the linear prediction of :mod:`ilc_analysis.sampled`
+of the analysis, so the linear prediction of :mod:`ilc_analysis.dob.sampled_loop`
 stays exact for the loop.
 
 References
 ----------
-Eqs. (2), (4), (5) of the paper; :mod:`ilc_analysis.sampled` (docstring)
+Eqs. (2), (4), (5) of the paper; :mod:`ilc_analysis.dob.sampled_loop` (docstring)
 for the sampled loop this mirrors.
 """
 
@@ -50,10 +50,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
-from ilc_analysis.loops import PdGains
+from ilc_analysis.systems.pd_loops import PdGains
 from ilc_analysis.paper import N_JOINTS
-from ilc_analysis.sampled import DiscreteDob
-from ilc_analysis.validation import nonneg_int, positive_float
+from ilc_analysis.dob.sampled_loop import DiscreteDob
+from ilc_analysis.arguments import nonneg_int, positive_float
 
 __all__ = ["ControllerSettings", "LinearLaw", "linear_law", "EXOGENOUS", "W_SLICES", "w_slices"]
 

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.paper import ENCODER_BITS
-from ilc_analysis.validation import as_float_array, nonneg_int, positive_float, positive_int
+from ilc_analysis.arguments import as_float_array, nonneg_int, positive_float, positive_int
 
 __all__ = ["encoder_resolution_rad", "quantize", "VelocityEstimator", "DelayLine"]
 

@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
 from ilc_analysis.paper import N_JOINTS, SAMPLING_PERIOD_S
-from ilc_analysis.validation import as_float_array, positive_float
+from ilc_analysis.arguments import as_float_array, positive_float
 
 __all__ = [
     "TrajectoryConfig", "Trajectory", "multisine_trajectory", "evaluate",

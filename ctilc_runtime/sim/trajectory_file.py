@@ -44,7 +44,7 @@ import scipy.interpolate as si
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.validation import positive_float
+from ilc_analysis.arguments import positive_float
 
 from ctilc_runtime.sim.trajectory import Trajectory
 

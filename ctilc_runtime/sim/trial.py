@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter, InvalidType, SimulationDiverged
 from ilc_analysis.paper import ENCODER_BITS
-from ilc_analysis.validation import positive_int
+from ilc_analysis.arguments import positive_int
 
 from ctilc_runtime.sim import mj_warnings
 from ctilc_runtime.sim.controller import LinearLaw

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
 from ilc_analysis.paper import N_JOINTS
-from ilc_analysis.validation import as_float_array, nonneg_int, positive_float, positive_int
+from ilc_analysis.arguments import as_float_array, nonneg_int, positive_float, positive_int
 
 __all__ = ["DisturbanceConfig", "DisturbanceTrial", "disturbance_trial", "default_phases_rad"]
 

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
 from ilc_analysis.paper import N_JOINTS
-from ilc_analysis.validation import as_float, as_float_array, positive_int
+from ilc_analysis.arguments import as_float, as_float_array, positive_int
 
 from ctilc_runtime.sim.robot.model import RobotModel
 

@@ -35,7 +35,7 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
-from ilc_analysis.validation import as_float_array, nonneg_int, positive_float
+from ilc_analysis.arguments import as_float_array, nonneg_int, positive_float
 
 from ctilc_runtime.sim.robot.sources import RobotSource, check_serial_chain, robot_source
 

@@ -1,0 +1,119 @@
+"""Rendering and writing the stability analysis (JSON, Markdown, PNG)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from typing import Any
+
+import numpy as np
+
+from ilc_analysis.analysis import Analysis
+from ilc_analysis.config.schema import Config
+from ilc_analysis.verdicts.plant_set import PlantSet
+
+from ctilc_runtime.output.atomic import write_json, write_text
+
+__all__ = ["analysis_markdown", "write_analysis", "analysis_figures", "plant_markdown"]
+
+
+def _fmt(x: Any) -> str:
+    return "n/a" if x is None else f"{x:.4g}"
+
+
+def plant_markdown(result: Analysis) -> list[str]:
+    """The plant set (inertia-ratio ranges, where they came from) and the coupled condition."""
+    lines = ["", f"Sampled plant: {result.plant_source}.", "",
+             "| joint | inertia ratio range | ctrl-ILC worst at ratio | cmd-ILC worst at ratio |", "|---|---|---|---|"]
+    for j in result.joints:
+        lo, hi = j.plant.get("inertia_ratio_range", [float("nan")] * 2)
+        c, m = j.ilc["control"], j.ilc["command"]
+        worst = lambda v: (f"{v.sampled.hinf:.3g} @ {v.worst_inertia_ratio:.3f}"  # noqa: E731
+                           if np.isfinite(v.sampled.hinf) else "no certified bound")
+        lines.append(f"| {j.joint} | [{lo:.3f}, {hi:.3f}] | {worst(c)} | {worst(m)} |")
+    if result.coupled is None:
+        return lines + ["", "Coupled condition: not evaluated (no plant set of an arm given)."]
+    lines += ["", "Coupled multi-joint condition ||Q (I - z L P_W)||_inf < 1, W = M^-1 M0 of the arm frozen at "
+              "trajectory samples (plant: all six joints coupled; reported beside the per-joint verdicts):", "",
+              "| type | H-inf interval (worst sample) | holds | peak Hz | worst at t (s) | samples |",
+              "|---|---|---|---|---|---|"]
+    for kind, c in result.coupled.items():
+        d = c.to_dict()
+        lines.append(f"| {kind} | [{_fmt(d['hinf_lower'])}, {_fmt(d['hinf_upper'])}] | "
+                     f"{'ok' if c.holds else '**FAIL**'} | {_fmt(d['peak_hz'])} | {_fmt(d['worst_time_s'])} | "
+                     f"{c.n_samples} |")
+    return lines
+
+
+def analysis_markdown(result: Analysis) -> str:
+    """Per-joint tables of the verdicts (each contraction figure names its plant)."""
+    lines = ["# Stability analysis", "", f"**All conditions hold: {result.holds}**"
+             f" (coupled condition: {'not evaluated' if result.coupled_holds is None else result.coupled_holds})",
+             *plant_markdown(result), "",
+             "Per-joint conditions (nominal: impulse-invariant model; sampled: worst case over the inertia ratios "
+             "above):", "",
+             "| joint | lemma | DOB proper | sampled loop stable (max abs pole) | "
+             "ctrl-ILC nominal | ctrl-ILC sampled | cmd-ILC nominal | cmd-ILC sampled |",
+             "|---|---|---|---|---|---|---|---|"]
+    for j in result.joints:
+        c, m = j.ilc["control"], j.ilc["command"]
+        cell = lambda v: (f"{v.hinf:.3g} @ {v.peak_hz:.3g} Hz {'ok' if v.holds else '**FAIL**'}"  # noqa: E731
+                          if np.isfinite(v.hinf) else "no certified bound (fails closed) **FAIL**")
+        lines.append(f"| {j.joint} | {'ok' if j.lemma.passes else '**FAIL**'} | {j.dob_proper} | "
+                     f"{j.sampled_stable.holds} ({j.sampled_spectral_radius:.4f}) | {cell(c.nominal)} | "
+                     f"{cell(c.sampled)} | {cell(m.nominal)} | {cell(m.sampled)} |")
+    lines += ["", "Robustness of ||Q(1 - zLP)||_inf on perturbed sampled plants (reported, not deciding):", "",
+              "| joint | type | " + " | ".join(result.joints[0].ilc["control"].perturbed) + " |",
+              "|---|---|" + "---|" * len(result.joints[0].ilc["control"].perturbed)]
+    for j in result.joints:
+        for kind, v in j.ilc.items():
+            lines.append(f"| {j.joint} | {kind} | " + " | ".join(
+                (f"{p.hinf:.3g}" if np.isfinite(p.hinf) else "no bound") + ("" if p.holds else " **FAIL**")
+                for p in v.perturbed.values()) + " |")
+    lines += ["", "Predicted converged-error gain |e_inf / d'| on the sampled plant:", "",
+              "| joint | type | " + " | ".join(result.joints[0].ilc["control"].e_inf_gain) + " |",
+              "|---|---|" + "---|" * len(result.joints[0].ilc["control"].e_inf_gain)]
+    for j in result.joints:
+        for kind, v in j.ilc.items():
+            lines.append(f"| {j.joint} | {kind} | " + " | ".join(f"{g:.3g}" for g in v.e_inf_gain.values()) + " |")
+    return "\n".join(lines + lifted_markdown(result)) + "\n"
+
+
+def lifted_markdown(result: Analysis) -> list[str]:
+    """The lifted (finite-trial) verdicts of the configured law per joint and type ([] when not computed)."""
+    rows = [(j.joint, kind, v.lifted) for j in result.joints for kind, v in j.ilc.items() if v.lifted]
+    if not rows:
+        return []
+    up = lambda x: "none (fails closed)" if x is None else f"{x:.4g}"  # noqa: E731
+    lines = ["", "Lifted verdicts of the configured law for the trial the runtime runs (N samples; plant: the "
+             "sampled loop over the inertia ratios above; certified upper bounds decide, `reasons` in the JSON):", "",
+             "| joint | type | N | sigma_max(M_e) upper | sigma_max(M_v) upper | rho | monotone error / input | "
+             "asymptotic |", "|---|---|---|---|---|---|---|---|"]
+    for joint, kind, d in rows:
+        rho = "n/a" if d.get("rho") is None else f"{d['rho']:.3g}"
+        lines.append(f"| {joint} | {kind} | {d['N']} | {up(d.get('sigma_max_error_upper'))} | "
+                     f"{up(d.get('sigma_max_input_upper'))} | {rho} | {d['monotone_error']} / {d['monotone_input']} | "
+                     f"{d['asymptotic']} |")
+    return lines
+
+
+def analysis_figures(config: Config, *, plant_set: PlantSet | None = None) -> dict[str, bytes]:
+    """PNG bytes of the analysis figures by file name (the ILC condition drawn over the plant set)."""
+    from ctilc_runtime.report.figures import png_bytes
+    from ctilc_runtime.report.plots_analysis import ilc_condition_figure, pole_zero_figure, robust_filter_figure
+
+    return {"ilc_condition.png": png_bytes(ilc_condition_figure(config, plant_set=plant_set)),
+            "robust_filters.png": png_bytes(robust_filter_figure(config)),
+            "pole_zero.png": png_bytes(pole_zero_figure(config))}
+
+
+def write_analysis(result: Analysis, config: Config, out_dir: str | Path, *,
+                   plant_set: PlantSet | None = None) -> list[Path]:
+    """Write analysis.json, analysis.md and figures/*.png atomically."""
+    from ctilc_runtime.output.atomic import write_bytes
+
+    out = Path(out_dir)
+    paths = [write_json(out / "analysis.json", result.to_dict()), write_text(out / "analysis.md", analysis_markdown(result))]
+    for name, data in analysis_figures(config, plant_set=plant_set).items():
+        paths.append(write_bytes(out / "figures" / name, data))
+    return paths

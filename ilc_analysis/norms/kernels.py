@@ -1,0 +1,225 @@
+"""Numeric kernels of the certified norm (:mod:`ilc_analysis.norms.certified`).
+
+* :class:`SigmaEvaluator`: sigma_max of C (pI - A)^{-1} B + D at many
+  frequencies on the complex Schur form (batched triangular solves), with
+  its roundoff bound, and a one-solve path for a single frequency;
+* :func:`level_pencil` and :func:`pencil_eigvals`: the level-gamma pencil of
+  the module docstring of :mod:`ilc_analysis.norms.certified` and its homogeneous
+  eigenvalues (LAPACK dggev);
+* :func:`bounded_max`: scipy's bounded Brent maximization (the scalar
+  refinements of the evaluated lower end).
+
+Every function here computes the numbers of the code it replaced bit for bit
+(issue 7, sweep throughput; tests/test_sweep_fast_paths.py): they remove
+Python and wrapper overhead only.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import NDArray
+from scipy.optimize import minimize_scalar
+
+__all__ = ["SigmaEvaluator", "bounded_max", "level_pencil", "pencil_eigvals"]
+
+#: Frequencies per batched triangular solve.
+_CHUNK = 256
+
+
+class SigmaEvaluator:
+    """sigma_max of C (pI - A)^{-1} B + D at frequencies (complex Schur form, batched triangular solves).
+
+    A = U T U^H (unitary U, upper triangular T, backward stable); each
+    frequency needs one triangular solve (pI - T) X = U^H B, O(n^2) instead
+    of the O(n^3) of a general LU.  Many frequencies at once run as one
+    back substitution vectorised over the frequencies (n numpy steps); a
+    few (the scalar refinements) as one LAPACK ``trtrs`` call each.
+    """
+
+    def __init__(self, a: NDArray, b: NDArray, c: NDArray, d: NDArray, dt_s: float | None) -> None:
+        self.n, self.dt_s, self.d = a.shape[0], dt_s, d.astype(complex)
+        self.a_norm = float(np.linalg.norm(a)) if self.n else 0.0
+        self.refined: list[tuple[float, float, tuple[float, float]]] = []     # (lo, hi, (value, w)) of _refine
+        if self.n:
+            t, u = sla.schur(a.astype(complex), output="complex")
+            self.t, self.b, self.c = t, u.conj().T @ b, c @ u
+            self._trtrs = sla.get_lapack_funcs("trtrs", (t,))
+            self._neg_t = -t
+
+    def _points(self, w_rad_s: Any) -> tuple[NDArray, NDArray]:
+        w = np.atleast_1d(np.asarray(w_rad_s, float))
+        return w, (np.exp(1j * w * self.dt_s) if self.dt_s is not None else 1j * w)
+
+    def _solve(self, pts: NDArray, rhs: NDArray, *, adjoint: bool = False) -> NDArray:
+        """X[f] = (p_f I - T)^{-1} rhs (or (p_f I - T)^{-H} rhs): shape (F, n, k)."""
+        n, k = self.n, rhs.shape[1]
+        if pts.size <= 8:
+            out = np.empty((pts.size, n, k), dtype=complex)
+            for f, p in enumerate(pts):
+                m = self._neg_t.copy()
+                m.flat[::n + 1] += p
+                out[f], info = self._trtrs(m, rhs, lower=0, trans=2 if adjoint else 0)[:2]
+                if info > 0:                    # exactly singular: a pole on the point
+                    out[f] = np.inf
+            return out
+        if pts.size > _CHUNK:          # keep the working rows in cache (measured: 1.6x faster at n = 60)
+            return np.concatenate([self._solve(pts[i:i + _CHUNK], rhs, adjoint=adjoint)
+                                   for i in range(0, pts.size, _CHUNK)])
+        # Rows of X as (n, F*k): each step is one BLAS matrix-vector product.
+        f_k = pts.size * k
+        x = np.empty((n, f_k), dtype=complex)
+        diag = np.repeat(np.diag(self.t)[:, None] - pts[None, :], k, axis=1)     # (n, F*k), minus pI - T
+        rhs_rows = np.tile(rhs, (1, pts.size))                                      # (n, F*k)
+        with np.errstate(all="ignore"):
+            if not adjoint:                     # back substitution, last row first
+                for i in range(n - 1, -1, -1):
+                    x[i] = -(rhs_rows[i] + self.t[i, i + 1:] @ x[i + 1:]) / diag[i]
+            else:                               # (pI - T)^H is lower triangular: forward substitution
+                tc = self.t.conj()
+                diag = diag.conj()
+                for i in range(n):
+                    x[i] = -(rhs_rows[i] + tc[:i, i] @ x[:i]) / diag[i]
+        return np.ascontiguousarray(x.reshape(n, pts.size, k).transpose(1, 0, 2))
+
+    def response(self, w_rad_s: Any) -> NDArray[np.complex128]:
+        """H(p) at the frequencies: shape (F, p, m)."""
+        w, pts = self._points(w_rad_s)
+        if self.n == 0:
+            return np.array(np.broadcast_to(self.d, (w.size,) + self.d.shape))
+        with np.errstate(all="ignore"):
+            return self.c @ self._solve(pts, self.b) + self.d
+
+    def _at(self, w_rad_s: float) -> NDArray[np.float64]:
+        """``self(w)`` of a SISO system at one frequency w >= 0 (the scalar refinements call it
+        ~50 times per norm): the operations of :meth:`response` with ``pts.size == 1``, in the
+        same order, without the layers of calls around them; bit-identical
+        (tests/test_sweep_fast_paths.py).  The point: ``(1j * w) * T`` is exactly
+        ``complex(0, w * T)`` in IEEE arithmetic (0 * w = 0, 1 * w = w)."""
+        n = self.n
+        if self.dt_s is not None:
+            pt = np.exp(np.array([complex(0.0, w_rad_s * self.dt_s)]))[0]
+        else:
+            pt = (1j * np.array([w_rad_s], dtype=float))[0]
+        m = self._neg_t.copy()
+        m.flat[::n + 1] += pt
+        x, info = self._trtrs(m, self.b, lower=0, trans=0)[:2]
+        out = np.empty((1, n, 1), dtype=complex)
+        out[0] = x
+        if info > 0:                            # exactly singular: a pole on the point
+            out[0] = np.inf
+        with np.errstate(all="ignore"):
+            val = np.abs((self.c @ out + self.d)[:, 0, 0])
+        if not np.isfinite(val[0]):
+            val[0] = np.inf                     # a pole on the point (0/0 included)
+        return val
+
+    def __call__(self, w_rad_s: Any) -> NDArray[np.float64]:
+        if isinstance(w_rad_s, float) and w_rad_s >= 0.0 and self.n and self.d.shape == (1, 1):   # float, np.float64
+            return self._at(w_rad_s)
+        resp = self.response(w_rad_s)
+        if resp.shape[1:] == (1, 1):
+            out = np.abs(resp[:, 0, 0])
+            out[~np.isfinite(out)] = np.inf         # a pole on the point (0/0 included)
+            return out
+        bad = ~np.all(np.isfinite(resp), axis=(1, 2))
+        resp[bad] = 0.0
+        # sigma_max^2 is the largest eigenvalue of the Hermitian Gram matrix of
+        # the smaller side: computed to ~eps * sigma_max^2 (absolute), i.e. the
+        # largest singular value to ~eps relative, at a third of a batched SVD.
+        gram = (np.conj(np.swapaxes(resp, 1, 2)) @ resp if resp.shape[2] <= resp.shape[1]
+                else resp @ np.conj(np.swapaxes(resp, 1, 2)))
+        out = np.sqrt(np.maximum(np.linalg.eigvalsh(gram)[:, -1], 0.0))
+        out[bad] = np.inf
+        return out
+
+    def roundoff(self, w_rad_s: Any) -> float:
+        """First-order bound of the evaluation error over ``w_rad_s``.
+
+        The Schur form is backward stable (T = U^H (A + E) U, ||E|| <~ n eps
+        ||A||) and so is the triangular solve (X = (pI - T + dT)^{-1} U^H B,
+        |dT| <~ n eps |pI - T|); the error of C X is then about
+        ||C (pI - A)^{-1}|| (||E|| + ||dT||) ||X||.  Near-zero norms of
+        non-minimal realizations (P^{-1} P with poles near z = 1) are
+        dominated by it.
+        """
+        if self.n == 0:
+            return 0.0
+        w, pts = self._points(w_rad_s)
+        x = self._solve(pts, self.b)
+        y = self._solve(pts, np.ascontiguousarray(self.c.conj().T), adjoint=True)
+        nrm = lambda m: np.linalg.norm(m, axis=(1, 2))  # noqa: E731 - Frobenius >= 2-norm
+        eps = np.finfo(float).eps
+        shifted = np.sqrt(np.linalg.norm(np.triu(self.t, 1)) ** 2
+                          + np.sum(np.abs(pts[:, None] - np.diag(self.t)[None, :]) ** 2, axis=1))
+        with np.errstate(all="ignore"):
+            err = 8 * self.n * eps * (shifted + self.a_norm) * nrm(y) * nrm(x) + eps * np.linalg.norm(self.d)
+        return float(np.max(err[np.isfinite(err)])) if np.any(np.isfinite(err)) else float("inf")
+
+
+
+
+def bounded_max(fun: Any, lo: float, hi: float, *, xatol: float, maxfun: int = 500) -> tuple[float, float]:
+    """max of ``fun`` on [lo, hi] (finite, lo < hi) by Brent's bounded method: (value, w).
+
+    ``scipy.optimize.minimize_scalar(lambda x: -fun(x), bounds=(lo, hi), method="bounded")`` (the
+    library's optimizer; a transcription that saved its option handling was not kept: the team uses
+    the libraries' algorithms rather than copies).  It only raises the evaluated lower end of a
+    norm: the upper end is verified by the level test.
+    """
+    res = minimize_scalar(lambda x: -fun(x), bounds=(lo, hi), method="bounded",
+                          options={"xatol": xatol, "maxiter": maxfun})
+    return float(-res.fun), float(res.x)
+
+
+
+def level_pencil(a: NDArray, b: NDArray, c: NDArray, d: NDArray, discrete: bool) -> tuple[NDArray, NDArray]:
+    """(E, F) of the module docstring, the blocks written in place (the entries np.block would copy)."""
+    n, m = b.shape
+    size = 2 * n + m
+    x, q, u = slice(0, n), slice(n, 2 * n), slice(2 * n, size)
+    e, f = np.zeros((size, size)), np.zeros((size, size))
+    diag_x, diag_q = np.arange(n), np.arange(n, 2 * n)
+    r = np.eye(m) - d.T @ d
+    f[x, x], f[x, u] = a, b
+    f[u, x], f[u, q], f[u, u] = -(d.T @ c), -b.T, r
+    e[diag_x, diag_x] = 1.0
+    if discrete:
+        e[q, x], e[q, q], e[q, u] = c.T @ c, a.T, c.T @ d
+        f[diag_q, diag_q] = 1.0
+    else:
+        e[diag_q, diag_q] = 1.0
+        f[q, x], f[q, q], f[q, u] = -(c.T @ c), -a.T, -(c.T @ d)
+    return e, f
+
+
+#: LAPACK workspace size of dggev per pencil size: the query depends on the size only.
+_GGEV_LWORK: dict[int, int] = {}
+
+
+def pencil_eigvals(f: NDArray, e: NDArray) -> tuple[NDArray, NDArray]:
+    """Homogeneous eigenvalues (alpha, beta) of the pencil f - lambda e.
+
+    The LAPACK call ``scipy.linalg.eig(f, e, right=False,
+    homogeneous_eigvals=True)`` makes (dggev, the same workspace query,
+    no eigenvectors), without its wrapper's overhead; the arrays are fresh,
+    so LAPACK may overwrite them.
+    """
+    if not (np.isfinite(f).all() and np.isfinite(e).all()):
+        raise ValueError("array must not contain infs or NaNs")
+    ggev = _GGEV
+    size = f.shape[0]
+    lwork = _GGEV_LWORK.get(size)
+    if lwork is None:
+        lwork = _GGEV_LWORK[size] = int(ggev(f, e, lwork=-1)[-2][0].real)
+    alphar, alphai, beta, _, _, _, info = ggev(f, e, 0, 0, lwork, 1, 1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"generalized eig algorithm (ggev) did not converge (LAPACK info={info})")
+    w = np.vstack((alphar + _I * alphai, beta))    # as scipy.linalg.eig forms them (beta complex)
+    return w[0], w[1]
+
+
+_GGEV = sla.get_lapack_funcs("ggev", (np.zeros((1, 1)), np.zeros((1, 1))))
+_I = np.array(1j, dtype="F")    # scipy.linalg._decomp's constant

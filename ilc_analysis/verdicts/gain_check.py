@@ -1,0 +1,138 @@
+"""Numeric check of one PD gain pair: properties of impulse-invariant
+G_bar and Gr_bar for any gains, critically damped or not.
+
+The state-space route (:func:`~ilc_analysis.systems.discretize.impulse_invariant`
+and the Rosenbrock pencil) is used here; the closed form of
+:mod:`ilc_analysis.systems.second_order` is its vectorized twin, and tests check
+that the two agree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ilc_analysis.systems.discretize import impulse_invariant
+from ilc_analysis.exceptions import InvalidParameter
+from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
+from ilc_analysis.systems.properties import DEFAULT_TOL, SystemProperties, system_properties
+from ilc_analysis.verdicts.pathological_sampling import InvertibilityVerdict, SamplingVerdict, invertibility_verdict, sampling_verdict
+from ilc_analysis.arguments import positive_float
+
+__all__ = ["GainCheck", "check_gain_pair"]
+
+
+@dataclass(frozen=True)
+class GainCheck:
+    """Verdicts of the lemma's conclusions for one (kp, kd, T).
+
+    Attributes
+    ----------
+    gains : PdGains
+        The gains checked.
+    dt_s : float
+        Sampling period in seconds.
+    G, Gr : SystemProperties
+        Properties of G_bar and Gr_bar.
+    sampling : SamplingVerdict or None
+        Pathological-sampling verdict (shared poles of G and Gr).
+    invertibility : dict of InvertibilityVerdict
+        ``{"G": ..., "Gr": ...}``: gain and condition of L = (z P)^{-1}.
+    """
+
+    gains: PdGains
+    dt_s: float
+    G: SystemProperties
+    Gr: SystemProperties
+    sampling: SamplingVerdict | None = None
+    invertibility: dict[str, InvertibilityVerdict] = field(default_factory=dict)
+
+    @property
+    def critically_damped(self) -> bool:
+        """kd^2 == 4 kp within a relative 1e-9."""
+        return self.gains.is_critically_damped()
+
+    @property
+    def passes(self) -> bool:
+        """The lemma's conclusions: both minimum phase with relative degrees 1 (G_bar) and 0 (Gr_bar)."""
+        return (self.G.minimum_phase.holds and self.Gr.minimum_phase.holds
+                and self.G.relative_degree == 1 and self.Gr.relative_degree == 0)
+
+    @property
+    def usable(self) -> bool:
+        """``passes``, sampling not pathological, and both practically invertible (``check``'s exit code)."""
+        return (self.passes and not (self.sampling is not None and self.sampling.pathological)
+                and all(v.holds for v in self.invertibility.values()))
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (the ``ctilc check --json`` contract)."""
+        return {
+            "kp": self.gains.kp, "kd": self.gains.kd, "T": self.dt_s,
+            "zeta": self.gains.zeta, "wn_rad_s": self.gains.wn_rad_s,
+            "critically_damped": self.critically_damped,
+            "G": self._loop_dict("G"), "Gr": self._loop_dict("Gr"), "passes": self.passes, "usable": self.usable,
+        }
+
+    def _loop_dict(self, name: str) -> dict[str, Any]:
+        out = getattr(self, name).to_dict()
+        if self.sampling is not None:
+            out["sampling"] = {"pathological": self.sampling.pathological, "reason": self.sampling.reason,
+                               "rho": self.sampling.rho, "wd_T": self.sampling.wd_T}
+        if name in self.invertibility:
+            out["invertibility"] = self.invertibility[name].to_dict()
+        return out
+
+
+def check_gain_pair(kp: Any, kd: Any, dt_s: Any, *, tol: float = DEFAULT_TOL) -> GainCheck:
+    """Properties of impulse-invariant G_bar and Gr_bar for (kp, kd, T).
+
+    Parameters
+    ----------
+    kp, kd : float
+        PD gains, > 0 (1/s^2 and 1/s).
+    dt_s : float
+        Sampling period T in seconds, > 0.
+    tol : float, keyword-only
+        Boundary tolerance (:mod:`ilc_analysis.systems.properties`).
+
+    Returns
+    -------
+    GainCheck
+
+    Examples
+    --------
+    >>> check_gain_pair(3600, 120, 1e-3).passes
+    True
+    """
+    gains = PdGains(kp=kp, kd=kd)
+    t = positive_float("T", dt_s)
+    _representable(gains, t)
+    try:
+        g = system_properties(impulse_invariant(loop_G(gains), t).with_label("G_bar"), tol=tol)
+        gr = system_properties(impulse_invariant(loop_Gr(gains), t).with_label("Gr_bar"), tol=tol)
+    except InvalidParameter:
+        raise InvalidParameter(f"kp, kd, T: expected values whose sampled loop is representable in floating point "
+                               f"(exp(A T) overflows), got kp={gains.kp:g}, kd={gains.kd:g}, T={t:g}") from None
+    inv = {"G": invertibility_verdict(impulse_invariant(loop_G(gains), t)),
+           "Gr": invertibility_verdict(impulse_invariant(loop_Gr(gains), t))}
+    return GainCheck(gains, t, g, gr, sampling_verdict(gains, t), inv)
+
+
+def _representable(gains: PdGains, t: float) -> None:
+    """Refuse subnormal inputs and products that overflow or underflow float64 (named)."""
+    tiny = np.finfo(float).tiny
+    for name, v in (("kp", gains.kp), ("kd", gains.kd), ("T", t)):
+        if v < tiny:
+            raise InvalidParameter(f"{name}: expected a normal float64 >= {tiny:.3g} (subnormal values underflow), "
+                                   f"got {v:g}")
+    with np.errstate(over="ignore", under="ignore"):
+        terms = {"kp": (4.0 * gains.kp, gains.kp * t * t), "kd": (gains.kd * gains.kd, gains.kd * t)}
+    for name, (big, scaled) in terms.items():
+        if not np.isfinite(big):
+            raise InvalidParameter(f"{name}: expected a value whose loop coefficients are finite in float64 "
+                                   f"(overflow), got {getattr(gains, name):g}")
+        if scaled < tiny:
+            raise InvalidParameter(f"T: expected a period with {name} T^{2 if name == 'kp' else 1} a normal float64 "
+                                   f"(underflow), got T={t:g}")
