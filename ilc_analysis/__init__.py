@@ -27,7 +27,7 @@ from ilc_analysis.exceptions import (ConditionViolated, ConfigError, CtilcError,
                          SimulationDiverged)
 from ilc_analysis.verdicts.gain_check import GainCheck, check_gain_pair
 from ilc_analysis.ilc.convergence import Convergence, LearningLaw, convergence, error_operator, make_law, simulate_trials
-from ilc_analysis.ilc.filters import RobustFilter, learning_operator, robust_filter
+from ilc_analysis.ilc.filters import RobustFilter, learning_operator, robust_filter, unit_filter
 from ilc_analysis.ilc.laws import GradientLaw, gradient_law, lti_law, p_law, pd_law, tf_to_lti
 from ilc_analysis.ilc.norm_optimal import NormOptimalLaw, norm_optimal_law
 from ilc_analysis.ilc.coupled import CoupledCondition, coupled_condition
@@ -48,7 +48,7 @@ __all__ = [
     "impulse_invariant", "zoh", "tustin", "discretize",
     "Verdict", "SystemProperties", "system_properties",
     "GainCheck", "check_gain_pair",
-    "RobustFilter", "robust_filter", "learning_operator", "LearningLaw", "make_law", "error_operator",
+    "RobustFilter", "robust_filter", "unit_filter", "learning_operator", "LearningLaw", "make_law", "error_operator",
     "p_law", "pd_law", "lti_law", "tf_to_lti", "GradientLaw", "gradient_law", "NormOptimalLaw", "norm_optimal_law",
     "CoupledCondition", "coupled_condition",
     "Convergence", "convergence", "simulate_trials", "LiftedAnalysis", "lifted_analysis", "lifted_converged_error",

@@ -37,7 +37,9 @@ from typing import Any
 import numpy as np
 
 from ilc_analysis.compute.blas_threads import single_threaded_blas
-from ilc_analysis.config.schema import Config
+from ilc_analysis.arguments import deprecated_alias
+from ilc_analysis.config.schema import Config, load_config
+from ilc_analysis.exceptions import InvalidType
 from ilc_analysis.ilc.coupled import CoupledCondition, coupled_condition
 from ilc_analysis.systems.discretize import impulse_invariant
 from ilc_analysis.dob.observer import design_q, dob_filters
@@ -52,6 +54,7 @@ from ilc_analysis.verdicts.plant_set import PlantSet
 from ilc_analysis.dob.sampled_loop import DiscreteDob, discretize_dob, loop_factor, sampled_loop_ss
 from ilc_analysis.systems.lti import Lti
 from ilc_analysis.compute.workers import run_tasks
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["IlcVerdicts", "JointAnalysis", "Analysis", "analyze", "joint_plants", "E_INF_FREQUENCIES_HZ"]
 
@@ -61,11 +64,11 @@ KINDS = ("control", "command")
 N_ALPHA_POINTS = 5
 
 
-@dataclass(frozen=True)
-class IlcVerdicts:
-    """ILC conditions of one type on one joint."""
+@dataclass(frozen=True, repr=False)
+class IlcVerdicts(ShortRepr):
+    """ILC conditions of one type (``ilc_type``: "control" or "command") on one joint."""
 
-    kind: str
+    ilc_type: str
     nominal: Convergence
     sampled: Convergence
     perturbed: dict[str, Convergence]
@@ -75,6 +78,8 @@ class IlcVerdicts:
     sampled_over_set: dict[float, float] = field(default_factory=dict)
     #: Lifted (finite-trial) verdicts of the configured law for the trial run (:func:`_lifted`), or None.
     lifted: dict[str, Any] | None = None
+
+    kind = deprecated_alias("kind", "ilc_type")
 
     @property
     def holds(self) -> bool:
@@ -97,8 +102,8 @@ class IlcVerdicts:
                 **({} if self.lifted is None else {"lifted": self.lifted})}
 
 
-@dataclass(frozen=True)
-class JointAnalysis:
+@dataclass(frozen=True, repr=False)
+class JointAnalysis(ShortRepr):
     """All verdicts of one joint."""
 
     joint: int
@@ -113,7 +118,7 @@ class JointAnalysis:
     @property
     def holds(self) -> bool:
         """Every deciding verdict of this joint holds (the lemma check includes sampling/invertibility)."""
-        return (self.lemma.usable and self.dob_proper and self.sampled_stable.holds
+        return (self.lemma.holds and self.dob_proper and self.sampled_stable.holds
                 and all(v.holds for v in self.ilc.values()))
 
     @property
@@ -145,8 +150,8 @@ class JointAnalysis:
                 "sampling": self.sampling, "invertibility": self.invertibility}
 
 
-@dataclass(frozen=True)
-class Analysis:
+@dataclass(frozen=True, repr=False)
+class Analysis(ShortRepr):
     """The whole stability report."""
 
     joints: list[JointAnalysis]
@@ -374,12 +379,14 @@ def _coupled_not_evaluated(kind: str, laws: list[Any]) -> CoupledCondition:
                             "law K = z^m H): fails closed")
 
 
-def analyze(config: Config, *, plant_set: PlantSet | None = None, workers: int | None = None) -> Analysis:
+def analyze(config: Config | None = None, *, plant_set: PlantSet | None = None,
+            workers: int | None = None) -> Analysis:
     """The stability report for every joint of ``config``.
 
     Parameters
     ----------
-    config : Config
+    config : Config, optional
+        The configuration (:func:`~ilc_analysis.config.schema.load_config`); default the paper's setup.
     plant_set : PlantSet, keyword-only, optional
         The inertia-ratio ranges and couplings of the arm (computed by the
         runtime, :func:`ctilc_runtime.experiment.arm_plants.arm_plant_set`);
@@ -398,6 +405,10 @@ def analyze(config: Config, *, plant_set: PlantSet | None = None, workers: int |
     >>> len(a.joints), a.holds
     (6, True)
     """
+    if config is None:
+        config = load_config()
+    if not isinstance(config, Config):
+        raise InvalidType(f"config: expected a Config (ilc_analysis.load_config), got {type(config).__name__}")
     n = len(config.get("pd.kp"))
     # the coupled conditions first: the longest tasks, so that the pool's last tasks are short joints
     tasks = [("coupled", config, plant_set, k) for k in (KINDS if plant_set is not None else ())]

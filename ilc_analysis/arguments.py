@@ -1,18 +1,34 @@
-"""Boundary validation helpers: one-line messages naming the argument."""
+"""Argument checks at the boundary: one-line messages naming the argument; deprecated names kept working."""
 
 from __future__ import annotations
 
 import math
 import numbers
 import sys
+import warnings
 from typing import Any
 
 import numpy as np
 
-from ilc_analysis.exceptions import InvalidParameter, InvalidType
+from ilc_analysis.exceptions import CtilcDeprecationWarning, InvalidParameter, InvalidType
 
 __all__ = ["as_float", "positive_float", "positive_int", "nonneg_int", "as_float_array", "bounded_float", "bounded_int",
-           "is_subnormal"]
+           "is_subnormal", "deprecated_alias", "warn_deprecated"]
+
+
+def warn_deprecated(old: str, new: str, *, stacklevel: int = 3) -> None:
+    """A :class:`~ilc_analysis.exceptions.CtilcDeprecationWarning` saying that ``old`` is now ``new``."""
+    warnings.warn(f"{old} is deprecated; use {new}", CtilcDeprecationWarning, stacklevel=stacklevel)
+
+
+def deprecated_alias(old: str, new: str) -> property:
+    """A read-only property ``old`` returning attribute ``new``, with a :class:`DeprecationWarning`."""
+
+    def get(self: Any) -> Any:
+        warn_deprecated(f"{type(self).__name__}.{old}", f".{new}")
+        return getattr(self, new)
+
+    return property(get, doc=f"Deprecated alias of :attr:`{new}` (kept so that older scripts run).")
 
 
 def is_subnormal(x: float) -> bool:

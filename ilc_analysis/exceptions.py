@@ -15,6 +15,8 @@ __all__ = [
     "ConditionViolated",
     "SimulationDiverged",
     "ILCDiverged",
+    "CtilcDeprecationWarning",
+    "ImplausibleSamplingWarning",
 ]
 
 
@@ -70,3 +72,11 @@ class SimulationDiverged(CtilcError, RuntimeError):
 
 class ILCDiverged(SimulationDiverged):
     """The trial-to-trial error of an ILC grows instead of contracting."""
+
+
+class CtilcDeprecationWarning(DeprecationWarning):
+    """A name, argument or flag that was renamed still works, but is deprecated (the warning says the new one)."""
+
+
+class ImplausibleSamplingWarning(UserWarning):
+    """A sampling period that is implausible for the given gains (wn * T > 1: T given in ms instead of s?)."""

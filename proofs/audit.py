@@ -73,7 +73,7 @@ def _demo() -> dict[str, Any]:
         dd = d[: d.size - 1 + laws["derived"].k.advance]
         dp = d[: d.size - 1 + laws["printed"].k.advance]
         # The printed L with the corrected sign: L = P^-1 on e(k+1), sign -1.
-        mixed = type(laws["printed"])(laws["printed"].kind, laws["printed"].q, laws["printed"].k,
+        mixed = type(laws["printed"])(laws["printed"].ilc_type, laws["printed"].q, laws["printed"].k,
                                       laws["printed"].k_filter, -1.0)
         out[kind] = {
             "derived": simulate_trials(laws["derived"], p, dd, 5),

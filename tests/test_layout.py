@@ -30,7 +30,7 @@ LAYERS = ("output", "sim", "experiment", "report", "cli")
 #: its own part and parts of a strictly lower rank (the foundation, rank 0, may also import itself).  The
 #: package's ``__init__`` may import every part.
 ANALYSIS_RANKS = {
-    "exceptions": 0, "arguments": 0, "limits": 0, "paper": 0, "compute": 0,
+    "exceptions": 0, "arguments": 0, "limits": 0, "paper": 0, "compute": 0, "results": 0,
     "systems": 1, "norms": 2, "dob": 2, "ilc": 3, "verdicts": 4, "config": 5, "analysis": 6, "design": 7,
 }
 
@@ -260,7 +260,7 @@ def test_every_analysis_subpackage_documents_itself_and_declares_its_api():
 
 def test_top_level_keeps_a_handful_of_modules():
     top = sorted(m for m in MODULES if m.count(".") == 1 and m.startswith("ilc_analysis.") and not _is_package(m))
-    assert len(top) <= 6, top
+    assert len(top) <= 6, top          # analysis, arguments, exceptions, limits, paper, results
 
 
 def test_no_two_modules_share_a_name():

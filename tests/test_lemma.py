@@ -84,7 +84,7 @@ def test_numeric_lemma_holds_for_all_gains(kp, dt):
     assert res.critically_damped
     assert res.G.relative_degree == 1 and res.Gr.relative_degree == 0
     assert res.G.minimum_phase.holds and res.Gr.minimum_phase.holds
-    assert res.passes
+    assert res.lemma_holds
     # Gr_bar's zeros: {0, eq. (10)}.  Absolute 1e-12: zeros are O(1) or tiny;
     # QZ error is ~1e-15 absolute (relative error of a 1e-135 zero is meaningless).
     zeros = np.sort(np.abs(res.Gr.zeros))

@@ -275,7 +275,7 @@ def test_frozen_counterexamples_of_the_paper_sweep() -> None:
     """Shrunk by ``ctilc sweep --spec examples/sweep_paper.toml`` (joint 1 defaults), frozen as literals."""
     d = paper_defaults(1)
     base = evaluate_point(resolve({}, d))
-    assert base.passes and base.ilc_sampled.hinf == pytest.approx(0.0747227, rel=1e-5)
+    assert base.holds and base.ilc_sampled.hinf == pytest.approx(0.0747227, rel=1e-5)
     mismatch = evaluate_point(resolve({"zeta": 0.8, "inertia_ratio": 2.0}, d))
     assert mismatch.failed == ("ilc.sampled",)
     assert mismatch.ilc_sampled.hinf == pytest.approx(1.0333867, rel=1e-6)

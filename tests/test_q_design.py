@@ -133,7 +133,7 @@ def test_parseval_rms_of_spectra():
 
 
 def _law(a: float, b: float, gamma: float, fc_hz: float):
-    return p_law(_plant(a, b), robust_filter(2, fc_hz, DT_S), gain=gamma, kind="control")
+    return p_law(_plant(a, b), robust_filter(2, fc_hz, DT_S), gain=gamma, ilc_type="control")
 
 
 def _spectra(seed: int = 0) -> Spectra:

@@ -37,7 +37,7 @@ def test_dask_equals_local_point_for_point(scheduler: str) -> None:
     spec = parse_spec(SPEC)
     local = run_sweep(spec, workers=0)
     remote = run_sweep(spec, executor="dask", scheduler=scheduler)
-    assert len(remote.points) == 80 and not remote.all_pass        # the spec reaches failing corners
+    assert len(remote.points) == 80 and not remote.all_hold        # the spec reaches failing corners
     assert remote.points == local.points
     assert remote.counterexamples == local.counterexamples and len(local.counterexamples) == 2   # shrunk there too
 

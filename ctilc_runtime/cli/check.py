@@ -51,5 +51,5 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
             out.write(f"sampling: {'PATHOLOGICAL' if res.sampling.pathological else 'ok'} ({res.sampling.reason})\n")
         for name, v in res.invertibility.items():
             out.write(f"invertibility {name}_bar: {v.holds} ({v.reason})\n")
-        out.write(f"verdict: {'PASS' if res.usable else 'FAIL'}\n")
-    return 0 if res.usable else 1
+        out.write(f"verdict: {'PASS' if res.holds else 'FAIL'}\n")
+    return 0 if res.holds else 1

@@ -65,7 +65,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
         out.write(dumps_json(result.to_dict()))
     else:
         _print_text(result.summary(), files, wall_s, out)
-    return 0 if result.all_pass else 1
+    return 0 if result.all_hold else 1
 
 
 def _print_text(s: dict[str, Any], files: list[str], wall_s: float, out: IO[str]) -> None:

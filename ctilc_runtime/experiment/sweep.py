@@ -55,6 +55,7 @@ from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from ilc_analysis.arguments import deprecated_alias
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.config.sweep_spec import KNOBS, Defaults, SweepSpec, resolve
 from ilc_analysis.verdicts.operating_point import CHECKS, evaluate_point, evaluate_points
@@ -288,9 +289,11 @@ class SweepResult:
     workers: int | None
 
     @property
-    def all_pass(self) -> bool:
-        """Every point passes every check."""
+    def all_hold(self) -> bool:
+        """Every check holds at every point."""
         return all(p["passes"] for p in self.points)
+
+    all_pass = deprecated_alias("all_pass", "all_hold")
 
     def ordered(self) -> list[dict[str, Any]]:
         """Failing points first (simplest first), then the passing ones in sweep order."""

@@ -59,7 +59,7 @@ def analysis_markdown(result: Analysis) -> str:
         c, m = j.ilc["control"], j.ilc["command"]
         cell = lambda v: (f"{v.hinf:.3g} @ {v.peak_hz:.3g} Hz {'ok' if v.holds else '**FAIL**'}"  # noqa: E731
                           if np.isfinite(v.hinf) else "no certified bound (fails closed) **FAIL**")
-        lines.append(f"| {j.joint} | {'ok' if j.lemma.passes else '**FAIL**'} | {j.dob_proper} | "
+        lines.append(f"| {j.joint} | {'ok' if j.lemma.lemma_holds else '**FAIL**'} | {j.dob_proper} | "
                      f"{j.sampled_stable.holds} ({j.sampled_spectral_radius:.4f}) | {cell(c.nominal)} | "
                      f"{cell(c.sampled)} | {cell(m.nominal)} | {cell(m.sampled)} |")
     lines += ["", "Robustness of ||Q(1 - zLP)||_inf on perturbed sampled plants (reported, not deciding):", "",

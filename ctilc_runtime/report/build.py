@@ -181,7 +181,7 @@ def _lemma(config: Config, _ctx: SectionContext | None = None) -> Section:
         md.append(f"| {j} | {c.gains.kp:g} | {c.gains.kd:g} | {c.gains.zeta:.4g} | {c.G.relative_degree} | "
                   f"{c.G.minimum_phase.holds} | {c.Gr.relative_degree} | "
                   f"{', '.join(f'{z.real:.6f}' for z in c.Gr.zeros)} | {c.Gr.minimum_phase.holds} |")
-    return Section("lemma", data, "\n".join(md) + "\n", passed=proof.proven and all(c.passes for c in checks),
+    return Section("lemma", data, "\n".join(md) + "\n", passed=proof.proven and all(c.lemma_holds for c in checks),
                    math=dict(proof.mathml))
 
 

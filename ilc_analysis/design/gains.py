@@ -43,6 +43,7 @@ from ilc_analysis.ilc.filters import robust_filter
 from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
 from ilc_analysis.dob.sampled_loop import discretize_dob, loop_factor, sampled_loop
 from ilc_analysis.arguments import nonneg_int, positive_float
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["JointDesign", "design_joint", "RULE", "WN_MIN_RAD_S", "PD_PHASE_MARGIN_DEG", "DOB_PHASE_MARGIN_DEG",
            "ILC_MARGIN"]
@@ -60,8 +61,8 @@ RULE = ("critically damped PD with the largest wn <= 0.1/T keeping a 45 deg wors
         "worst case over the joint's inertia-ratio range widened by x0.8 / x1.25 and the configured delay")
 
 
-@dataclass(frozen=True)
-class JointDesign:
+@dataclass(frozen=True, repr=False)
+class JointDesign(ShortRepr):
     """Designed gains and cutoffs of one joint, with the figures that decided them.
 
     Attributes

@@ -38,6 +38,7 @@ from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.systems.pd_loops import PdGains
 from ilc_analysis.verdicts.plant_set import PlantSet
 from ilc_analysis.dob.sampled_loop import LoopFactor, discretize_dob, loop_factor
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["with_cutoffs", "coupled_at", "CoupledQDesign", "coupled_design", "N_BISECT_COUPLED", "COUPLED_PLANT"]
 
@@ -96,8 +97,8 @@ def coupled_at(config: Config, plant_set: PlantSet, kind: str, cutoffs_hz: Seque
     return coupled_condition(laws, factors, plant_set.couplings, plant_set.coupling_times_s)
 
 
-@dataclass(frozen=True)
-class CoupledQDesign:
+@dataclass(frozen=True, repr=False)
+class CoupledQDesign(ShortRepr):
     """The coupled condition of one ILC type at the configured and at the designed cutoffs.
 
     Attributes

@@ -49,11 +49,12 @@ import scipy.optimize as opt
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.ilc.convergence import convergence, learner_stability
+from ilc_analysis.ilc.convergence import convergence, kind_label, learner_stability
 from ilc_analysis.ilc.filters import robust_filter
 from ilc_analysis.limits import MIN_CUTOFF_T
 from ilc_analysis.systems.lti import Lti
 from ilc_analysis.arguments import positive_float
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["Spectra", "CutoffPoint", "JointQDesign", "repetitive_gain", "noise_amplification", "predicted_rms",
            "cutoff_grid", "design_cutoff", "cap_hz_of", "configured_joint_design",
@@ -71,8 +72,8 @@ N_GRID = 16
 N_BISECT = 6
 
 
-@dataclass(frozen=True)
-class Spectra:
+@dataclass(frozen=True, repr=False)
+class Spectra(ShortRepr):
     """Periodograms of one joint's measured records on the rfft bins (rad^2 per bin).
 
     Attributes
@@ -141,8 +142,8 @@ def noise_amplification(g: Any, q: Any, l: Any) -> FloatArray:
     return np.where(a2 < 1.0, amp, np.inf)
 
 
-@dataclass(frozen=True)
-class CutoffPoint:
+@dataclass(frozen=True, repr=False)
+class CutoffPoint(ShortRepr):
     """Predictions and the robust condition at one cutoff (RMS in rad, for the prediction plant)."""
 
     cutoff_hz: float
@@ -162,8 +163,8 @@ class CutoffPoint:
                 "feasible": self.feasible, "reason": self.reason}
 
 
-@dataclass(frozen=True)
-class JointQDesign:
+@dataclass(frozen=True, repr=False)
+class JointQDesign(ShortRepr):
     """The cutoff design of one joint and ILC type.
 
     Attributes
@@ -337,16 +338,16 @@ def design_cutoff(law: Any, *, joint: int, predict_plant: Lti, set_plants: Seque
     ok = [i for i, p in enumerate(curve) if p.feasible and np.isfinite(p.predicted_rms_rad)]
     learner = learner_stability(law)
     if learner is not None and not learner.holds:     # no cutoff certifies an unstable L (third review)
-        return JointQDesign(joint, str(getattr(law, "kind", "")), float(margin), paper, None, curve,
+        return JointQDesign(joint, kind_label(getattr(law, "ilc_type", None)), float(margin), paper, None, curve,
                             f"fails closed: learning filter not stable: {learner.reason}")
     if not ok:
         smallest = min(curve, key=lambda p: p.hinf_upper)
         why = (f"no cutoff in [{curve[0].cutoff_hz:.4g}, {curve[-1].cutoff_hz:.4g}] Hz has hinf_upper <= "
                f"1 - margin = {1.0 - margin:g} over the plant set (smallest {smallest.hinf_upper:.6g} at "
                f"{smallest.cutoff_hz:.4g} Hz)")
-        return JointQDesign(joint, str(getattr(law, "kind", "")), float(margin), paper, None, curve, why)
+        return JointQDesign(joint, kind_label(getattr(law, "ilc_type", None)), float(margin), paper, None, curve, why)
     best = min(ok, key=lambda i: curve[i].predicted_rms_rad)
-    return JointQDesign(joint, str(getattr(law, "kind", "")), float(margin), paper, _refine(ev, curve, best), curve)
+    return JointQDesign(joint, kind_label(getattr(law, "ilc_type", None)), float(margin), paper, _refine(ev, curve, best), curve)
 
 
 def cap_hz_of(kp: float) -> float:

@@ -26,6 +26,7 @@ from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.systems.pd_loops import PdGains, paper_gains
 from ilc_analysis.dob.sampled_loop import DOB_METHODS, LoopFactor, discretize_dob, loop_factor
 from ilc_analysis.arguments import as_float, nonneg_int, positive_float, positive_int
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["CutoffBound", "max_stable_cutoff", "JointCutoff", "CutoffReport", "cutoff_report", "MarginSweep",
            "margin_sweep"]
@@ -33,8 +34,8 @@ __all__ = ["CutoffBound", "max_stable_cutoff", "JointCutoff", "CutoffReport", "c
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class CutoffBound:
+@dataclass(frozen=True, repr=False)
+class CutoffBound(ShortRepr):
     """The largest DOB cutoff of one joint meeting a criterion.
 
     Attributes
@@ -235,8 +236,8 @@ def max_stable_cutoff(gains: PdGains, *, order: int = 2, dt_s: float = paper.SAM
     return CutoffBound(gains.kp, gains.kd, n, t, lo, hi, d, method, f_st, bracket, pm_req, f_pm, top, regains, crit)
 
 
-@dataclass(frozen=True)
-class JointCutoff:
+@dataclass(frozen=True, repr=False)
+class JointCutoff(ShortRepr):
     """One joint: its bound and the margins at its given (paper's) cutoff."""
 
     joint: int
@@ -252,8 +253,8 @@ class JointCutoff:
                 "margins_at_cutoff": None if self.margins is None else self.margins.to_dict()}
 
 
-@dataclass(frozen=True)
-class CutoffReport:
+@dataclass(frozen=True, repr=False)
+class CutoffReport(ShortRepr):
     """Bounds for several joints (the ``ctilc dob --max-cutoff`` result)."""
 
     joints: tuple[JointCutoff, ...]
@@ -302,8 +303,8 @@ def cutoff_report(*, gains: Sequence[PdGains] | None = None, cutoffs_hz: Sequenc
     return CutoffReport(tuple(out))
 
 
-@dataclass(frozen=True)
-class MarginSweep:
+@dataclass(frozen=True, repr=False)
+class MarginSweep(ShortRepr):
     """Margins over a range of cutoffs for one joint (the margin-vs-cutoff figure)."""
 
     kp: float

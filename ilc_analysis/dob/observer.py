@@ -62,6 +62,7 @@ from ilc_analysis.systems.pd_loops import PdGains
 from ilc_analysis.systems.properties import CLUSTER_RADIUS, cluster_centroids, fmt_root
 from ilc_analysis.systems.lti import Lti, from_zpk
 from ilc_analysis.arguments import positive_float, positive_int
+from ilc_analysis.results import ShortRepr
 
 __all__ = [
     "MAX_ORDER", "QFilter", "design_q", "paper_q_filters", "FilterAnalysis", "DobFilters", "dob_filters",
@@ -95,8 +96,8 @@ def roots_to_pairs(roots: Any) -> list[list[float]]:
 
 
 # ---------------------------------------------------------------- Q design
-@dataclass(frozen=True)
-class QFilter:
+@dataclass(frozen=True, repr=False)
+class QFilter(ShortRepr):
     """An analog Butterworth low-pass Q_DOB(s) with unit DC gain.
 
     Attributes
@@ -191,8 +192,8 @@ def paper_q_filters() -> tuple[QFilter, ...]:
 
 
 # ------------------------------------------------------------ filters of (5)
-@dataclass(frozen=True)
-class FilterAnalysis:
+@dataclass(frozen=True, repr=False)
+class FilterAnalysis(ShortRepr):
     """One filter of (5) after cancelling common factors s.
 
     Attributes
@@ -239,8 +240,8 @@ class FilterAnalysis:
                 "integrator": self.integrator}
 
 
-@dataclass(frozen=True)
-class DobFilters:
+@dataclass(frozen=True, repr=False)
+class DobFilters(ShortRepr):
     """Q_DOB and the two filters of (5).
 
     Attributes
@@ -456,8 +457,8 @@ def classify_modes(a: Any, b: Any, c: Any, *, discrete: bool, tol: float = 1e-10
 
 
 # ------------------------------------------------ continuous PD + DOB loop
-@dataclass(frozen=True)
-class LoopModes:
+@dataclass(frozen=True, repr=False)
+class LoopModes(ShortRepr):
     """Every mode of a PD + DOB interconnection, classified.
 
     Attributes

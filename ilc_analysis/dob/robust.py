@@ -57,6 +57,7 @@ from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.systems.properties import Verdict
 from ilc_analysis.dob.sampled_loop import LoopFactor
 from ilc_analysis.arguments import positive_float
+from ilc_analysis.results import ShortRepr
 
 __all__ = [
     "crossing_alphas", "alpha_stability_interval", "robust_stability", "LoopMargins", "loop_margins",
@@ -224,8 +225,8 @@ def _crossovers(fac: LoopFactor, theta: FloatArray, mag: FloatArray, level: floa
     return [brentq(f, theta[i], theta[i + 1], xtol=1e-13, rtol=1e-12) for i in idx]
 
 
-@dataclass(frozen=True)
-class LoopMargins:
+@dataclass(frozen=True, repr=False)
+class LoopMargins(ShortRepr):
     """Stability margins of one sampled PD + DOB loop.
 
     Attributes

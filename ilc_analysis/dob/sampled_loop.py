@@ -58,6 +58,7 @@ from ilc_analysis.systems.pd_loops import PdGains, paper_gains
 from ilc_analysis.systems.properties import Verdict, fmt_root
 from ilc_analysis.systems.lti import Lti
 from ilc_analysis.arguments import nonneg_int, positive_float
+from ilc_analysis.results import ShortRepr
 
 __all__ = [
     "DOB_METHODS", "LOOP_INPUTS", "DiscreteDob", "discretize_dob", "pd_discrete", "delay_line", "plant_zoh",
@@ -86,8 +87,8 @@ def check_cutoff_below_nyquist(cutoff_hz: Any, dt_s: Any) -> float:
 
 
 # ---------------------------------------------------------------- the DOB
-@dataclass(frozen=True)
-class DiscreteDob:
+@dataclass(frozen=True, repr=False)
+class DiscreteDob(ShortRepr):
     """The discretized DOB of (5): ``x[k+1] = a x + b [q~; u]``, ``u_DOB = c x + d [q~; u]``.
 
     The runtime steps exactly these matrices (:meth:`step`).  Column 0 of
@@ -245,8 +246,8 @@ def _as_discrete_dob(dob: Any, dt_s: float) -> DiscreteDob | None:
 
 
 # ------------------------------------------------------- the interconnection
-@dataclass(frozen=True)
-class LoopFactor:
+@dataclass(frozen=True, repr=False)
+class LoopFactor(ShortRepr):
     """The sampled loop as an affine function of beta = 1/alpha.
 
     ``A(beta) = a0 + beta * b_plant @ k_state`` and
@@ -325,8 +326,8 @@ def loop_factor(gains: PdGains, dob: Any, *, dt_s: float, delay_samples: int = 0
                       state_names=names)
 
 
-@dataclass(frozen=True)
-class SampledLoop:
+@dataclass(frozen=True, repr=False)
+class SampledLoop(ShortRepr):
     """The closed sampled loop from (u_ilc, r, d) to q~[k].
 
     Attributes

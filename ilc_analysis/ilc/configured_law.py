@@ -20,7 +20,7 @@ from ilc_analysis.ilc.norm_optimal import norm_optimal_law
 __all__ = ["configured_law"]
 
 
-def configured_law(kind: str, nominal: Any, q: RobustFilter, config: Any, joint: int, *,
+def configured_law(ilc_type: str, nominal: Any, q: RobustFilter, config: Any, joint: int, *,
                    variant: str = "derived") -> Any:
     """The law of ``config``'s optional ``ilc.law`` (default: plant inversion, the paper) for one joint.
 
@@ -36,10 +36,10 @@ def configured_law(kind: str, nominal: Any, q: RobustFilter, config: Any, joint:
     ilc = config["ilc"]
     name = ilc.get("law", "inversion").replace("-", "_")
     if name == "inversion":
-        return make_law(kind, nominal, q, variant=variant)
+        return make_law(ilc_type, nominal, q, variant=variant)
     if variant != "derived":
         raise ConfigError(f"ilc.learning: expected 'derived' with ilc.law = {name!r}, got {variant!r}")
-    suffix = "_command" if kind == "command" else ""          # command-based keys default to the control ones
+    suffix = "_command" if ilc_type == "command" else ""          # command-based keys default to the control ones
 
     def key(k: str, default: Any = None, *, per_joint: bool = True) -> Any:
         value = ilc.get(k + suffix, ilc.get(k))
@@ -52,14 +52,15 @@ def configured_law(kind: str, nominal: Any, q: RobustFilter, config: Any, joint:
 
     adv = ilc.get("advance")
     if name == "gradient":
-        return gradient_law(nominal, q, beta=key("beta"), kind=kind)
+        return gradient_law(nominal, q, beta=key("beta"), ilc_type=ilc_type)
     if name == "norm_optimal":
-        return norm_optimal_law(nominal, q, w_e=key("w_e", 1.0), w_dv=key("w_dv"), w_v=key("w_v", 0.0), kind=kind)
+        return norm_optimal_law(nominal, q, w_e=key("w_e", 1.0), w_dv=key("w_dv"), w_v=key("w_v", 0.0),
+                                ilc_type=ilc_type)
     if name == "lti":
         num = np.asarray(key("l_num", per_joint=False), float) * key("gain", 1.0)
         try:
             return lti_law(q, num=num, den=key("l_den", per_joint=False), advance=_advance_of(nominal, adv),
-                           kind=kind)
+                           ilc_type=ilc_type)
         except InvalidParameter as exc:                   # name the configuration key the value came from
             arg, _, rest = str(exc).partition(":")
             if arg.startswith("ilc."):                     # already a configuration key (review finding)
@@ -67,5 +68,5 @@ def configured_law(kind: str, nominal: Any, q: RobustFilter, config: Any, joint:
             used = arg + suffix if arg + suffix in ilc else arg
             raise ConfigError(f"ilc.{used}:{rest}") from None
     if name == "p":
-        return p_law(nominal, q, gain=key("gain"), advance=adv, kind=kind)
-    return pd_law(nominal, q, gain=key("gain"), gain_d=key("gain_d"), advance=adv, kind=kind)
+        return p_law(nominal, q, gain=key("gain"), advance=adv, ilc_type=ilc_type)
+    return pd_law(nominal, q, gain=key("gain"), gain_d=key("gain_d"), advance=adv, ilc_type=ilc_type)

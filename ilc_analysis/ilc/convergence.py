@@ -21,14 +21,17 @@ import scipy.signal as sig
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
+from ilc_analysis.arguments import deprecated_alias, warn_deprecated
 from ilc_analysis.ilc.filters import RobustFilter, learning_operator, robust_filter
 from ilc_analysis.norms.certified import NormResult, linf_norm
 from ilc_analysis.systems.operators import Advanced, delay
 from ilc_analysis.systems.properties import stability_verdict
 from ilc_analysis.systems.sos_filter import checked_sos, sosfilt_last
 from ilc_analysis.systems.lti import Lti, as_lti
+from ilc_analysis.results import ShortRepr
 
-__all__ = ["LtiFilter", "lti_filter", "LearningLaw", "make_law", "error_operator", "Convergence",
+__all__ = ["ILC_TYPES", "ilc_type_arg", "kind_label", "LtiFilter", "lti_filter", "LearningLaw", "make_law",
+           "error_operator", "Convergence",
            "convergence", "learner_stability", "simulate_trials", "converged_error_spectrum", "default_law"]
 
 
@@ -89,14 +92,40 @@ def _advance(x: NDArray[np.float64], m: int) -> NDArray[np.float64]:
     return np.concatenate([x[..., m:], np.zeros(x.shape[:-1] + (m,))], axis=-1)
 
 
-@dataclass(frozen=True)
-class LearningLaw:
+#: The two ILC types of the paper: which input the law learns (u_ILC of the control-based ILC, or the
+#: reference r of the command-based ILC).  ``None`` is a law on a plain SISO plant of one's own.
+ILC_TYPES = ("control", "command")
+
+
+def ilc_type_arg(ilc_type: str | None, kind: str | None = None) -> str | None:
+    """The ``ilc_type`` argument of a law constructor, with the deprecated ``kind`` folded in.
+
+    ``kind="siso"`` (the old name of "no ILC type") becomes ``None``.
+    """
+    if kind is not None:
+        warn_deprecated("the law argument kind", "ilc_type")
+        if ilc_type is None:
+            ilc_type = None if kind == "siso" else kind
+    if ilc_type == "siso":
+        ilc_type = None
+    if ilc_type is not None and ilc_type not in ILC_TYPES:
+        raise InvalidParameter(f"ilc_type: expected 'control', 'command' or None, got {ilc_type!r}")
+    return ilc_type
+
+
+def kind_label(ilc_type: str | None) -> str:
+    """The ``kind`` of a law's JSON (``"siso"`` for a law without an ILC type: the JSON contract)."""
+    return ilc_type or "siso"
+
+
+@dataclass(frozen=True, repr=False)
+class LearningLaw(ShortRepr):
     """v^{j+1} = Q [v^j + sign K e^j] on whole trials.
 
     Attributes
     ----------
-    kind : {"control", "command"}
-        Which input v is: u_ILC or r.
+    ilc_type : {"control", "command"} or None
+        Which input v is: u_ILC or r (None: a law on a plain SISO plant).
     q : RobustFilter
         Robust filter.
     k : Advanced
@@ -107,13 +136,18 @@ class LearningLaw:
         -1 for the derived law, +1 for the law as printed.
     """
 
-    kind: str
+    ilc_type: str | None
     q: RobustFilter
     k: Advanced
     k_filter: LtiFilter
     sign: float = -1.0
     name: str = "inversion"
     params: tuple[tuple[str, Any], ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ilc_type", ilc_type_arg(self.ilc_type))
+
+    kind = deprecated_alias("kind", "ilc_type")
 
     @property
     def advance(self) -> int:
@@ -135,7 +169,7 @@ class LearningLaw:
 
     def to_dict(self) -> dict[str, Any]:
         """The law and its robust filter, JSON-ready."""
-        return law_dict(self.name, dict(self.params), self.q, self.advance, self.kind)
+        return law_dict(self.name, dict(self.params), self.q, self.advance, self.ilc_type)
 
     def learning_term(self, e: NDArray[np.float64], n: int | None = None) -> NDArray[np.float64]:
         """K e for the ``n`` input samples of a trial.
@@ -176,30 +210,30 @@ class LearningLaw:
         return qt, self.sign * de
 
 
-def law_dict(name: str, params: dict[str, Any], q: RobustFilter, advance: int, kind: str) -> dict[str, Any]:
+def law_dict(name: str, params: dict[str, Any], q: RobustFilter, advance: int, ilc_type: str | None) -> dict[str, Any]:
     """JSON-ready description of a law (shared by every law class)."""
     fin = lambda x: float(x) if np.isfinite(x) else None  # noqa: E731
     qd = ({"type": "none"} if q.order == 0 else
           {"type": "butterworth", "order": q.order, "cutoff_hz": fin(q.cutoff_hz), "zero_phase": q.zero_phase,
            "edges": ("forward-backward sosfilt with zero initial state at both ends (no padding): exactly the "
                      "lifted F^T F" if q.zero_phase else "causal sosfilt, zero initial state")})
-    out: dict[str, Any] = {"name": name, "kind": kind, "advance": int(advance)}
+    out: dict[str, Any] = {"name": name, "kind": kind_label(ilc_type), "advance": int(advance)}
     out.update({k: (float(v) if isinstance(v, (int, float, np.floating)) and not isinstance(v, bool) else v)
                 for k, v in params.items()})
     out["q"] = qd
     return out
 
 
-def make_law(kind: str, plant_nominal: Any, q: RobustFilter, *, variant: str = "derived") -> LearningLaw:
-    """The learning law of ``kind`` by plant inversion of ``plant_nominal``.
+def make_law(ilc_type: str, plant_nominal: Any, q: RobustFilter, *, variant: str = "derived") -> LearningLaw:
+    """The learning law of ``ilc_type`` ("control" or "command") by plant inversion of ``plant_nominal``.
 
     ``variant="derived"`` uses L = (z P)^{-1} and sign -1; ``"printed"``
     uses the paper's L = P^{-1} and sign +1 exactly as printed.
     """
-    if kind not in ("control", "command"):
-        raise InvalidParameter(f"type: expected 'control' or 'command', got {kind!r}")
+    if ilc_type not in ILC_TYPES:
+        raise InvalidParameter(f"ilc_type: expected 'control' or 'command', got {ilc_type!r}")
     k = learning_operator(plant_nominal, variant=variant)
-    return LearningLaw(kind, q, k, lti_filter(k.causal), -1.0 if variant == "derived" else 1.0)
+    return LearningLaw(ilc_type, q, k, lti_filter(k.causal), -1.0 if variant == "derived" else 1.0)
 
 
 def error_operator(law: Any, plant: Any) -> Advanced:
@@ -219,8 +253,8 @@ def error_operator(law: Any, plant: Any) -> Advanced:
     return inner.then(law.q.magnitude_equivalent())
 
 
-@dataclass(frozen=True)
-class Convergence:
+@dataclass(frozen=True, repr=False)
+class Convergence(ShortRepr):
     """Verdict of ||E||_inf < 1 for one plant, decided on the verified upper bound.
 
     Attributes
@@ -349,10 +383,11 @@ def converged_error_spectrum(law: LearningLaw, plant: Any, d: NDArray[np.float64
     return np.fft.irfft(h * np.fft.rfft(d, axis=-1), n=n, axis=-1)
 
 
-def default_law(kind: str, plant_nominal: Lti, *, order: int, cutoff_hz: float, zero_phase: bool = False,
+def default_law(ilc_type: str, plant_nominal: Lti, *, order: int, cutoff_hz: float, zero_phase: bool = False,
                 variant: str = "derived") -> LearningLaw:
     """Shortcut: Butterworth Q of (order, cutoff) and plant-inversion L."""
     dt = plant_nominal.dt_s
     assert dt is not None
-    return make_law(kind, plant_nominal, robust_filter(order, cutoff_hz, dt, zero_phase=zero_phase), variant=variant)
+    return make_law(ilc_type, plant_nominal, robust_filter(order, cutoff_hz, dt, zero_phase=zero_phase),
+                    variant=variant)
 

@@ -30,10 +30,12 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
+from ilc_analysis.arguments import deprecated_alias
 from ilc_analysis.ilc.convergence import LearningLaw, learner_stability
 from ilc_analysis.norms.certified import certified_hinf
 from ilc_analysis.systems.operators import delay
 from ilc_analysis.dob.sampled_loop import LOOP_INPUTS, LoopFactor
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["coupled_plant", "coupled_error_operator", "mimo_interval", "CoupledCondition", "coupled_condition"]
 
@@ -68,7 +70,7 @@ def coupled_error_operator(laws: Sequence[LearningLaw], factors: Sequence[LoopFa
     if len(adv) != 1:
         raise InvalidParameter(f"laws: expected the same advance on every joint, got {sorted(adv)}")
     m = adv.pop()
-    kinds = {law.kind for law in laws}
+    kinds = {law.ilc_type for law in laws}
     if len(kinds) != 1:
         raise InvalidParameter(f"laws: expected one ILC type, got {sorted(kinds)}")
     a, b, c = coupled_plant(factors, coupling, input="u_ilc" if kinds.pop() == "control" else "r")
@@ -94,13 +96,14 @@ def mimo_interval(system: control.StateSpace, *, tol: float = MIMO_TOL) -> tuple
     return float(n.lower), upper, float(n.peak_hz)
 
 
-@dataclass(frozen=True)
-class CoupledCondition:
+@dataclass(frozen=True, repr=False)
+class CoupledCondition(ShortRepr):
     """Worst case of the coupled condition over the coupling samples of one ILC type.
 
     Attributes
     ----------
-    kind : str
+    ilc_type : {"control", "command"}
+        Which input the laws learn.
     hinf_lower, hinf_upper : float
         Certified interval of the worst ||E||_inf over the samples (dimensionless).
     holds : bool
@@ -116,7 +119,7 @@ class CoupledCondition:
     reason : str
     """
 
-    kind: str
+    ilc_type: str
     hinf_lower: float
     hinf_upper: float
     holds: bool
@@ -125,6 +128,8 @@ class CoupledCondition:
     n_samples: int
     per_sample_upper: tuple[float, ...]
     reason: str = ""
+
+    kind = deprecated_alias("kind", "ilc_type")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (non-finite values become null)."""
@@ -141,7 +146,7 @@ class CoupledCondition:
 def coupled_condition(laws: Sequence[LearningLaw], factors: Sequence[LoopFactor], couplings: Any,
                       times_s: Any) -> CoupledCondition:
     """The coupled condition with W frozen at each of ``couplings`` (n, J, J); worst case over them."""
-    kind = laws[0].kind
+    kind = laws[0].ilc_type
     ws, ts = np.asarray(couplings, dtype=np.float64), np.asarray(times_s, dtype=np.float64)
     best = (-1.0, -1.0, float("nan"), float("nan"))
     uppers, reason = [], ""

@@ -29,12 +29,13 @@ from ilc_analysis.systems.properties import system_properties
 from ilc_analysis.systems.sos_filter import checked_sos, sosfilt_last
 from ilc_analysis.systems.lti import Lti, as_lti, series
 from ilc_analysis.arguments import positive_float, positive_int
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["RobustFilter", "robust_filter", "unit_filter", "learning_operator", "causality_requirement"]
 
 
-@dataclass(frozen=True)
-class RobustFilter:
+@dataclass(frozen=True, repr=False)
+class RobustFilter(ShortRepr):
     """A robust filter Q of the ILC.
 
     Attributes

@@ -34,11 +34,13 @@ import scipy.signal as sig
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.ilc.convergence import LearningLaw, LtiFilter, law_dict, lti_filter
+from ilc_analysis.arguments import deprecated_alias
+from ilc_analysis.ilc.convergence import LearningLaw, LtiFilter, ilc_type_arg, law_dict, lti_filter
 from ilc_analysis.ilc.filters import RobustFilter
 from ilc_analysis.systems.operators import Advanced, delay, inverse_zpk
 from ilc_analysis.systems.lti import Lti, as_lti, from_zpk, series
 from ilc_analysis.arguments import as_float, as_float_array, nonneg_int, positive_float
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["LAW_NAMES", "ARM_LAWS", "frequency_terms", "relative_degree", "p_law", "pd_law", "lti_law", "LiftedNominal", "GradientLaw",
            "gradient_law", "paraconjugate", "symbol_magnitude", "update_joints"]
@@ -81,12 +83,13 @@ def _advance_of(plant_nominal: Any, advance: int | None) -> int:
     return relative_degree(plant_nominal) if advance is None else nonneg_int("advance", advance)
 
 
-def _learning_law(name: str, k: Advanced, q: RobustFilter, kind: str, params: dict[str, Any]) -> LearningLaw:
-    return LearningLaw(kind, q, k, lti_filter(k.causal), -1.0, name, tuple(params.items()))
+def _learning_law(name: str, k: Advanced, q: RobustFilter, ilc_type: str | None,
+                  params: dict[str, Any]) -> LearningLaw:
+    return LearningLaw(ilc_type, q, k, lti_filter(k.causal), -1.0, name, tuple(params.items()))
 
 
 def p_law(plant_nominal: Any, q: RobustFilter, *, gain: float, advance: int | None = None,
-          kind: str = "siso") -> LearningLaw:
+          ilc_type: str | None = None, kind: str | None = None) -> LearningLaw:
     """P-type ILC, L = gamma z^m.
 
     Parameters
@@ -99,31 +102,84 @@ def p_law(plant_nominal: Any, q: RobustFilter, *, gain: float, advance: int | No
         Learning gain gamma (any finite real).
     advance : int or None, keyword-only
         m >= 0; default the relative degree of ``plant_nominal``.
+    ilc_type : {"control", "command"} or None, keyword-only
+        Which input the law learns (u_ILC or r); None for a plain SISO plant.
+    kind : str, keyword-only
+        Deprecated name of ``ilc_type`` (``"siso"`` meant None).
+
+    Returns
+    -------
+    LearningLaw
+
+    Examples
+    --------
+    >>> from ilc_analysis import from_zpk, unit_filter
+    >>> law = p_law(from_zpk([], [0.5], 0.5, dt_s=1e-3), unit_filter(1e-3), gain=0.8)
+    >>> law.name, law.advance, law.ilc_type
+    ('p', 1, None)
     """
     g = as_float("gain", gain)
     m = _advance_of(plant_nominal, advance)
-    return _learning_law("p", Advanced(_static(g, q.dt_s), m), q, kind, {"gain": g})
+    return _learning_law("p", Advanced(_static(g, q.dt_s), m), q, ilc_type_arg(ilc_type, kind), {"gain": g})
 
 
 def pd_law(plant_nominal: Any, q: RobustFilter, *, gain: float, gain_d: float, advance: int | None = None,
-           kind: str = "siso") -> LearningLaw:
+           ilc_type: str | None = None, kind: str | None = None) -> LearningLaw:
     """PD-type ILC, L e = gamma_p e(k+m) + gamma_d (e(k+m) - e(k+m-1)),
-    i.e. L = z^m ((gamma_p + gamma_d) - gamma_d z^-1)."""
+    i.e. L = z^m ((gamma_p + gamma_d) - gamma_d z^-1).
+
+    Parameters
+    ----------
+    plant_nominal : Lti or convertible
+        Discrete nominal plant (only its relative degree is used, as the default m).
+    q : RobustFilter
+        Robust filter.
+    gain, gain_d : float, keyword-only
+        gamma_p and gamma_d (finite reals).
+    advance : int or None, keyword-only
+        m >= 0; default the relative degree of ``plant_nominal``.
+    ilc_type : {"control", "command"} or None, keyword-only
+        Which input the law learns (u_ILC or r); None for a plain SISO plant.
+    kind : str, keyword-only
+        Deprecated name of ``ilc_type`` (``"siso"`` meant None).
+
+    Returns
+    -------
+    LearningLaw
+    """
     gp, gd = as_float("gain", gain), as_float("gain_d", gain_d)
     m = _advance_of(plant_nominal, advance)
     h = Lti([[0.0]], [[1.0]], [[-gd]], [[gp + gd]], q.dt_s, "PD", "pd")       # (gp + gd) - gd z^-1
-    return _learning_law("pd", Advanced(h, m), q, kind, {"gain": gp, "gain_d": gd})
+    return _learning_law("pd", Advanced(h, m), q, ilc_type_arg(ilc_type, kind), {"gain": gp, "gain_d": gd})
 
 
-def lti_law(q: RobustFilter, *, num: Any, den: Any, advance: int = 0, kind: str = "siso") -> LearningLaw:
+def lti_law(q: RobustFilter, *, num: Any, den: Any, advance: int = 0, ilc_type: str | None = None,
+            kind: str | None = None) -> LearningLaw:
     """Any discrete L = z^m num(z)/den(z), coefficients in descending powers of z.
 
     ``num/den`` must be proper (deg num <= deg den) with den[0] != 0; the
     advance m makes L non-causal (applied offline to the whole trial).
+
+    Parameters
+    ----------
+    q : RobustFilter
+        Robust filter (its ``dt_s`` is L's sampling period).
+    num, den : sequence of float, keyword-only
+        Coefficients of L's causal part in descending powers of z.
+    advance : int, keyword-only
+        m >= 0.
+    ilc_type : {"control", "command"} or None, keyword-only
+        Which input the law learns (u_ILC or r); None for a plain SISO plant.
+    kind : str, keyword-only
+        Deprecated name of ``ilc_type`` (``"siso"`` meant None).
+
+    Returns
+    -------
+    LearningLaw
     """
     h = tf_to_lti("l_num", num, "l_den", den, q.dt_s)
     m = nonneg_int("advance", advance)
-    return _learning_law("lti", Advanced(h, m), q, kind,
+    return _learning_law("lti", Advanced(h, m), q, ilc_type_arg(ilc_type, kind),
                          {"l_num": [float(x) for x in np.atleast_1d(num)], "l_den": [float(x) for x in np.atleast_1d(den)]})
 
 
@@ -223,24 +279,30 @@ def _shifted(e: NDArray[np.float64], m: int, n: int) -> NDArray[np.float64]:
     raise InvalidParameter(f"e: expected {n} or {n + m} samples, got {e.shape[-1]}")
 
 
-@dataclass(frozen=True)
-class GradientLaw:
+@dataclass(frozen=True, repr=False)
+class GradientLaw(ShortRepr):
     """Gradient ILC v^{j+1} = Q (v^j + beta G^T e^j) (textbook sign; toolkit form ``- beta G^T e``).
 
     Attributes
     ----------
-    kind : str
+    ilc_type : {"control", "command"} or None
+        Which input the law learns (None: a plain SISO plant).
     q : RobustFilter
     nominal : LiftedNominal
     beta : float
         Step size (> 0); monotone on the nominal plant iff beta ||P_nom||_inf^2 < 2.
     """
 
-    kind: str
+    ilc_type: str | None
     q: RobustFilter
     nominal: LiftedNominal
     beta: float
     name: str = "gradient"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ilc_type", ilc_type_arg(self.ilc_type))
+
+    kind = deprecated_alias("kind", "ilc_type")
 
     @property
     def advance(self) -> int:
@@ -288,12 +350,31 @@ class GradientLaw:
 
     def to_dict(self) -> dict[str, Any]:
         """The law and its robust filter, JSON-ready."""
-        return law_dict(self.name, {"beta": self.beta}, self.q, self.advance, self.kind)
+        return law_dict(self.name, {"beta": self.beta}, self.q, self.advance, self.ilc_type)
 
 
-def gradient_law(plant_nominal: Any, q: RobustFilter, *, beta: float, kind: str = "siso") -> GradientLaw:
-    """Gradient ILC with step ``beta`` > 0 on the lifted nominal plant."""
-    return GradientLaw(kind, q, LiftedNominal.of(plant_nominal), positive_float("beta", beta))
+def gradient_law(plant_nominal: Any, q: RobustFilter, *, beta: float, ilc_type: str | None = None,
+                 kind: str | None = None) -> GradientLaw:
+    """Gradient ILC with step ``beta`` > 0 on the lifted nominal plant.
+
+    Parameters
+    ----------
+    plant_nominal : Lti or convertible
+        Discrete nominal plant P_nom (its transpose G^T is applied to the error).
+    q : RobustFilter
+        Robust filter.
+    beta : float, keyword-only
+        Step size > 0; monotone on the nominal plant iff beta ||P_nom||_inf^2 < 2.
+    ilc_type : {"control", "command"} or None, keyword-only
+        Which input the law learns (u_ILC or r); None for a plain SISO plant.
+    kind : str, keyword-only
+        Deprecated name of ``ilc_type`` (``"siso"`` meant None).
+
+    Returns
+    -------
+    GradientLaw
+    """
+    return GradientLaw(ilc_type_arg(ilc_type, kind), q, LiftedNominal.of(plant_nominal), positive_float("beta", beta))
 
 
 def paraconjugate(system: Any) -> Advanced:

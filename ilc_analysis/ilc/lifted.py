@@ -45,6 +45,7 @@ from ilc_analysis.exceptions import ConditionViolated
 from ilc_analysis.ilc.convergence import LearningLaw, lti_filter
 from ilc_analysis.systems.operators import Advanced
 from ilc_analysis.arguments import positive_int
+from ilc_analysis.results import ShortRepr
 
 ARNOLDI_MAX_N = 4000
 LOBPCG_MAXITER = 20
@@ -105,8 +106,8 @@ def dense_matrix(op: spla.LinearOperator) -> NDArray[np.float64]:
     return np.column_stack([op.matvec(np.eye(n)[:, i]) for i in range(n)])
 
 
-@dataclass(frozen=True)
-class LiftedAnalysis:
+@dataclass(frozen=True, repr=False)
+class LiftedAnalysis(ShortRepr):
     """Finite-trial verdicts of one law on one plant.
 
     Attributes

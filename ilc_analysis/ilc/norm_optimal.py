@@ -36,11 +36,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import ConditionViolated, InvalidParameter
-from ilc_analysis.ilc.convergence import law_dict
+from ilc_analysis.arguments import deprecated_alias
+from ilc_analysis.ilc.convergence import ilc_type_arg, law_dict
 from ilc_analysis.ilc.filters import RobustFilter
 from ilc_analysis.ilc.laws import LiftedNominal, _shifted, paraconjugate, symbol_magnitude
 from ilc_analysis.systems.operators import Advanced, delay
 from ilc_analysis.arguments import as_float, positive_float
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["NormOptimalLaw", "norm_optimal_law", "PCG_RTOL", "PCG_MAXITER"]
 
@@ -50,13 +52,14 @@ PCG_RTOL = 1e-13
 PCG_MAXITER = 1000
 
 
-@dataclass(frozen=True)
-class NormOptimalLaw:
+@dataclass(frozen=True, repr=False)
+class NormOptimalLaw(ShortRepr):
     """Norm-optimal ILC (see the module docstring).
 
     Attributes
     ----------
-    kind : str
+    ilc_type : {"control", "command"} or None
+        Which input the law learns (None: a plain SISO plant).
     q : RobustFilter
         Robust filter applied after the optimal update (Q = 1 is the classical law).
     nominal : LiftedNominal
@@ -64,7 +67,7 @@ class NormOptimalLaw:
         Weights of the predicted error, of the input change and of the input (w_e > 0, w_dv > 0, w_v >= 0).
     """
 
-    kind: str
+    ilc_type: str | None
     q: RobustFilter
     nominal: LiftedNominal
     w_e: float
@@ -72,6 +75,11 @@ class NormOptimalLaw:
     w_v: float
     name: str = "norm_optimal"
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "ilc_type", ilc_type_arg(self.ilc_type))
+
+    kind = deprecated_alias("kind", "ilc_type")
 
     @property
     def advance(self) -> int:
@@ -172,14 +180,32 @@ class NormOptimalLaw:
     def to_dict(self) -> dict[str, Any]:
         """The law and its robust filter, JSON-ready."""
         return law_dict(self.name, {"w_e": self.w_e, "w_dv": self.w_dv, "w_v": self.w_v}, self.q, self.advance,
-                        self.kind)
+                        self.ilc_type)
 
 
 def norm_optimal_law(plant_nominal: Any, q: RobustFilter, *, w_e: float = 1.0, w_dv: float = 1e-3,
-                     w_v: float = 0.0, kind: str = "siso") -> NormOptimalLaw:
-    """Norm-optimal ILC with weights (w_e > 0, w_dv > 0, w_v >= 0) on the lifted nominal plant."""
+                     w_v: float = 0.0, ilc_type: str | None = None, kind: str | None = None) -> NormOptimalLaw:
+    """Norm-optimal ILC with weights (w_e > 0, w_dv > 0, w_v >= 0) on the lifted nominal plant.
+
+    Parameters
+    ----------
+    plant_nominal : Lti or convertible
+        Discrete nominal plant of the lifted model.
+    q : RobustFilter
+        Robust filter applied after the optimal update.
+    w_e, w_dv, w_v : float, keyword-only
+        Weights of the predicted error (> 0), of the input change (> 0) and of the input (>= 0).
+    ilc_type : {"control", "command"} or None, keyword-only
+        Which input the law learns (u_ILC or r); None for a plain SISO plant.
+    kind : str, keyword-only
+        Deprecated name of ``ilc_type`` (``"siso"`` meant None).
+
+    Returns
+    -------
+    NormOptimalLaw
+    """
     we, wdv = positive_float("w_e", w_e), positive_float("w_dv", w_dv)
     wv = as_float("w_v", w_v)
     if wv < 0:
         raise InvalidParameter(f"w_v: expected a weight >= 0, got {wv:g}")
-    return NormOptimalLaw(kind, q, LiftedNominal.of(plant_nominal), we, wdv, wv)
+    return NormOptimalLaw(ilc_type_arg(ilc_type, kind), q, LiftedNominal.of(plant_nominal), we, wdv, wv)

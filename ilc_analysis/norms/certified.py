@@ -67,6 +67,7 @@ from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.norms.kernels import SigmaEvaluator, bounded_max, level_pencil, pencil_eigvals
 from ilc_analysis.systems.operators import Advanced
 from ilc_analysis.systems.lti import as_lti
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["NormResult", "certified_hinf", "linf_norm", "grid_norm", "TARGET_GAP", "GRID_REL_SLACK",
            "GRID_ABS_SLACK", "hessenberg_freqresp"]
@@ -88,8 +89,8 @@ BAND = 1e-2
 _MAX_ITER = 80
 
 
-@dataclass(frozen=True)
-class NormResult:
+@dataclass(frozen=True, repr=False)
+class NormResult(ShortRepr):
     """A certified L-infinity norm as a verified interval.
 
     Attributes

@@ -35,6 +35,7 @@ from typing import Any, Callable, Optional
 
 from mpmath import iv
 from scipy.optimize import brentq
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["ScalarFunction", "Isolation", "isolate_roots", "refine_root"]
 
@@ -73,8 +74,8 @@ class ScalarFunction:
     outside_sign: int = 1
 
 
-@dataclass(frozen=True)
-class Isolation:
+@dataclass(frozen=True, repr=False)
+class Isolation(ShortRepr):
     """Result of :func:`isolate_roots`.
 
     Attributes

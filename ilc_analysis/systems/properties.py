@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from ilc_analysis.systems.lti import as_lti
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["Verdict", "SystemProperties", "system_properties", "stability_verdict", "DEFAULT_TOL", "fmt_root"]
 
@@ -34,8 +35,8 @@ DEFAULT_TOL = 1e-10
 CLUSTER_RADIUS = 1e-5
 
 
-@dataclass(frozen=True)
-class Verdict:
+@dataclass(frozen=True, repr=False)
+class Verdict(ShortRepr):
     """A yes/no answer with the reason that decided it.
 
     Attributes
@@ -110,8 +111,8 @@ def _region_verdict(roots: np.ndarray, discrete: bool, tol: float, what: str) ->
     return Verdict(True, f"all {what}s {region}; outermost at {fmt_root(r)} ({where})", tol)
 
 
-@dataclass(frozen=True)
-class SystemProperties:
+@dataclass(frozen=True, repr=False)
+class SystemProperties(ShortRepr):
     """Poles, zeros and the structural verdicts of one system.
 
     Attributes

@@ -19,13 +19,14 @@ from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
 from ilc_analysis.systems.properties import DEFAULT_TOL, SystemProperties, system_properties
 from ilc_analysis.verdicts.pathological_sampling import InvertibilityVerdict, SamplingVerdict, invertibility_verdict, sampling_verdict
-from ilc_analysis.arguments import positive_float
+from ilc_analysis.arguments import deprecated_alias, positive_float
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["GainCheck", "check_gain_pair"]
 
 
-@dataclass(frozen=True)
-class GainCheck:
+@dataclass(frozen=True, repr=False)
+class GainCheck(ShortRepr):
     """Verdicts of the lemma's conclusions for one (kp, kd, T).
 
     Attributes
@@ -55,16 +56,23 @@ class GainCheck:
         return self.gains.is_critically_damped()
 
     @property
-    def passes(self) -> bool:
+    def lemma_holds(self) -> bool:
         """The lemma's conclusions: both minimum phase with relative degrees 1 (G_bar) and 0 (Gr_bar)."""
         return (self.G.minimum_phase.holds and self.Gr.minimum_phase.holds
                 and self.G.relative_degree == 1 and self.Gr.relative_degree == 0)
 
     @property
-    def usable(self) -> bool:
-        """``passes``, sampling not pathological, and both practically invertible (``check``'s exit code)."""
-        return (self.passes and not (self.sampling is not None and self.sampling.pathological)
+    def holds(self) -> bool:
+        """:attr:`lemma_holds`, sampling not pathological, and both practically invertible (``check``'s exit code)."""
+        return (self.lemma_holds and not (self.sampling is not None and self.sampling.pathological)
                 and all(v.holds for v in self.invertibility.values()))
+
+    passes = deprecated_alias("passes", "lemma_holds")
+    usable = deprecated_alias("usable", "holds")
+
+    def _summary_items(self) -> list[tuple[str, Any]]:
+        return [("kp", self.gains.kp), ("kd", self.gains.kd), ("dt_s", self.dt_s), ("zeta", self.gains.zeta),
+                ("lemma_holds", self.lemma_holds), ("holds", self.holds)]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (the ``ctilc check --json`` contract)."""
@@ -72,7 +80,7 @@ class GainCheck:
             "kp": self.gains.kp, "kd": self.gains.kd, "T": self.dt_s,
             "zeta": self.gains.zeta, "wn_rad_s": self.gains.wn_rad_s,
             "critically_damped": self.critically_damped,
-            "G": self._loop_dict("G"), "Gr": self._loop_dict("Gr"), "passes": self.passes, "usable": self.usable,
+            "G": self._loop_dict("G"), "Gr": self._loop_dict("Gr"), "passes": self.lemma_holds, "usable": self.holds,
         }
 
     def _loop_dict(self, name: str) -> dict[str, Any]:
@@ -103,7 +111,7 @@ def check_gain_pair(kp: Any, kd: Any, dt_s: Any, *, tol: float = DEFAULT_TOL) ->
 
     Examples
     --------
-    >>> check_gain_pair(3600, 120, 1e-3).passes
+    >>> check_gain_pair(3600, 120, 1e-3).holds
     True
     """
     gains = PdGains(kp=kp, kd=kd)

@@ -41,6 +41,7 @@ from ilc_analysis.ilc.laws import relative_degree
 from ilc_analysis.ilc.lifted import _sigma_max, lifted_analysis, lifted_operator
 from ilc_analysis.systems.lti import as_lti
 from ilc_analysis.arguments import bounded_int
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["DENSE_MAX_N", "MAX_TRIAL_SAMPLES", "FrequencyCondition", "LiftedVerdicts", "LawVerdicts",
            "frequency_condition", "error_domain_operator", "lifted_verdicts", "law_verdicts", "set_lifted_verdicts"]
@@ -60,8 +61,8 @@ def _fin(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
-@dataclass(frozen=True)
-class FrequencyCondition:
+@dataclass(frozen=True, repr=False)
+class FrequencyCondition(ShortRepr):
     """||E||_inf < 1 on the infinite-trial symbol, decided on the certified upper bound."""
 
     hinf_lower: float
@@ -132,8 +133,8 @@ def _dense_error_matrix(law: Any, plant: Any, mv: NDArray[np.float64]) -> tuple[
     return g @ mv @ sla.solve_triangular(g, np.eye(n), lower=True), ""
 
 
-@dataclass(frozen=True)
-class LiftedVerdicts:
+@dataclass(frozen=True, repr=False)
+class LiftedVerdicts(ShortRepr):
     """Finite-trial verdicts for trial length N (see the module docstring).
 
     ``sigma_max_*`` are the computed values (dense SVD, or a matrix-free
@@ -259,8 +260,8 @@ def lifted_verdicts(law: Any, plant: Any, n: int, *, seed: int = 0) -> LiftedVer
     return LiftedVerdicts(n, s_err, u_err, s_in, u_in, rho, how, mon_e, mon_i, asym, tuple(reasons + [r_e, r_i, r_a]))
 
 
-@dataclass(frozen=True)
-class LawVerdicts:
+@dataclass(frozen=True, repr=False)
+class LawVerdicts(ShortRepr):
     """Every verdict of one law on one plant for one trial length."""
 
     law: dict[str, Any]

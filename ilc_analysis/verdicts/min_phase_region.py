@@ -43,6 +43,7 @@ from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
 from ilc_analysis.systems.properties import DEFAULT_TOL, cluster_centroids
 from ilc_analysis.verdicts.region_forms import crossing_functions, margin_grid
 from ilc_analysis.arguments import positive_int
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["RegionMap", "BoundaryPoint", "Unresolved", "zero_margin", "minimum_phase_region", "SYSTEMS"]
 
@@ -84,8 +85,8 @@ class Unresolved:
     function: str
 
 
-@dataclass(frozen=True)
-class RegionMap:
+@dataclass(frozen=True, repr=False)
+class RegionMap(ShortRepr):
     """Minimum-phase map of one (system, method).
 
     Attributes

@@ -65,7 +65,8 @@ from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
 from ilc_analysis.systems.properties import DEFAULT_TOL, Verdict
 from ilc_analysis.dob.sampled_loop import DOB_METHODS, discretize_dob, sampled_loop_ss
 from ilc_analysis.systems.second_order import impulse_invariant_pair
-from ilc_analysis.arguments import nonneg_int, positive_float, positive_int
+from ilc_analysis.arguments import deprecated_alias, nonneg_int, positive_float, positive_int
+from ilc_analysis.results import ShortRepr
 
 __all__ = [
     "ILC_TYPES", "CHECKS", "PointParams", "LemmaVerdict", "DobVerdict", "IlcVerdict", "PointVerdicts",
@@ -179,8 +180,8 @@ def _finite_or_none(x: float) -> float | None:
 
 
 # ------------------------------------------------------------------ lemma
-@dataclass(frozen=True)
-class LemmaVerdict:
+@dataclass(frozen=True, repr=False)
+class LemmaVerdict(ShortRepr):
     """The lemma's conclusions for G_bar and Gr_bar at one (kp, kd, T).
 
     Attributes
@@ -271,8 +272,8 @@ def lemma_verdicts(kp: Any, kd: Any, dt_s: Any, *, tol: float = DEFAULT_TOL) -> 
 
 
 # -------------------------------------------------------------------- DOB
-@dataclass(frozen=True)
-class DobVerdict:
+@dataclass(frozen=True, repr=False)
+class DobVerdict(ShortRepr):
     """DOB properness and discrete stability of the sampled PD + DOB loop.
 
     Attributes
@@ -347,8 +348,8 @@ def dob_verdict(params: PointParams) -> DobVerdict:
 
 
 # -------------------------------------------------------------------- ILC
-@dataclass(frozen=True)
-class IlcVerdict:
+@dataclass(frozen=True, repr=False)
+class IlcVerdict(ShortRepr):
     """The ILC condition ||Q (1 - z L P)||_inf < 1 against one plant.
 
     Attributes
@@ -459,8 +460,8 @@ def ilc_verdicts(params: PointParams) -> tuple[IlcVerdict, IlcVerdict]:
 
 
 # ----------------------------------------------------------------- points
-@dataclass(frozen=True)
-class PointVerdicts:
+@dataclass(frozen=True, repr=False)
+class PointVerdicts(ShortRepr):
     """Every verdict of one point.
 
     Attributes
@@ -492,9 +493,11 @@ class PointVerdicts:
         return tuple(k for k, ok in self.checks.items() if not ok)
 
     @property
-    def passes(self) -> bool:
+    def holds(self) -> bool:
         """Every check holds."""
         return not self.failed
+
+    passes = deprecated_alias("passes", "holds")
 
     def to_dict(self) -> dict[str, Any]:
         """Nested JSON-ready dict: the parameters, then ``G``, ``Gr``, ``dob``, ``ilc``, ``passes``, ``failed``."""
@@ -503,7 +506,7 @@ class PointVerdicts:
         out["dob"] = self.dob.to_dict()
         out["ilc"] = {"type": self.params.ilc_type, "nominal": self.ilc_nominal.to_dict(),
                       "sampled": self.ilc_sampled.to_dict()}
-        out["passes"] = self.passes
+        out["passes"] = self.holds           # the JSON key of the sweep contract
         out["failed"] = list(self.failed)
         return out
 
@@ -552,7 +555,7 @@ def evaluate_point(params: PointParams, *, tol: float = DEFAULT_TOL) -> PointVer
     --------
     >>> p = PointParams(kp=3600.0, kd=120.0, dt_s=1e-3, dob_order=2, dob_cutoff_hz=15.0,
     ...                 robust_order=2, robust_cutoff_hz=20.0)
-    >>> evaluate_point(p).passes
+    >>> evaluate_point(p).holds
     True
     """
     return evaluate_points([params], tol=tol)[0]

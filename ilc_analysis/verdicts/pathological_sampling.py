@@ -31,6 +31,7 @@ from ilc_analysis.ilc.filters import learning_operator
 from ilc_analysis.systems.pd_loops import PdGains
 from ilc_analysis.norms.certified import linf_norm
 from ilc_analysis.systems.lti import as_lti
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["SamplingVerdict", "InvertibilityVerdict", "sampling_verdict", "invertibility_verdict",
            "SAMPLING_RHO_MIN", "COND_LIMIT"]
@@ -39,8 +40,8 @@ SAMPLING_RHO_MIN = 1e-3
 COND_LIMIT = 1.0 / np.sqrt(np.finfo(float).eps)
 
 
-@dataclass(frozen=True)
-class SamplingVerdict:
+@dataclass(frozen=True, repr=False)
+class SamplingVerdict(ShortRepr):
     """Whether sampling at T maps two distinct poles onto (nearly) one point.
 
     Attributes
@@ -83,8 +84,8 @@ def sampling_verdict(gains: PdGains, dt_s: float) -> SamplingVerdict:
                                                     f"{rho:.3g} >= {SAMPLING_RHO_MIN:g}")
 
 
-@dataclass(frozen=True)
-class InvertibilityVerdict:
+@dataclass(frozen=True, repr=False)
+class InvertibilityVerdict(ShortRepr):
     """Gain of the plant inversion L = (z P)^{-1} and its condition number.
 
     Attributes

@@ -17,12 +17,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["PlantSet"]
 
 
-@dataclass(frozen=True, eq=False)
-class PlantSet:
+@dataclass(frozen=True, eq=False, repr=False)
+class PlantSet(ShortRepr):
     """Per-joint inertia-ratio ranges and coupling samples of one arm.
 
     Attributes

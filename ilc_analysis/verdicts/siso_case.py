@@ -117,7 +117,7 @@ def build_law(law: str, nominal: Any, q: RobustFilter, *, gain: float | None = N
     m = None if advance is None else bounded_int("--advance", advance, 0, MAX_ADVANCE)
     if name == "inversion":
         k = learning_operator(nominal)
-        return LearningLaw("siso", q, k, lti_filter(k.causal), -1.0, "inversion", ())
+        return LearningLaw(None, q, k, lti_filter(k.causal), -1.0, "inversion", ())
     if name == "p":
         gamma = _gain("--gain", gain)
         if gamma == 0.0:                                  # L = 0 learns nothing (as ilc.gain = 0 on the arm)
