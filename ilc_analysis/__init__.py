@@ -26,6 +26,7 @@ from ilc_analysis.systems.discretize import discretize, impulse_invariant, tusti
 from ilc_analysis.exceptions import (ConditionViolated, ConfigError, CtilcError, ILCDiverged, InvalidParameter, InvalidType,
                          SimulationDiverged)
 from ilc_analysis.verdicts.gain_check import GainCheck, check_gain_pair
+from ilc_analysis.verdicts.law_convergence import LawVerdicts, WorstCase, law_verdicts, worst_case
 from ilc_analysis.ilc.convergence import Convergence, LearningLaw, convergence, error_operator, make_law, simulate_trials
 from ilc_analysis.ilc.filters import RobustFilter, learning_operator, robust_filter, unit_filter
 from ilc_analysis.ilc.laws import GradientLaw, gradient_law, lti_law, p_law, pd_law, tf_to_lti
@@ -47,7 +48,7 @@ __all__ = [
     "PdGains", "loop_G", "loop_Gr", "paper_gains",
     "impulse_invariant", "zoh", "tustin", "discretize",
     "Verdict", "SystemProperties", "system_properties",
-    "GainCheck", "check_gain_pair",
+    "GainCheck", "check_gain_pair", "LawVerdicts", "law_verdicts", "WorstCase", "worst_case",
     "RobustFilter", "robust_filter", "unit_filter", "learning_operator", "LearningLaw", "make_law", "error_operator",
     "p_law", "pd_law", "lti_law", "tf_to_lti", "GradientLaw", "gradient_law", "NormOptimalLaw", "norm_optimal_law",
     "CoupledCondition", "coupled_condition",

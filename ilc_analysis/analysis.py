@@ -39,7 +39,7 @@ import numpy as np
 from ilc_analysis.compute.blas_threads import single_threaded_blas
 from ilc_analysis.arguments import deprecated_alias
 from ilc_analysis.config.schema import Config, load_config
-from ilc_analysis.exceptions import InvalidType
+from ilc_analysis.exceptions import ConfigError, InvalidParameter, InvalidType
 from ilc_analysis.ilc.coupled import CoupledCondition, coupled_condition
 from ilc_analysis.systems.discretize import impulse_invariant
 from ilc_analysis.dob.observer import design_q, dob_filters
@@ -182,8 +182,13 @@ class Analysis(ShortRepr):
 
 def _q_of(config: Config, joint: int) -> LearningLaw | Any:
     dt = config.get("sampling.T_s")
-    return robust_filter(config.get("ilc.robust_order"), config.joint("ilc.robust_cutoff_hz", joint), dt,
-                         zero_phase=config.get("ilc.zero_phase"))
+    try:
+        return robust_filter(config.get("ilc.robust_order"), config.joint("ilc.robust_cutoff_hz", joint), dt,
+                             zero_phase=config.get("ilc.zero_phase"))
+    except InvalidParameter as exc:         # name the configuration keys the arguments came from
+        keys = {"order": "ilc.robust_order", "cutoff_hz": f"ilc.robust_cutoff_hz[{joint}]", "dt_s": "sampling.T_s"}
+        arg, _, rest = str(exc).partition(":")
+        raise ConfigError(", ".join(keys.get(a.strip(), a.strip()) for a in arg.split(",")) + ":" + rest) from None
 
 
 def joint_plants(config: Config, joint: int, *, alpha_scale: float = 1.0, cutoff_scale: float = 1.0,

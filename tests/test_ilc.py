@@ -132,7 +132,7 @@ def test_zero_phase_filter_is_symmetric_and_matches_sosfiltfilt_inside():
 
 
 def test_errors_named():
-    with pytest.raises(InvalidParameter, match="robust_cutoff_hz: expected below the Nyquist"):
+    with pytest.raises(InvalidParameter, match="^cutoff_hz: expected below the Nyquist"):
         robust_filter(2, 600.0, T)
     with pytest.raises(InvalidParameter, match="type: expected"):
         make_law("position", impulse_invariant(loop_G(GAINS), T), robust_filter(2, 20.0, T))

@@ -41,7 +41,7 @@ def test_a_broken_realization_is_refused(monkeypatch):
         return from_zpk(z, p, float(np.real(k)), dt_s=dt_s, label="Q", method="butter")
 
     monkeypatch.setattr(ilc_filters, "_realize_sos", whole_gain_on_one_section)
-    with pytest.raises(InvalidParameter, match=r"^robust_order \(ilc.robust_order\): expected a Butterworth Q of "
+    with pytest.raises(InvalidParameter, match=r"^order, cutoff_hz: expected a Butterworth Q of "
                                                r"order 50 .* got \|Q\| = .* \(error .*\)$"):
         robust_filter(50, 20.0, 1e-3)
     robust_filter(2, 20.0, 1e-3)          # low orders are fine either way

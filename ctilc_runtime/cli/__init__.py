@@ -32,7 +32,7 @@ from ilc_analysis.exceptions import CtilcError, InvalidParameter, InvalidType
 
 from ctilc_runtime.cli import _common
 
-__all__ = ["main", "COMMANDS"]
+__all__ = ["main", "COMMANDS", "EXAMPLES", "build_parser", "plain_text"]
 
 #: Commands that draw their own progress (the others get an elapsed-time indicator on a TTY).
 _OWN_PROGRESS = frozenset({"reproduce", "run"})
@@ -55,6 +55,9 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$")
 
     def error(self, message: str) -> None:  # type: ignore[override]
+        # a renamed flag with hidden old names is a required group of one visible flag: say it plainly
+        message = re.sub(r"^one of the arguments (\S+) is required$", r"the following arguments are required: \1",
+                         message)
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
@@ -66,10 +69,44 @@ def build_parser() -> argparse.ArgumentParser:
     subs.required = True
     for name in COMMANDS:
         importlib.import_module(f"ctilc_runtime.cli.{name.replace('-', '_')}").register(subs)
-    for sub in subs.choices.values():
+    for name, sub in subs.choices.items():
         if not any("--progress" in a.option_strings for a in sub._actions):
             _common.add_progress_args(sub)
+        sub.description = plain_text(sub.description or "")
+        sub.epilog = f"example:\n  {EXAMPLES[name]}"
+        sub.formatter_class = argparse.RawDescriptionHelpFormatter
     return parser
+
+
+#: One runnable example per subcommand, printed at the end of its ``--help`` (a test parses each).
+EXAMPLES: dict[str, str] = {
+    "lemma": "ctilc lemma --json",
+    "check": "ctilc check --kp 3600 --kd 120 --dt-s 0.001",
+    "region": "ctilc region --n-zeta 41 --n-wnT 41 --out region/",
+    "dob": "ctilc dob --order 2 --cutoff-hz 20 --kp 3600 --kd 120",
+    "audit": "ctilc audit --json",
+    "analyze": "ctilc analyze --set ilc.robust_cutoff_hz=15 --json",
+    "reproduce": "ctilc reproduce --quick --out report/",
+    "sweep": "ctilc sweep --spec examples/sweep_paper.toml --out sweep/",
+    "run": "ctilc run --iterations 3 --duration-s 2 --out run/",
+    "design": "ctilc design --robot ur5 --json",
+    "ilc": "ctilc ilc --plant-num 0,1 --plant-den 1,-0.9 --dt-s 0.001 --law p --gain 0.5 --trial-samples 1000",
+    "learn": "ctilc learn --trials run/ct_dob_ctrl_ilc/trials --out next_input.csv",
+    "validate": "ctilc validate --trials run/ct_dob_ctrl_ilc/trials --json",
+    "import-bag": ("ctilc import-bag trials.mcap --ilc-input /ilc_input --trial-marker /trial_start "
+                   "--ilc-type control --dt-s 0.001 --out trials/"),
+    "campaign": "ctilc campaign --spec examples/campaign_paper.toml --out campaign/ --workers 2",
+    "design-q": "ctilc design-q --ilc-type control --no-measure",
+}
+
+_ROLE = re.compile(r":(?:func|mod|class|meth|attr|data|obj|exc|ref):`~?([^`]+)`")
+
+
+def plain_text(doc: str) -> str:
+    """A module docstring as plain text for ``--help``: no reStructuredText roles or literal quotes."""
+    text = _ROLE.sub(lambda m: m.group(1).rsplit(".", 1)[-1] if m.group(0).count("~") else m.group(1), doc)
+    text = text.replace("``", "")
+    return re.sub(r"(?<![\w`])`([^`]+)`(?![\w`])", r"\1", text)
 
 
 def _version() -> str:
@@ -138,7 +175,7 @@ def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> in
     with warnings.catch_warnings(record=True) as caught, _common.new_interrupt():
         warnings.simplefilter("default")           # once per location: a flood is one record
         try:
-            code, message = _call(args, argv, out, _flags_of(parser, args.command))
+            code, message = _call(args, argv, out, _flags_of(parser, args.command, argv))
         finally:
             manifest.release()
     if message:
@@ -151,11 +188,23 @@ def main(argv: Sequence[str] | None = None, *, out: IO[str] | None = None) -> in
     return code
 
 
-def _flags_of(parser: argparse.ArgumentParser, command: str) -> dict[str, str]:
-    """{destination: long flag} of ``command``'s options (``delay_samples`` -> ``--delay-samples``)."""
+def _flags_of(parser: argparse.ArgumentParser, command: str, argv: Sequence[str] = ()) -> dict[str, str]:
+    """{destination: long flag} of ``command``'s options (``delay_samples`` -> ``--delay-samples``).
+
+    A destination with several flags (a renamed flag and its hidden old names) maps to the one in
+    ``argv``, else to the flag ``--help`` shows."""
     for action in parser._actions:                          # noqa: SLF001 - argparse has no public accessor
         if isinstance(action, argparse._SubParsersAction) and command in action.choices:
-            return {a.dest: a.option_strings[-1] for a in action.choices[command]._actions if a.option_strings}
+            found: dict[str, list[tuple[str, bool]]] = {}
+            for a in action.choices[command]._actions:
+                if a.option_strings:
+                    found.setdefault(a.dest, []).append((a.option_strings[-1], a.help != argparse.SUPPRESS))
+            out = {}
+            for dest, cands in found.items():
+                used = [f for f, _ in cands if any(x == f or x.startswith(f + "=") for x in argv)]
+                shown = [f for f, visible in cands if visible]
+                out[dest] = (used or shown or [cands[-1][0]])[0]
+            return out
     return {}
 
 

@@ -23,6 +23,28 @@ def add_config_args(p: argparse.ArgumentParser, *, trajectory: bool = False) -> 
                        help="desired trajectory from a CSV/.npy/.npz file (trajectory.kind = file)")
 
 
+def add_renamed_arg(p: argparse.ArgumentParser, flag: str, *, dest: str, legacy: tuple[str, ...],
+                    required: bool = False, **kwargs: Any) -> None:
+    """Add ``flag`` (shown in ``--help``) and its old names ``legacy`` (hidden, still accepted).
+
+    The names are mutually exclusive; ``required`` means one of them is.  Messages about the value name
+    the flag the user typed (:func:`ctilc_runtime.cli._flags_of`).  The old names are listed as
+    deprecated in CHANGELOG.md.
+    """
+    group = p.add_mutually_exclusive_group(required=required)
+    group.add_argument(flag, dest=dest, **kwargs)
+    hidden = {k: v for k, v in kwargs.items() if k not in ("help", "metavar")}
+    for old in legacy:
+        group.add_argument(old, dest=dest, help=argparse.SUPPRESS, **hidden)
+
+
+def add_dt_arg(p: argparse.ArgumentParser, *, legacy: tuple[str, ...], required: bool = False,
+               default: Any = None, help: str = "sampling period T > 0 (s)", **kwargs: Any) -> None:
+    """``--dt-s S``, the sampling period in seconds (old names ``legacy``, hidden)."""
+    add_renamed_arg(p, "--dt-s", dest="dt_s", legacy=legacy, required=required, default=default, metavar="S",
+                    help=help, **kwargs)
+
+
 def robot_overrides(args: argparse.Namespace) -> list[str]:
     """``--set`` overrides plus those ``--trajectory`` stands for."""
     extra = []

@@ -1,4 +1,10 @@
-"""``ctilc check --kp KP --kd KD --T T [--json]``: one gain pair, numerically."""
+"""``ctilc check --kp KP --kd KD --dt-s T [--json]``: one gain pair, numerically.
+
+The Appendix lemma's conclusions for impulse-invariant G_bar and Gr_bar
+(minimum phase, relative degrees 1 and 0), pathological sampling, and the
+practical invertibility of L = (z P)^-1.  Exit 0 when all hold, 1 when one
+fails, 2 for bad input.
+"""
 
 from __future__ import annotations
 
@@ -6,13 +12,15 @@ import argparse
 import json
 from typing import IO
 
+from ctilc_runtime.cli._common import add_dt_arg
+
 
 def register(subs: argparse._SubParsersAction) -> None:
     p = subs.add_parser("check", help="check impulse-invariant G_bar, Gr_bar for one gain pair",
                         description=__doc__)
     p.add_argument("--kp", type=float, required=True, help="proportional gain kp > 0 (1/s^2)")
     p.add_argument("--kd", type=float, required=True, help="derivative gain kd > 0 (1/s)")
-    p.add_argument("--T", type=float, required=True, dest="T", help="sampling period T > 0 (s)")
+    add_dt_arg(p, legacy=("--T",), required=True, type=float)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -29,7 +37,7 @@ def _check_bounds(args: argparse.Namespace) -> None:
     from ilc_analysis.arguments import bounded_float
 
     for name, value, (low, high), unit in (("kp", args.kp, limits.KP, "1/s^2"), ("kd", args.kd, limits.KD, "1/s"),
-                                           ("T", args.T, limits.T_S, "s")):
+                                           ("dt_s", args.dt_s, limits.T_S, "s")):
         if math.isfinite(value) and value >= sys.float_info.min:
             bounded_float(name, value, low, high, unit=unit)
 
@@ -38,7 +46,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ilc_analysis.verdicts.gain_check import check_gain_pair
 
     _check_bounds(args)
-    res = check_gain_pair(args.kp, args.kd, args.T)
+    res = check_gain_pair(args.kp, args.kd, args.dt_s)
     if args.json:
         out.write(json.dumps(res.to_dict(), indent=2) + "\n")
     else:

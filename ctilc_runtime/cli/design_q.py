@@ -1,5 +1,5 @@
-"""``ctilc design-q [--robot X] [--config F] [--set K=V ...] [--type control|command|both] [--margin M]
-[--coupled] [--no-measure] [--iterations N] [--duration S] [--json] [--out DIR]``: design the ILC robust-filter
+"""``ctilc design-q [--robot X] [--config F] [--set K=V ...] [--ilc-type control|command|both] [--margin M]
+[--coupled] [--no-measure] [--iterations N] [--duration-s S] [--json] [--out DIR]``: design the ILC robust-filter
 cutoffs.
 
 Per joint and ILC type: the predicted converged RMS (repetitive residual plus
@@ -28,21 +28,23 @@ from pathlib import Path
 import sys
 from typing import IO, Any
 
-from ctilc_runtime.cli._common import add_config_args, robot_overrides
+from ctilc_runtime.cli._common import add_config_args, add_renamed_arg, robot_overrides
 
 
 def register(subs: argparse._SubParsersAction) -> None:
     p = subs.add_parser("design-q", help="design the ILC robust-filter cutoff per joint (predicted and measured)",
                         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_config_args(p)
-    p.add_argument("--type", default="both", dest="kind", help="control, command or both (default)")
+    add_renamed_arg(p, "--ilc-type", dest="ilc_type", legacy=("--type",), default="both",
+                    help="control, command or both (default)")
     p.add_argument("--margin", default=None, help="feasible when hinf_upper <= 1 - margin (default 0.05)")
     p.add_argument("--coupled", action="store_true",
                    help="restrict the design: coupled condition no worse than at the configured cutoffs")
     p.add_argument("--no-measure", action="store_true", dest="no_measure",
                    help="do not run the ILC with the configured and the designed cutoffs")
     p.add_argument("--iterations", default=None, help="trials per run (>= 2; experiment.iterations)")
-    p.add_argument("--duration", default=None, help="trial length in s (experiment.duration_s)")
+    add_renamed_arg(p, "--duration-s", dest="duration_s", legacy=("--duration",), default=None, metavar="S",
+                    help="trial length in s (experiment.duration_s)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", type=Path, default=None, help="output folder for design_q.json")
     p.set_defaults(func=run)
@@ -53,7 +55,7 @@ def _kinds(text: str) -> tuple[str, ...]:
 
     choices = {"control": ("control",), "command": ("command",), "both": ("control", "command")}
     if text not in choices:
-        raise InvalidParameter(f"--type: expected control, command or both, got {text!r}")
+        raise InvalidParameter(f"ilc_type: expected control, command or both, got {text!r}")
     return choices[text]
 
 
@@ -80,8 +82,8 @@ def _overrides(args: argparse.Namespace) -> list[str]:
         if n < 2:
             raise InvalidParameter(f"--iterations: expected an integer >= 2 (trial 0 runs without ILC), got {n}")
         extra.append(f"experiment.iterations={n}")
-    if args.duration is not None:
-        extra.append(f"experiment.duration_s={positive_float('--duration', args.duration)!r}")
+    if args.duration_s is not None:
+        extra.append(f"experiment.duration_s={positive_float('duration_s', args.duration_s)!r}")
     return robot_overrides(args) + extra
 
 
@@ -92,7 +94,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ctilc_runtime.experiment.q_design import design_q_on_arm
     from ctilc_runtime.output.atomic import dumps_json, write_json
 
-    kinds, margin = _kinds(args.kind), _margin(args.margin)
+    kinds, margin = _kinds(args.ilc_type), _margin(args.margin)
     config = load_arm_config(args.config, _overrides(args), robot=args.robot)
     check_budget(run_settings(config))
     result = design_q_on_arm(config, kinds=kinds, margin=margin, measure=not args.no_measure,

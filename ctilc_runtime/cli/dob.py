@@ -1,6 +1,6 @@
 """``ctilc dob``: the DOB filters of (5), and the largest stable cutoff.
 
-``ctilc dob --order N --cutoff-hz F [--T 0.001] [--kp KP --kd KD] [--json]``
+``ctilc dob --order N --cutoff-hz F [--dt-s 0.001] [--kp KP --kd KD] [--json]``
     Q_DOB (Butterworth), properness / relative degree / poles of
     Q s^2/(1-Q) and Q/(1-Q); with --kp/--kd also the continuous modes and
     the sampled loop.  Exit 0 when both filters are proper (and, with
@@ -25,6 +25,8 @@ import argparse
 from pathlib import Path
 from typing import IO, Any
 
+from ctilc_runtime.cli._common import add_dt_arg
+
 
 def register(subs: argparse._SubParsersAction) -> None:
     p = subs.add_parser("dob", help="DOB filters of (5) and the largest stable DOB cutoff", description=__doc__,
@@ -32,7 +34,7 @@ def register(subs: argparse._SubParsersAction) -> None:
     # Numbers are parsed by the library's validators, so messages name the argument.
     p.add_argument("--order", default=None, help="order of the Butterworth Q_DOB (>= 1; default 2 with --max-cutoff)")
     p.add_argument("--cutoff-hz", default=None, dest="cutoff_hz", help="cutoff of Q_DOB in Hz (0 < F < Nyquist)")
-    p.add_argument("--T", default="0.001", dest="T", help="sampling period in s (default 0.001)")
+    add_dt_arg(p, legacy=("--T",), default="0.001", help="sampling period in s (default 0.001)")
     p.add_argument("--kp", default=None, help="proportional gain kp > 0 (1/s^2)")
     p.add_argument("--kd", default=None, help="derivative gain kd > 0 (1/s)")
     p.add_argument("--method", default="tustin", choices=("tustin", "zoh"), help="DOB discretization")
@@ -65,12 +67,12 @@ def _gains(args: argparse.Namespace) -> Any:
 
 
 def _period_and_order(args: argparse.Namespace, default_order: int | None) -> tuple[float, int]:
-    """``--T`` and ``--order`` within their stated bounds (:mod:`ilc_analysis.limits`)."""
+    """``--dt-s`` and ``--order`` within their stated bounds (:mod:`ilc_analysis.limits`)."""
     from ilc_analysis import limits
     from ilc_analysis.arguments import bounded_float, bounded_int
 
     order = bounded_int("order", default_order if args.order is None else args.order, *limits.FILTER_ORDER)
-    return bounded_float("T", args.T, *limits.T_S, unit="s"), order
+    return bounded_float("dt_s", args.dt_s, *limits.T_S, unit="s"), order
 
 
 def _cutoff(args: argparse.Namespace, dt_s: float) -> float:

@@ -11,13 +11,15 @@ import argparse
 import json
 from typing import IO
 
+from ctilc_runtime.cli._common import add_dt_arg
+
 
 def register(subs: argparse._SubParsersAction) -> None:
     p = subs.add_parser("ilc", help="verdicts of one SISO ILC law (P, PD, LTI, inversion, gradient, norm-optimal)",
                         description=__doc__)
     p.add_argument("--plant-num", required=True, help="plant numerator, comma-separated, descending powers of z")
     p.add_argument("--plant-den", required=True, help="plant denominator, comma-separated")
-    p.add_argument("--dt", type=float, required=True, help="sampling period (s)")
+    add_dt_arg(p, legacy=("--dt",), required=True, type=float, help="sampling period (s)")
     p.add_argument("--nominal-num", default=None, help="nominal plant numerator (default: the plant)")
     p.add_argument("--nominal-den", default=None, help="nominal plant denominator")
     p.add_argument("--law", required=True, help="inversion, p, pd, lti, norm-optimal or gradient")
@@ -39,7 +41,7 @@ def register(subs: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ilc_analysis.verdicts.siso_case import siso_case
 
-    res = siso_case(plant_num=args.plant_num, plant_den=args.plant_den, dt_s=args.dt, law=args.law,
+    res = siso_case(plant_num=args.plant_num, plant_den=args.plant_den, dt_s=args.dt_s, law=args.law,
                     trial_samples=args.trial_samples, nominal_num=args.nominal_num, nominal_den=args.nominal_den,
                     q=args.q, q_order=args.q_order, q_cutoff_hz=args.q_cutoff_hz, zero_phase=args.zero_phase,
                     gain=args.gain, gain_d=args.gain_d, advance=args.advance, l_num=args.l_num, l_den=args.l_den,

@@ -1,4 +1,4 @@
-"""``ctilc import-bag BAG --joint-states TOPIC --ilc-input TOPIC --trial-marker TOPIC --kind control|command
+"""``ctilc import-bag BAG --joint-states TOPIC --ilc-input TOPIC --trial-marker TOPIC --ilc-type control|command
 --dt-s T [--desired TOPIC] --out D``
 
 Reads a ROS 2 bag (MCAP or sqlite3) with the optional pure-Python ``rosbags`` package
@@ -12,6 +12,8 @@ import argparse
 from pathlib import Path
 from typing import IO
 
+from ctilc_runtime.cli._common import add_renamed_arg
+
 
 def register(subs: argparse._SubParsersAction) -> None:
     p = subs.add_parser("import-bag", help="ROS 2 bag -> trial-log format v1 (needs ctilc[ros])", description=__doc__,
@@ -21,7 +23,8 @@ def register(subs: argparse._SubParsersAction) -> None:
     p.add_argument("--desired", default="/joint_states_desired", help="desired positions (JointState)")
     p.add_argument("--ilc-input", required=True, help="ILC input applied (JointState or Float64MultiArray)")
     p.add_argument("--trial-marker", required=True, help="one message at the start of every trial")
-    p.add_argument("--kind", required=True, help="control (u_ILC, rad/s^2) or command (r, rad)")
+    add_renamed_arg(p, "--ilc-type", dest="ilc_type", legacy=("--kind",), required=True,
+                    help="control (u_ILC, rad/s^2) or command (r, rad)")
     p.add_argument("--dt-s", required=True, dest="dt_s", help="control period of the logged topics (s)")
     p.add_argument("--out", type=Path, required=True, help="trial-log folder to write")
     p.set_defaults(func=run)
@@ -34,7 +37,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
     dt = bounded_float("dt_s", args.dt_s, 1e-6, 1.0, unit="s")
     ts = import_bag(args.bag, args.out, joint_states=args.joint_states, ilc_input=args.ilc_input,
-                    trial_marker=args.trial_marker, kind=args.kind, dt_s=dt, desired=args.desired)
+                    trial_marker=args.trial_marker, kind=args.ilc_type, dt_s=dt, desired=args.desired)
     out.write(f"wrote {len(ts.trials)} trials of {ts.trials[0].t_s.size} samples, joints {list(ts.joints)}, "
               f"to {ts.path}\n")
     return 0

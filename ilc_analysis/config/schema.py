@@ -314,7 +314,7 @@ def read_toml(path: str | Path, *, flag: str) -> dict[str, Any]:
 
 
 def load_config(path: str | Path | None = None, overrides: Sequence[str] = (), *,
-                schema: Mapping[str, Mapping[str, Field]] = ANALYSIS_SCHEMA,
+                schema: Mapping[str, Mapping[str, Field]] | None = None,
                 defaults: Sequence[str | Mapping[str, Any]] | None = None, n_joints: int = N_JOINTS,
                 arm: str = "") -> Config:
     """Load the default configuration, a user file and overrides.
@@ -325,8 +325,8 @@ def load_config(path: str | Path | None = None, overrides: Sequence[str] = (), *
         A TOML file; its keys replace the defaults.
     overrides : sequence of str
         ``SECTION.KEY=VALUE`` strings applied last.
-    schema : mapping, keyword-only
-        Allowed sections and keys.
+    schema : mapping, keyword-only, optional
+        Allowed sections and keys (default :data:`ANALYSIS_SCHEMA`, the analysis keys).
     defaults : sequence of str or mapping, keyword-only
         TOML texts (or parsed tables) of the defaults (default: the embedded paper setup).
     n_joints : int, keyword-only
@@ -334,6 +334,7 @@ def load_config(path: str | Path | None = None, overrides: Sequence[str] = (), *
     arm : str, keyword-only
         Name of the arm, for error messages.
     """
+    schema = ANALYSIS_SCHEMA if schema is None else schema
     values: dict[str, dict[str, Any]] = {}
     for layer_ in (defaults if defaults is not None else [default_toml()]):
         _merge(schema, values, tomllib.loads(layer_) if isinstance(layer_, str) else layer_, "defaults",

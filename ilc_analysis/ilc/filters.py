@@ -103,11 +103,11 @@ def robust_filter(order: int, cutoff_hz: float, dt_s: float, *, zero_phase: bool
     zero_phase : bool, keyword-only
         Forward-backward (non-causal, zero phase) instead of causal.
     """
-    n = positive_int("robust_order", order)
-    t = positive_float("T_s", dt_s)
-    fc = positive_float("robust_cutoff_hz", cutoff_hz)
+    n = positive_int("order", order)
+    t = positive_float("dt_s", dt_s)
+    fc = positive_float("cutoff_hz", cutoff_hz)
     if fc >= 0.5 / t:
-        raise InvalidParameter(f"robust_cutoff_hz: expected below the Nyquist frequency {0.5 / t:g} Hz, got {fc:g}")
+        raise InvalidParameter(f"cutoff_hz: expected below the Nyquist frequency {0.5 / t:g} Hz, got {fc:g}")
     z, p, k = sig.butter(n, fc, btype="low", output="zpk", fs=1.0 / t)
     unit = sig.zpk2sos(z, p, 1.0, pairing="minimal")      # no added poles at 0
     sos = _scipy_sos(z, p, k, unit)
@@ -180,7 +180,7 @@ def _check_butterworth(q: Lti, order: int, cutoff_hz: float, dt_s: float) -> Non
     if not np.all(np.isfinite(got)) or np.any(err > tol):
         worst = int(np.argmax(err / tol))
         raise InvalidParameter(
-            f"robust_order (ilc.robust_order): expected a Butterworth Q of order {order} realizable at "
+            f"order, cutoff_hz: expected a Butterworth Q of order {order} realizable at "
             f"{cutoff_hz:g} Hz, T = {dt_s:g} s, got |Q| = {got[worst]:.3g} at {f_hz[worst]:g} Hz instead of "
             f"{expected[worst]:.6g} (error {err[worst]:.3g})")
 
@@ -193,7 +193,7 @@ def unit_filter(dt_s: float) -> RobustFilter:
     dt_s : float
         Sampling period in seconds.
     """
-    t = positive_float("T_s", dt_s)
+    t = positive_float("dt_s", dt_s)
     one = Lti(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), [[1.0]], t, "Q=1", "identity")
     return RobustFilter(0, float("inf"), t, False, np.array([[1.0, 0.0, 0.0, 1.0, 0.0, 0.0]]), one)
 

@@ -154,6 +154,30 @@ class Lti:
         return out.reshape(pts.shape)
 
     # ------------------------------------------------------------ conversions
+    def to_control(self) -> control.StateSpace:
+        """The python-control system (a ``StateSpace``; dt = 0 for continuous).
+
+        ``control.tf(sys.to_control())`` gives the transfer function,
+        ``control.bode_plot(sys.to_control())`` its Bode plot; python-control
+        accepts only its own classes, so the conversion is explicit.
+
+        Examples
+        --------
+        >>> import control
+        >>> g = from_zpk([], [0.5], 0.5, dt_s=1e-3)
+        >>> tf = control.tf(g.to_control())
+        >>> float(tf.dt), round(float(abs(tf(1.0))), 12)
+        (0.001, 1.0)
+        >>> as_lti(tf).order
+        1
+        """
+        return self.to_control_ss()
+
+    @classmethod
+    def from_control(cls, system: Any, *, label: str = "") -> "Lti":
+        """An :class:`Lti` from a python-control or scipy.signal SISO system (:func:`as_lti`)."""
+        return as_lti(system, label=label)
+
     def to_control_ss(self) -> control.StateSpace:
         """python-control ``StateSpace`` (dt = 0 for continuous)."""
         return control.ss(self.a, self.b, self.c, self.d, 0 if self.dt_s is None else self.dt_s)

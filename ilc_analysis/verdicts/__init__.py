@@ -15,7 +15,7 @@ one point, cheap enough to sweep).  Imports every theory sub-package below it
 """
 
 from ilc_analysis.verdicts.gain_check import GainCheck, check_gain_pair
-from ilc_analysis.verdicts.law_convergence import LawVerdicts, law_verdicts
+from ilc_analysis.verdicts.law_convergence import LawVerdicts, WorstCase, law_verdicts, worst_case
 from ilc_analysis.verdicts.min_phase_region import RegionMap, minimum_phase_region
 from ilc_analysis.verdicts.operating_point import PointParams, PointVerdicts, evaluate_point, evaluate_points
 from ilc_analysis.verdicts.pathological_sampling import (InvertibilityVerdict, SamplingVerdict, invertibility_verdict,
@@ -25,6 +25,6 @@ from ilc_analysis.verdicts.siso_case import siso_case
 
 __all__ = [
     "GainCheck", "check_gain_pair", "SamplingVerdict", "sampling_verdict", "InvertibilityVerdict",
-    "invertibility_verdict", "RegionMap", "minimum_phase_region", "LawVerdicts", "law_verdicts", "siso_case",
+    "invertibility_verdict", "RegionMap", "minimum_phase_region", "LawVerdicts", "law_verdicts", "WorstCase", "worst_case", "siso_case",
     "PlantSet", "PointParams", "PointVerdicts", "evaluate_point", "evaluate_points",
 ]

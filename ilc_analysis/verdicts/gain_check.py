@@ -9,20 +9,21 @@ that the two agree.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ilc_analysis.systems.discretize import impulse_invariant
-from ilc_analysis.exceptions import InvalidParameter
+from ilc_analysis.exceptions import ImplausibleSamplingWarning, InvalidParameter
 from ilc_analysis.systems.pd_loops import PdGains, loop_G, loop_Gr
 from ilc_analysis.systems.properties import DEFAULT_TOL, SystemProperties, system_properties
 from ilc_analysis.verdicts.pathological_sampling import InvertibilityVerdict, SamplingVerdict, invertibility_verdict, sampling_verdict
 from ilc_analysis.arguments import deprecated_alias, positive_float
 from ilc_analysis.results import ShortRepr
 
-__all__ = ["GainCheck", "check_gain_pair"]
+__all__ = ["GainCheck", "check_gain_pair", "warn_implausible_sampling", "MAX_PLAUSIBLE_WN_T"]
 
 
 @dataclass(frozen=True, repr=False)
@@ -115,23 +116,44 @@ def check_gain_pair(kp: Any, kd: Any, dt_s: Any, *, tol: float = DEFAULT_TOL) ->
     True
     """
     gains = PdGains(kp=kp, kd=kd)
-    t = positive_float("T", dt_s)
+    t = positive_float("dt_s", dt_s)
     _representable(gains, t)
+    warn_implausible_sampling(gains, t)
     try:
         g = system_properties(impulse_invariant(loop_G(gains), t).with_label("G_bar"), tol=tol)
         gr = system_properties(impulse_invariant(loop_Gr(gains), t).with_label("Gr_bar"), tol=tol)
     except InvalidParameter:
-        raise InvalidParameter(f"kp, kd, T: expected values whose sampled loop is representable in floating point "
-                               f"(exp(A T) overflows), got kp={gains.kp:g}, kd={gains.kd:g}, T={t:g}") from None
+        raise InvalidParameter(f"kp, kd, dt_s: expected values whose sampled loop is representable in floating point "
+                               f"(exp(A T) overflows), got kp={gains.kp:g}, kd={gains.kd:g}, dt_s={t:g}") from None
     inv = {"G": invertibility_verdict(impulse_invariant(loop_G(gains), t)),
            "Gr": invertibility_verdict(impulse_invariant(loop_Gr(gains), t))}
     return GainCheck(gains, t, g, gr, sampling_verdict(gains, t), inv)
 
 
+#: Largest wn T that is a plausible sampling of a PD loop: beyond it a period of one sample is longer
+#: than the loop's time constant 1/wn (the paper samples at wn T = 0.06).
+MAX_PLAUSIBLE_WN_T = 1.0
+
+
+def warn_implausible_sampling(gains: PdGains, dt_s: float) -> bool:
+    """Warn (:class:`~ilc_analysis.exceptions.ImplausibleSamplingWarning`) when wn T > 1; True if it did.
+
+    The lemma is proven for every T, so such a period is checked, not refused; but it usually means a
+    period given in milliseconds where seconds were meant (T = 1 for 1 ms).
+    """
+    x = gains.wn_rad_s * dt_s
+    if x <= MAX_PLAUSIBLE_WN_T:
+        return False
+    warnings.warn(f"dt_s: wn*T = {x:.3g} > {MAX_PLAUSIBLE_WN_T:g} (wn = {gains.wn_rad_s:.4g} rad/s, T = {dt_s:g} s): "
+                  f"one sample is longer than the loop's time constant; is T in seconds?",
+                  ImplausibleSamplingWarning, stacklevel=3)
+    return True
+
+
 def _representable(gains: PdGains, t: float) -> None:
     """Refuse subnormal inputs and products that overflow or underflow float64 (named)."""
     tiny = np.finfo(float).tiny
-    for name, v in (("kp", gains.kp), ("kd", gains.kd), ("T", t)):
+    for name, v in (("kp", gains.kp), ("kd", gains.kd), ("dt_s", t)):
         if v < tiny:
             raise InvalidParameter(f"{name}: expected a normal float64 >= {tiny:.3g} (subnormal values underflow), "
                                    f"got {v:g}")
@@ -142,5 +164,5 @@ def _representable(gains: PdGains, t: float) -> None:
             raise InvalidParameter(f"{name}: expected a value whose loop coefficients are finite in float64 "
                                    f"(overflow), got {getattr(gains, name):g}")
         if scaled < tiny:
-            raise InvalidParameter(f"T: expected a period with {name} T^{2 if name == 'kp' else 1} a normal float64 "
-                                   f"(underflow), got T={t:g}")
+            raise InvalidParameter(f"dt_s: expected a period with {name} T^{2 if name == 'kp' else 1} a normal float64 "
+                                   f"(underflow), got dt_s={t:g}")

@@ -29,7 +29,7 @@ eqs. (6)-(9); Owens, Iterative Learning Control (Springer, 2016).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 import scipy.linalg as sla
@@ -41,9 +41,11 @@ from ilc_analysis.ilc.laws import relative_degree
 from ilc_analysis.ilc.lifted import _sigma_max, lifted_analysis, lifted_operator
 from ilc_analysis.systems.lti import as_lti
 from ilc_analysis.arguments import bounded_int
+from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.results import ShortRepr
 
-__all__ = ["DENSE_MAX_N", "MAX_TRIAL_SAMPLES", "FrequencyCondition", "LiftedVerdicts", "LawVerdicts",
+__all__ = ["DENSE_MAX_N", "MAX_TRIAL_SAMPLES", "FrequencyCondition", "LiftedVerdicts", "LawVerdicts", "WorstCase",
+           "worst_case",
            "frequency_condition", "error_domain_operator", "lifted_verdicts", "law_verdicts", "set_lifted_verdicts"]
 
 #: Largest N whose lifted matrices are formed densely for a certified SVD (dense SVD and eigenvalues well under a second).
@@ -81,6 +83,90 @@ def frequency_condition(law: Any, plant: Any) -> FrequencyCondition:
     c = convergence(law, plant)
     why = c.reason or f"||E||_inf <= {c.hinf_upper:.10g} < 1 (certified upper bound)"
     return FrequencyCondition(c.hinf_lower, c.hinf_upper, c.holds, why)
+
+
+@dataclass(frozen=True, repr=False)
+class WorstCase(ShortRepr):
+    """The frequency condition of one law on several plants, and the worst of them.
+
+    Attributes
+    ----------
+    labels : tuple of str
+        Name of each plant (e.g. ``"alpha = 1.5"``).
+    conditions : tuple of FrequencyCondition
+        The certified condition on each plant.
+    worst : int
+        Index of the plant with the largest verified upper end (an unstable plant is worst).
+    """
+
+    labels: tuple[str, ...]
+    conditions: tuple[FrequencyCondition, ...]
+    worst: int
+
+    @property
+    def holds(self) -> bool:
+        """The condition holds on every plant (each decided on its verified upper end)."""
+        return all(c.holds for c in self.conditions)
+
+    @property
+    def hinf_upper(self) -> float:
+        """The worst plant's verified upper end of ||E||_inf."""
+        return self.conditions[self.worst].hinf_upper
+
+    @property
+    def worst_label(self) -> str:
+        """The worst plant's label."""
+        return self.labels[self.worst]
+
+    def _summary_items(self) -> list[tuple[str, Any]]:
+        return [("plants", len(self.labels)), ("worst_label", self.worst_label), ("hinf_upper", self.hinf_upper),
+                ("holds", self.holds)]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return {"holds": self.holds, "worst": self.worst_label, "hinf_upper": _fin(self.hinf_upper),
+                "plants": {k: c.to_dict() for k, c in zip(self.labels, self.conditions)}}
+
+
+def worst_case(law: Any, plants: Sequence[Any], *, labels: Sequence[str] | None = None) -> WorstCase:
+    """The certified frequency condition of ``law`` on every plant of ``plants``, and the worst one.
+
+    Parameters
+    ----------
+    law : LearningLaw, GradientLaw or NormOptimalLaw
+        Any law of :mod:`ilc_analysis.ilc`.
+    plants : sequence of Lti or convertible (python-control, scipy.signal)
+        The plants the law may meet, e.g. the sampled loop at several inertia ratios
+        (:func:`ilc_analysis.dob.sampled_loop.sampled_loop` with ``alpha=...``).
+    labels : sequence of str, keyword-only, optional
+        One name per plant (default ``"plant 1"``, ...).
+
+    Returns
+    -------
+    WorstCase
+
+    Examples
+    --------
+    >>> from ilc_analysis import PdGains, design_q, discretize_dob, make_law, robust_filter, sampled_loop
+    >>> from ilc_analysis import impulse_invariant, loop_G
+    >>> g, dt = PdGains(3600, 120), 1e-3
+    >>> dob = discretize_dob(design_q(2, 15.0), dt_s=dt)
+    >>> law = make_law("control", impulse_invariant(loop_G(g), dt), robust_filter(2, 20.0, dt))
+    >>> ratios = (0.8, 1.0, 1.5)
+    >>> wc = worst_case(law, [sampled_loop(g, dob, dt_s=dt, alpha=a) for a in ratios],
+    ...                 labels=[f"alpha = {a:g}" for a in ratios])
+    >>> wc.holds, wc.worst_label
+    (True, 'alpha = 1.5')
+    """
+    systems = [as_lti(p) for p in plants]
+    if not systems:
+        raise InvalidParameter("plants: expected at least one plant, got none")
+    names = tuple(f"plant {i + 1}" for i in range(len(systems))) if labels is None else tuple(map(str, labels))
+    if len(names) != len(systems):
+        raise InvalidParameter(f"labels: expected one label per plant ({len(systems)}), got {len(names)}")
+    conds = tuple(frequency_condition(law, p) for p in systems)
+    uppers = [c.hinf_upper if np.isfinite(c.hinf_upper) else np.inf for c in conds]
+    return WorstCase(names, conds, int(np.argmax(uppers)))
 
 
 def _plant_g(plant: Any, m: int, n: int) -> spla.LinearOperator:

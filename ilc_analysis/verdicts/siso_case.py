@@ -80,7 +80,12 @@ def build_q(dt_s: float, *, q: str | None, order: int | None, cutoff_hz: float |
     fc = bounded_float("--q-cutoff-hz", cutoff_hz, MIN_CUTOFF_T / dt_s, np.inf, unit="Hz")
     if fc >= 0.5 / dt_s:                  # an open bound: "[.., 500]" read wrongly with 500 refused (review)
         raise InvalidParameter(f"--q-cutoff-hz: expected below the Nyquist frequency {0.5 / dt_s:g} Hz, got {fc:g}")
-    return robust_filter(n, fc, dt_s, zero_phase=zero_phase)
+    try:
+        return robust_filter(n, fc, dt_s, zero_phase=zero_phase)
+    except InvalidParameter as exc:         # name the flags the arguments came from
+        flags = {"order": "--q-order", "cutoff_hz": "--q-cutoff-hz", "dt_s": "--dt-s"}
+        arg, _, rest = str(exc).partition(":")
+        raise InvalidParameter(", ".join(flags.get(a.strip(), a.strip()) for a in arg.split(",")) + ":" + rest) from None
 
 
 def _weights(text: Any) -> tuple[float, float, float]:
@@ -160,7 +165,7 @@ def siso_case(*, plant_num: Any, plant_den: Any, dt_s: float, law: str, trial_sa
     The nominal plant (from which the law is built) defaults to the plant.
     ``law_options`` are those of :func:`build_law` (gain, gain_d, advance, l_num, l_den, weights).
     """
-    dt = bounded_float("--dt", dt_s, *T_S, unit="s")
+    dt = bounded_float("dt_s", dt_s, *T_S, unit="s")
     n = bounded_int("--trial-samples", trial_samples, 2, MAX_TRIAL_SAMPLES)
     plant = _tf("--plant-num", plant_num, "--plant-den", plant_den, dt)
     if (nominal_num is None) != (nominal_den is None):
