@@ -14,8 +14,11 @@ $(STAMP): $(BIN)/python pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# One BLAS thread per test process (the matrices are small; threads only contend), one process per core.
+# --dist loadscope keeps a module's tests on one worker, so its module-scoped simulated runs are built once.
+TEST_ENV := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(TEST_ENV) $(BIN)/python -m pytest -q -n auto --dist loadscope
 
 # The reference report in headless Chromium (Debian's `chromium`): no console errors, images decoded,
 # MathML laid out, findings first, a non-blank full-page screenshot (SCREENSHOT, git-ignored by default).

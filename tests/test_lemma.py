@@ -77,6 +77,7 @@ def test_z_transform_of_k_a_power_k_matches_series():
     assert abs(val - series) < 1e-12
 
 
+@pytest.mark.filterwarnings("ignore::ilc_analysis.exceptions.ImplausibleSamplingWarning")  # every T, by design
 @given(kp=kps, dt=dts)
 def test_numeric_lemma_holds_for_all_gains(kp, dt):
     kd = 2.0 * np.sqrt(kp)

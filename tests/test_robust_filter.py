@@ -51,5 +51,5 @@ def test_check_tolerance_is_meaningful(monkeypatch):
     """A realization off by 1e-5 in gain passes nowhere near the checks' 1e-9 at DC."""
     real = ilc_filters._realize_sos
     monkeypatch.setattr(ilc_filters, "_realize_sos", lambda sos, dt_s: real(sos * np.r_[[1 + 1e-5] * 3, [1] * 3], dt_s))
-    with pytest.raises(InvalidParameter, match="robust_order"):
+    with pytest.raises(InvalidParameter, match="^order, cutoff_hz: expected a Butterworth Q of order 4"):
         robust_filter(4, 20.0, 1e-3)
