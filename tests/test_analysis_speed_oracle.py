@@ -12,6 +12,17 @@ sample) and ~5e-12 on the per-joint loops; the committed values are printed
 to 12 significant digits (rounding 5e-13 relative).  REL = 2e-11 covers both
 with a factor ~2, far below any verdict's margin (the closest, the coupled
 command condition, is 0.50 away from 1).
+
+Issue 26: ``upper`` now bounds the norm of the realization *as given*: it is
+the level the pencil verified plus the evaluation's roundoff bound
+(``norm.roundoff``, up to 4.8e-7 on the 60-state coupled operator, 1.4e-8 on
+the per-joint loops), and the level is tried first LEVEL_STEP = 2e-10
+(relative) above the warm start.  So the new upper end may exceed the old one
+by roundoff + LEVEL_STEP * upper (+ REL), never fall below it by more than
+REL; where the roundoff is not at hand (the coupled per-sample bounds) the
+allowance is the stated precision of the certificate, TARGET_GAP = 1e-6
+relative (the check of issue 26: certified values unchanged within their
+stated gap).
 """
 
 from __future__ import annotations
@@ -25,7 +36,7 @@ from ilc_analysis.analysis import _law_of, analyze, joint_plants
 from ilc_analysis.ilc.coupled import coupled_error_operator
 from ilc_analysis.ilc.convergence import error_operator
 from ilc_analysis.systems.pd_loops import PdGains
-from ilc_analysis.norms.certified import certified_hinf
+from ilc_analysis.norms.certified import LEVEL_STEP, TARGET_GAP, certified_hinf
 
 from ctilc_runtime.experiment.runtime_config import load_runtime_config
 from ctilc_runtime.experiment.arm_plants import arm_plant_set
@@ -66,6 +77,11 @@ def _meets(lo: float, hi: float, old_lo: float, old_hi: float) -> bool:
     return lo <= old_hi + tol and old_lo - tol <= hi
 
 
+def _added(upper: float, roundoff: float) -> float:
+    """What issue 26 adds above the old (tight) upper end: the roundoff bound and the first level step."""
+    return roundoff + LEVEL_STEP * upper + REL * upper
+
+
 def test_per_joint_intervals_reproduce_the_committed_report(paper):
     _, _, result = paper
     assert result.holds is False and result.coupled_holds is False          # the committed finding
@@ -75,11 +91,13 @@ def test_per_joint_intervals_reproduce_the_committed_report(paper):
             old_lo, old_hi = COMMITTED_SAMPLED[(j.joint, kind)]
             lo, hi = v.sampled.hinf_lower, v.sampled.hinf_upper
             assert v.holds and j.holds
+            roundoff = v.sampled.norm.roundoff
             assert _meets(lo, hi, old_lo, old_hi), (j.joint, kind, lo, hi, old_lo, old_hi)
-            assert abs(hi - old_hi) <= REL * old_hi
-            # not looser than the old interval (its printed width, plus the print rounding)
-            assert hi - lo <= max(old_hi - old_lo, 0.0) + 2 * REL * old_hi
-            assert v.nominal.hinf_upper < 1e-9          # exact inversion on the nominal model: roundoff only
+            assert -REL * old_hi <= hi - old_hi <= _added(hi, roundoff), (j.joint, kind, hi, old_hi, roundoff)
+            # not looser than the old interval (its printed width, plus the print rounding) but for what is added
+            assert hi - lo <= max(old_hi - old_lo, 0.0) + 2 * REL * old_hi + _added(hi, roundoff)
+            # exact inversion on the nominal model: roundoff only (its bound, <= 2.7e-10 here, included)
+            assert v.nominal.hinf_upper < 1e-9
         if j.joint in COMMITTED_WORST_RATIO:
             assert j.ilc["control"].worst_inertia_ratio == pytest.approx(COMMITTED_WORST_RATIO[j.joint], rel=1e-11)
 
@@ -90,10 +108,10 @@ def test_coupled_intervals_reproduce_the_committed_report(paper):
         c = result.coupled[kind]
         assert not c.holds
         assert _meets(c.hinf_lower, c.hinf_upper, old_lo, old_hi), (kind, c.hinf_lower, c.hinf_upper)
-        assert c.hinf_upper - c.hinf_lower <= max(old_hi - old_lo, 0.0) + 2 * REL * old_hi
+        assert c.hinf_upper - c.hinf_lower <= max(old_hi - old_lo, 0.0) + 2 * REL * old_hi + TARGET_GAP * old_hi
         assert len(c.per_sample_upper) == len(old_samples)
         for new, old in zip(c.per_sample_upper, old_samples):
-            assert abs(new - old) <= REL * old
+            assert -REL * old <= new - old <= TARGET_GAP * old
 
 
 def _mp_sigma(a, b, c, d, dt_s: float, w_rad_s: float) -> mp.mpf:
@@ -133,8 +151,9 @@ def test_joint_interval_against_mpmath_and_the_pencil(paper):
     roundoff = v.sampled.norm.roundoff
     assert v.sampled.hinf_lower - max(roundoff, 1e-15) <= peak * (1 + 1e-13)
     assert peak <= v.sampled.hinf_upper
-    assert v.sampled.hinf_upper - peak <= REL * peak            # tight: within roundoff of the true peak
-    assert _pencil_min_circle_distance(sys.a, sys.b, sys.c, sys.d, v.sampled.hinf_upper) > 1e-8
+    # tight: within the added roundoff bound (and the first level step) of the true peak
+    assert v.sampled.hinf_upper - peak <= REL * peak + _added(peak, roundoff)
+    assert _pencil_min_circle_distance(sys.a, sys.b, sys.c, sys.d, v.sampled.norm.level_upper) > 1e-8
 
 
 def test_coupled_interval_against_mpmath_and_the_pencil(paper):
@@ -151,5 +170,5 @@ def test_coupled_interval_against_mpmath_and_the_pencil(paper):
     n = certified_hinf(sys.A, sys.B, sys.C, sys.D, dt_s=sys.dt, tol=1e-10)
     assert n.upper == c.hinf_upper
     assert n.lower - n.slack <= peak <= n.upper
-    assert n.upper - peak <= REL * peak
-    assert _pencil_min_circle_distance(sys.A, sys.B, sys.C, sys.D, n.upper) > 1e-8
+    assert n.upper - peak <= REL * peak + _added(peak, n.roundoff)
+    assert _pencil_min_circle_distance(sys.A, sys.B, sys.C, sys.D, n.level_upper) > 1e-8

@@ -5,17 +5,35 @@ tolerance, *not* an upper bound: on the paper's joint-3 control-based
 operator it came out 1e-9..4e-8 (relative) below the true peak.  Here the
 norm is an interval ``[lower, upper]``:
 
-* ``lower`` is a largest singular value actually evaluated at a frequency
-  (AB13DD's peak frequency, the frequencies where the level-gamma pencil
-  has eigenvalues near the unit circle / imaginary axis, and a dense grid,
-  each refined by a bounded scalar maximization).
-* ``upper`` is a level gamma verified by the level test: gamma is not a
-  singular value of H at any frequency iff the pencil below has no
-  eigenvalue on the unit circle (imaginary axis for continuous time);
-  together with ``lower < gamma`` (continuity: sigma_max(H) < gamma at one
-  frequency, hence everywhere) this proves ``||H||_inf < gamma``.  gamma
-  starts at max(lower, AB13DD) (1 + 1e-12) and is raised (x4 per failure), then bisected,
-  until it is verified with ``(upper - lower) / upper <= 1e-6``.
+* ``lower`` is a largest singular value actually evaluated at a frequency:
+  at 0, Nyquist, AB13DD's peak frequency and the grid's peak (the warm
+  start), then at the frequencies the level tests point at.
+* ``upper`` is ``level_upper + roundoff``.  ``level_upper`` is a level
+  gamma verified by the level test: gamma is not a singular value of H at
+  any frequency iff the pencil below has no eigenvalue on the unit circle
+  (imaginary axis for continuous time); together with ``lower < gamma``
+  (continuity: sigma_max(H) < gamma at one frequency, hence everywhere)
+  this proves ``||H||_inf < gamma`` for the system the floating-point
+  computation saw.  ``roundoff`` (:meth:`SigmaEvaluator.roundoff
+  <ilc_analysis.norms.kernels.SigmaEvaluator.roundoff>`, the first-order
+  bound of how far the backward errors of the Schur form and of the solves
+  move sigma_max, over the check frequencies and the peak) is what that
+  computation can hide of the system *as given*: on the paper's
+  ill-conditioned loops (cond(A - e^{j theta} I) ~ 3e14) the level test
+  alone verified a gamma 3.6e-12 (relative) below a 40-digit evaluation,
+  with ``roundoff`` = 8.5e-9 (tests/test_norm_level_set.py).
+
+The level-set iteration (Boyd and Balakrishnan 1990; Bruinsma and Steinbuch
+1990): start from the warm value, test gamma = max(lower, AB13DD)
+(1 + :data:`LEVEL_STEP`); where the test finds eigenvalues near the
+boundary, sigma_max is evaluated at their frequencies and at the midpoints
+between consecutive ones (one batched evaluation), which raises ``lower``
+above gamma wherever gamma was below the peak, and the next gamma is
+``lower (1 + LEVEL_STEP)``; where it finds them on the boundary without a
+larger value (a flat or very sharp peak at roundoff level) the step grows
+x4.  One pencil solve per step; from AB13DD's warm start the first gamma is
+verified in one solve on every paper loop.  Once verified, gamma is bisected
+towards ``lower`` only if the gap exceeds :data:`TARGET_GAP`.
 
 The level-gamma pencil, with C and D scaled by 1/gamma (so the level is 1)
 and v = [x; q; u]:  discrete  lambda E v = F v,
@@ -26,30 +44,30 @@ and v = [x; q; u]:  discrete  lambda E v = F v,
 (x+ = A x + B u and the adjoint q = z (A' q + C' y) closed by
 u = H~ y); continuous: E = diag(I, I, 0), F = [[A, 0, B], [-C'C, -A', -C'D],
 [-D'C, -B', I - D'D]].  The realization is diagonally balanced first
-(power-of-two similarity, exact in floating point).  MIMO systems are
-accepted (:func:`certified_hinf`).
+(power-of-two similarity, exact in floating point: it hides nothing).  MIMO
+systems are accepted (:func:`certified_hinf`).
 
 sigma_max is evaluated on the complex Schur form A = U T U^H: one
 triangular solve per frequency (O(n^2)), many frequencies at once as one
 back substitution vectorised over them
-(:class:`~ilc_analysis.norms.kernels.SigmaEvaluator`); the evaluation
-error is bounded by its ``roundoff`` (Schur and triangular-solve
-backward errors).  A dense SISO grid, evaluated by an independent route
-(:func:`hessenberg_freqresp`: Hessenberg form and Gaussian elimination),
-is reported beside the interval: the grid can only miss a peak, so it must
-not exceed ``upper``.
+(:class:`~ilc_analysis.norms.kernels.SigmaEvaluator`).  A dense SISO grid,
+evaluated by an independent route (:func:`hessenberg_freqresp`: Hessenberg
+form and Gaussian elimination), is reported beside the interval: the grid
+can only miss a peak, so it must not exceed ``upper``; AB13DD must lie in
+the interval; otherwise the result fails closed (:attr:`NormResult.disagreement`).
 
-Speed (issue 17): on the paper's arm ``ctilc analyze`` certifies ~170
-norms; the previous evaluator (Hessenberg form, a general LU per
-frequency, one scalar refinement per pencil eigenvalue) spent 2.6 s of its
-3.7 s there.  The intervals are unchanged up to evaluation roundoff
-(tests/test_analysis_speed_oracle.py).  Issue 7 (sweep throughput) removed
-overhead only, every number bit for bit (tests/test_sweep_fast_paths.py):
-the pencils are filled in place and passed to LAPACK dggev directly, a
-scalar frequency takes a one-solve path of the evaluator (the refinements
-still use scipy's bounded ``minimize_scalar``,
-:func:`~ilc_analysis.norms.kernels.bounded_max`); those kernels live in
-:mod:`ilc_analysis.norms.kernels`.
+Speed (issue 26): the previous iteration refined every window the level
+test pointed at by a bounded Brent maximization (~40 % of its time) and
+bisected gamma to a 1e-12 gap; the level-set steps above need no scalar
+optimizer.  Every function runs with BLAS on one thread
+(:func:`~ilc_analysis.compute.blas_threads.small_matrix_blas`).
+
+References
+----------
+S. Boyd, V. Balakrishnan and P. Kabamba, Math. Control Signals Systems 2 (1989) 207-219;
+S. Boyd and V. Balakrishnan, Systems & Control Letters 15 (1990) 1-7;
+N. A. Bruinsma and M. Steinbuch, Systems & Control Letters 14 (1990) 287-293;
+SLICOT AB13DD (Benner, Sima and Voigt).
 """
 
 from __future__ import annotations
@@ -63,13 +81,14 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
+from ilc_analysis.compute.blas_threads import small_matrix_blas
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.norms.kernels import SigmaEvaluator, bounded_max, level_pencil, pencil_eigvals
+from ilc_analysis.norms.kernels import SigmaEvaluator, balance, level_pencil, pencil_eigvals
 from ilc_analysis.systems.operators import Advanced
 from ilc_analysis.systems.lti import as_lti
 
 __all__ = ["NormResult", "certified_hinf", "linf_norm", "grid_norm", "TARGET_GAP", "GRID_REL_SLACK",
-           "GRID_ABS_SLACK", "hessenberg_freqresp"]
+           "GRID_ABS_SLACK", "hessenberg_freqresp", "LEVEL_STEP"]
 
 TARGET_GAP = 1e-6
 # Two evaluations of the same realization (batched Hessenberg solves, SVD)
@@ -82,9 +101,14 @@ GRID_ABS_SLACK = 1e-9
 # CIRCLE_TOL max(|alpha|, |beta|).  QZ is backward stable: well separated
 # eigenvalues carry errors ~ 1e-15 times the pencil norm; 1e-8 is far above
 # that, and an eigenvalue that roundoff could have moved off the circle is
-# caught anyway by evaluating sigma_max at every eigenvalue within BAND.
+# caught anyway by evaluating sigma_max at every eigenvalue within BAND
+# (and between consecutive ones).
 CIRCLE_TOL = 1e-8
 BAND = 1e-2
+#: First level tried above the warm value, relative: twice AB13DD's tolerance (1e-10), and 20x the
+#: evaluation roundoff of the paper's loops (<= 5e-12 relative against 40-digit mpmath), so that the
+#: first level test is decisive, not a coin toss at roundoff level.
+LEVEL_STEP = 2e-10
 _MAX_ITER = 80
 
 
@@ -105,13 +129,20 @@ class NormResult:
     method : str
         How the interval was obtained.
     lower, upper : float
-        ``lower <= ||H||_inf <= upper``; ``lower`` is evaluated, ``upper`` verified.
+        ``lower <= ||H||_inf <= upper`` for the realization as given;
+        ``lower`` is evaluated (it may exceed the norm by ``roundoff``),
+        ``upper = level_upper + roundoff``.
     verified : bool
         The upper bound passed the level test.
     verified_by : str
         Text naming the verification.
     ab13dd_value : float
         AB13DD's claim (NaN when it failed).
+    roundoff : float
+        First-order bound of the evaluation error of sigma_max (absolute), over the check
+        frequencies and the peak: what floating point can hide of the system as given.
+    level_upper : float
+        The level gamma the pencil test verified (``upper`` before ``roundoff`` is added).
     """
 
     value: float
@@ -120,13 +151,14 @@ class NormResult:
     grid_value: float
     grid_peak_hz: float
     tol: float
-    method: str = "level-gamma pencil bisection"
+    method: str = "level-set iteration on the level-gamma pencil"
     lower: float = float("nan")
     upper: float = float("nan")
     verified: bool = False
     verified_by: str = ""
     ab13dd_value: float = float("nan")
     roundoff: float = 0.0
+    level_upper: float = float("nan")
 
     @property
     def slack(self) -> float:
@@ -164,7 +196,7 @@ class NormResult:
         if not self.ab13dd_consistent:
             return (f"methods disagree: AB13DD {self.ab13dd_value:.10g} outside the verified interval "
                     f"[{self.lower:.10g}, {self.upper:.10g}]")
-        if self.upper - self.lower > TARGET_GAP * self.upper + self.slack:
+        if not _gap_ok(self.upper, self.lower, self.roundoff):
             return f"interval too wide: relative gap {self.relative_gap:.3g} > {TARGET_GAP:g}"
         return ""
 
@@ -180,26 +212,14 @@ class NormResult:
 _Sigma = SigmaEvaluator
 
 
+def _gap_ok(upper: float, lower: float, roundoff: float) -> bool:
+    """The interval is as narrow as certified: upper - lower <= TARGET_GAP upper + the cross-checks' slack
+    max(GRID_ABS_SLACK, roundoff) + the roundoff added to the verified level."""
+    return bool(upper - lower <= TARGET_GAP * upper + max(GRID_ABS_SLACK, roundoff) + roundoff)
+
+
 def _w_max(dt_s: float | None) -> float:
     return np.pi / dt_s if dt_s is not None else np.inf
-
-
-def _refine(sigma: _Sigma, w0: float, half_width: float) -> tuple[float, float]:
-    """Bounded scalar maximization of sigma_max around w0: (value, w)."""
-    w0 = float(min(max(w0, 0.0), _w_max(sigma.dt_s)))
-    best = (float(sigma(w0)[0]), w0)
-    lo, hi = max(0.0, w0 - half_width), min(_w_max(sigma.dt_s), w0 + half_width)
-    if hi > lo and np.isfinite(hi):
-        for r_lo, r_hi, found in sigma.refined:
-            # A window inside one already refined whose maximizer it contains: the same local
-            # peak (the start, the level tests and the grid often point at one peak).
-            if r_lo <= lo and hi <= r_hi and lo <= found[1] <= hi:
-                return max(best, found)
-        value, w = bounded_max(lambda x: float(sigma(x)[0]), lo, hi, xatol=max(1e-15 * hi, 1e-300))
-        if value > best[0]:
-            best = (value, w)
-        sigma.refined.append((lo, hi, best))
-    return best
 
 
 def _boundary_eigs(a, b, c, d, gamma: float, dt_s: float | None) -> tuple[NDArray, NDArray]:
@@ -218,23 +238,22 @@ def _boundary_eigs(a, b, c, d, gamma: float, dt_s: float | None) -> tuple[NDArra
     return dist[keep], w[keep]
 
 
+def _probe_points(w_rad_s: NDArray, dt_s: float | None) -> NDArray:
+    """The boundary eigenvalues' frequencies and the midpoints between consecutive ones (and the ends
+    0 and Nyquist): where gamma is below sigma_max, a midpoint of two crossings lies where it is above."""
+    ends = [0.0, np.pi / dt_s] if dt_s is not None else [0.0]
+    w = np.unique(np.concatenate([ends, np.clip(w_rad_s, 0.0, _w_max(dt_s))]))
+    return np.concatenate([w, 0.5 * (w[1:] + w[:-1])])
+
+
 def _level_test(a, b, c, d, sigma: _Sigma, gamma: float, best: tuple[float, float]) -> tuple[bool, tuple]:
-    """(gamma verified as an upper bound, improved (lower, w))."""
+    """(gamma verified as an upper bound, improved (lower, w)): one pencil solve, one batched evaluation."""
     dist, w = _boundary_eigs(a, b, c, d, gamma, sigma.dt_s)
     if w.size:
-        vals = sigma(w)
-        scale = 1.0 / sigma.dt_s if sigma.dt_s is not None else np.maximum(w, 1.0)
-        width = np.maximum(4 * dist, 1e-9) * scale
-        done: list[tuple[float, float]] = []
-        # A peak shows up as up to four pencil eigenvalues (lambda, 1/conj(lambda)
-        # and their conjugates) at one frequency: refine each window once, widest first.
-        for i in sorted(np.nonzero(vals >= gamma * (1 - 1e-3))[0], key=lambda k: -width[k]):
-            if any(abs(w[i] - c0) + width[i] <= h0 * (1 + 1e-9) for c0, h0 in done):
-                continue                                  # inside a window already refined
-            best = max(best, _refine(sigma, float(w[i]), float(width[i])))
-            done.append((float(w[i]), float(width[i])))
+        pts = _probe_points(w, sigma.dt_s)
+        vals = sigma(pts)
         i = int(np.argmax(vals))
-        best = max(best, (float(vals[i]), float(w[i])))
+        best = max(best, (float(vals[i]), float(pts[i])))
     verified = bool(not np.any(dist <= CIRCLE_TOL) and best[0] < gamma)
     return verified, best
 
@@ -247,36 +266,53 @@ def _ab13dd(a, b, c, d, dt_s: float | None, tol: float) -> tuple[float, float]:
         return float("nan"), float("nan")
 
 
-def _start(sigma: _Sigma, ab: tuple[float, float]) -> tuple[float, float]:
+def _start(sigma: _Sigma, ab: tuple[float, float], grid: tuple[float, float]) -> tuple[float, float]:
+    """The warm start: sigma_max evaluated at 0, Nyquist (1e12 rad/s in continuous time), AB13DD's and the
+    grid's peak frequencies, in one batched evaluation: (value, w)."""
     nyq = _w_max(sigma.dt_s)
-    pts = [0.0, nyq] if np.isfinite(nyq) else [0.0, 1e12]
-    best = max((float(sigma(x)[0]), x) for x in pts)
-    if np.isfinite(ab[1]):
-        width = (1e-3 * nyq) if np.isfinite(nyq) else 1e-3 * max(ab[1], 1.0)
-        best = max(best, _refine(sigma, ab[1], width))
+    pts = [0.0, nyq if np.isfinite(nyq) else 1e12]
+    pts += [float(min(max(x, 0.0), nyq)) for x in (ab[1], grid[1]) if np.isfinite(x)]
+    vals = sigma(np.asarray(pts))
+    i = int(np.argmax(vals))
+    best = (float(vals[i]), float(pts[i]))
+    if best[0] == 0.0 and not (np.isfinite(ab[0]) and ab[0] > 0):
+        w = _frequency_grid(sigma.dt_s, 64)
+        vals = sigma(w)
+        best = max(best, (float(np.max(vals)), float(w[int(np.argmax(vals))])))
     return best
 
 
-def _bisect(a, b, c, d, sigma: _Sigma, best: tuple, ab: float) -> tuple[float, tuple, int]:
-    """Raise, then bisect, gamma until verified with the target gap: (upper or inf, best, iterations)."""
-    hi, step, failed_at = float("inf"), 1e-12, 0.0
+def _next_gamma(gamma: float, hi: float, lo: float, best: tuple, step: float, raised: bool) -> tuple[float, float]:
+    """(next level, next step) of :func:`_level_set`."""
+    if not np.isfinite(hi):
+        if raised and best[0] >= gamma:          # sigma_max found above gamma: restart just above it
+            return best[0] * (1 + step), step
+        step *= 4.0                              # boundary eigenvalues without a larger value: widen
+        return max(gamma, best[0]) * (1 + step), step
+    if hi - lo > 0.25 * TARGET_GAP * hi:         # verified, gap too wide: bisect
+        return 0.5 * (lo + hi), step
+    return best[0] * (1 + 0.5 * TARGET_GAP), step
+
+
+def _level_set(a, b, c, d, sigma: _Sigma, best: tuple, ab: float) -> tuple[float, tuple, int]:
+    """Level tests from the warm start until one verifies with the target gap: (level_upper or inf, best, tests).
+
+    The gap: TARGET_GAP relative, or half the absolute GRID_ABS_SLACK (a near-zero norm of roundoff, e.g.
+    exact inversion on the nominal plant: bisecting a level of 1e-13 further says nothing)."""
+    hi, step, failed_at = float("inf"), LEVEL_STEP, 0.0
     gamma = max(best[0], ab if np.isfinite(ab) else 0.0) * (1 + step)
     for it in range(1, _MAX_ITER + 1):
-        ok, best = _level_test(a, b, c, d, sigma, gamma, best)
+        ok, new = _level_test(a, b, c, d, sigma, gamma, best)
+        raised, best = new[0] > best[0], new
         if ok:
-            hi = gamma
+            hi = min(hi, gamma)
         else:
             failed_at = max(failed_at, gamma)
-        lo = max(best[0], failed_at)
-        if np.isfinite(hi) and hi - best[0] <= TARGET_GAP * hi:
+        if np.isfinite(hi) and hi - best[0] <= TARGET_GAP * hi + 0.5 * GRID_ABS_SLACK:
             return hi, best, it
-        if not np.isfinite(hi):
-            step *= 4.0
-            gamma = max(gamma, best[0]) * (1 + step)
-            if step > 1e3:
-                break
-        else:
-            gamma = 0.5 * (lo + hi) if hi - lo > 0.25 * TARGET_GAP * hi else best[0] * (1 + 0.5 * TARGET_GAP)
+        gamma, step = _next_gamma(gamma, hi, max(best[0], failed_at), best, step, raised)
+        if step > 1e3:
+            break
     return hi, best, _MAX_ITER
 
 
@@ -295,37 +331,33 @@ def _as_matrices(a: Any, b: Any, c: Any, d: Any) -> tuple[NDArray, ...]:
     return a_, b_, c_, d_
 
 
-def _result(upper: float, best: tuple, grid: tuple[float, float], tol: float, ab: float, how: str,
+def _result(level: float, best: tuple, grid: tuple[float, float], tol: float, ab: float, how: str,
             roundoff: float = 0.0) -> NormResult:
+    """The NormResult of a verified level (or inf): upper = level + roundoff, at least every evaluation."""
+    upper = level + roundoff
     verified = bool(np.isfinite(upper) and best[0] <= upper)
-    if np.isfinite(upper) and not verified and best[0] - upper <= roundoff:
-        # Evaluation and level test disagree by less than the evaluation's own
-        # roundoff bound (a near-zero norm): the norm is below lower + roundoff.
-        upper, verified = best[0] + roundoff, True
-        how += f"; roundoff-dominated: upper = lower + evaluation roundoff bound {roundoff:.3g}"
     if verified and upper < grid[0] <= upper * (1.0 + GRID_REL_SLACK) + max(GRID_ABS_SLACK, roundoff):
-        # The grid's own evaluation above the verified end by less than roundoff (a near-zero norm): the
+        # The grid's own evaluation above the upper end by less than roundoff (a near-zero norm): the
         # interval is widened to contain it, so no reported evaluation exceeds its upper end (review finding).
         upper = float(grid[0])
         how += "; upper raised to the grid peak (within roundoff)"
-    return NormResult(upper if verified else float("inf"), best[1], best[1] / (2 * np.pi), grid[0],
-                      grid[1] / (2 * np.pi), tol, lower=best[0], upper=upper if verified else float("inf"),
-                      verified=verified, verified_by=how, ab13dd_value=ab, roundoff=roundoff)
+    up = upper if verified else float("inf")
+    return NormResult(up, best[1], best[1] / (2 * np.pi), grid[0], grid[1] / (2 * np.pi), tol, lower=best[0],
+                      upper=up, verified=verified, verified_by=how, ab13dd_value=ab, roundoff=roundoff,
+                      level_upper=level if verified else float("inf"))
 
 
-def _grid_refined(sigma: _Sigma, best: tuple, grid: tuple[float, float]) -> tuple[float, float]:
-    """best improved by re-evaluating (and refining) the grid's peak frequency with the
-    verification evaluator (the grid value itself is only a cross-check)."""
-    if not np.isfinite(grid[1]):
-        return best
-    if grid[0] <= best[0] and any(lo <= grid[1] <= hi for lo, hi, _ in sigma.refined):
-        # The grid found nothing above ``lower``, at a frequency already refined: the
-        # same peak (the upper end is verified by the level test either way).
-        return best
-    width = 1e-3 * (_w_max(sigma.dt_s) if sigma.dt_s is not None else max(grid[1], 1.0))
-    return max(best, _refine(sigma, grid[1], width))
+def _exact(a, b, c, d, grid: tuple[float, float], tol: float, ab: float) -> NormResult | None:
+    """The static cases (no state, or B = 0 or C = 0): the norm is sigma_max(D) exactly; else None."""
+    if a.shape[0] and np.any(c) and np.any(b):
+        return None
+    val = float(np.linalg.norm(d, 2)) if d.size else 0.0
+    how = "exact: static gain sigma_max(D)" if a.shape[0] == 0 or (not np.any(c) and not np.any(b)) \
+        else "exact: B = 0 or C = 0, norm sigma_max(D)"
+    return _result(val, (val, 0.0), grid, tol, ab, how)
 
 
+@small_matrix_blas
 def certified_hinf(a: Any, b: Any, c: Any, d: Any, *, dt_s: float | None, tol: float = 1e-10,
                    grid: tuple[float, float] | None = None) -> NormResult:
     """Verified interval for the L-infinity norm of a (MIMO) state-space system.
@@ -345,12 +377,19 @@ def certified_hinf(a: Any, b: Any, c: Any, d: Any, *, dt_s: float | None, tol: f
     Returns
     -------
     NormResult
-        ``value == upper``; ``inf`` with ``verified = False`` when the
-        level test does not converge or A has a root on the boundary.
+        ``value == upper`` bounds the norm of the realization as given
+        (level test plus roundoff); ``inf`` with ``verified = False`` when
+        the level test does not converge or A has a root on the boundary.
+
+    Examples
+    --------
+    >>> r = certified_hinf([[0.9]], [[1.0]], [[0.3]], [[0.0]], dt_s=1e-3)   # 0.3 / (z - 0.9): peak 3 at w = 0
+    >>> r.lower <= 3.0 <= r.upper, r.upper - r.lower < 1e-6 * r.upper, r.disagreement
+    (True, True, '')
     """
     a_, b_, c_, d_ = _as_matrices(a, b, c, d)
     if a_.shape[0]:
-        ab_, (scale, _) = sla.matrix_balance(a_, permute=False, separate=True)
+        ab_, scale = balance(a_)
         a_, b_, c_ = ab_, b_ / scale[:, None], c_ * scale[None, :]
     sigma = _Sigma(a_, b_, c_, d_, dt_s)
     if grid is None:
@@ -358,37 +397,24 @@ def certified_hinf(a: Any, b: Any, c: Any, d: Any, *, dt_s: float | None, tol: f
         s = sigma(w)
         grid = (float(np.max(s)), float(w[int(np.argmax(s))]))
     ab_value, ab_peak = _ab13dd(a_, b_, c_, d_, dt_s, tol)
-    if a_.shape[0] == 0 or (not np.any(c_) and not np.any(b_)):
-        val = float(np.linalg.norm(d_, 2)) if d_.size else 0.0
-        return _result(val, (val, 0.0), grid, tol, ab_value, "exact: static gain sigma_max(D)")
-    if not np.any(c_) or not np.any(b_):
-        val = float(np.linalg.norm(d_, 2))
-        return _result(val, (val, 0.0), grid, tol, ab_value, "exact: B = 0 or C = 0, norm sigma_max(D)")
-    poles = sla.eigvals(a_)
+    exact = _exact(a_, b_, c_, d_, grid, tol, ab_value)
+    if exact is not None:
+        return exact
+    poles = np.diag(sigma.t)                      # the Schur form's diagonal: the eigenvalues of A
     edge = np.abs(np.abs(poles) - 1.0) if dt_s is not None else np.abs(poles.real)
     if np.any(edge <= 1e-12 * (1 + np.abs(poles))):
-        return _result(float("inf"), _start(sigma, (ab_value, ab_peak)), grid, tol, ab_value,
+        return _result(float("inf"), _start(sigma, (ab_value, ab_peak), grid), grid, tol, ab_value,
                        "not verified: a pole on the stability boundary (unbounded norm)")
-    best = _start(sigma, (ab_value, ab_peak))
-    if best[0] == 0.0 and not (np.isfinite(ab_value) and ab_value > 0):
-        best = (float(np.max(sigma(_frequency_grid(dt_s, 64)))), best[1])
-    upper, best, it = _bisect(a_, b_, c_, d_, sigma, best, ab_value)
-    refined = _grid_refined(sigma, best, grid)
-    if refined[0] > best[0]:
-        # The grid's frequency carries a larger evaluated value (a peak the level
-        # test missed, or roundoff of a near-zero norm above the exact level of
-        # the stored realization): start again above it.  ``upper`` then stays
-        # independent of the grid size unless the grid found more.
-        best = refined
-        if not best[0] < upper:
-            upper, best, it2 = _bisect(a_, b_, c_, d_, sigma, best, ab_value)
-            it += it2
-    how = (f"level-gamma pencil: no eigenvalue within {CIRCLE_TOL:g} of the "
-           f"{'unit circle' if dt_s is not None else 'imaginary axis'} at gamma = upper and sigma_max < gamma "
-           f"at {best[1]:.6g} rad/s ({it} level tests, start max(lower, AB13DD))"
-           if np.isfinite(upper) else f"not verified: level test did not converge in {it} steps")
+    best = _start(sigma, (ab_value, ab_peak), grid)
+    level, best, it = _level_set(a_, b_, c_, d_, sigma, best, ab_value)
     w_check = np.unique(np.concatenate([_frequency_grid(dt_s, 64), [best[1], grid[1]]]))
-    return _result(upper, best, grid, tol, ab_value, how, sigma.roundoff(w_check[np.isfinite(w_check)]))
+    roundoff = sigma.roundoff(w_check[np.isfinite(w_check)])
+    how = (f"level-gamma pencil: no eigenvalue within {CIRCLE_TOL:g} of the "
+           f"{'unit circle' if dt_s is not None else 'imaginary axis'} at gamma = {level:.12g} and sigma_max < "
+           f"gamma at {best[1]:.6g} rad/s ({it} level tests from max(lower, AB13DD)); upper = gamma + "
+           f"roundoff bound {roundoff:.3g} (the realization as given)"
+           if np.isfinite(level) else f"not verified: level test did not converge in {it} steps")
+    return _result(level, best, grid, tol, ab_value, how, roundoff)
 
 
 @functools.lru_cache(maxsize=64)
@@ -421,31 +447,42 @@ def hessenberg_freqresp(system: Any, w_rad_s: Any) -> NDArray[np.complex128]:
     if n == 0:
         return np.full(w.shape, sys.d[0, 0], dtype=np.complex128)
     pts = np.exp(1j * w * sys.dt_s) if sys.is_discrete else 1j * w
-    ab, (scale, _) = sla.matrix_balance(sys.a, permute=False, separate=True)
+    ab, scale = balance(sys.a)
     h, q = sla.hessenberg(ab, calc_q=True)
     bq, cq = q.T @ (sys.b[:, 0] / scale), (sys.c[0] * scale) @ q
-    # Frequencies last: every step works on contiguous rows of F values.
-    m = np.repeat(-h.astype(complex)[:, :, None], w.size, axis=2)
-    m[np.arange(n), np.arange(n), :] += pts[None, :]
-    rhs = np.repeat(bq.astype(complex)[:, None], w.size, axis=1)
+    # Frequencies last: every step works on contiguous rows of F values.  Row k + 1 of pI - H is still the
+    # matrix's own when step k reaches it (constants but its diagonal entry), so it is formed for every
+    # frequency only where a pivot swap needs it, and only the row carried down from step k - 1 is held per
+    # frequency; the pivot rows are kept for the back substitution.  Each entry gets the operations, and so
+    # the bits, of eliminating in a full (n, n, F) array (tests/test_sweep_fast_paths.py).
+    neg_h = -h.astype(complex)
+    cur = np.repeat(neg_h[0, :, None], w.size, axis=1)
+    cur[0] += pts
+    r_cur = np.repeat(bq.astype(complex)[:1], w.size)
+    u_rows, rhs = [], np.empty((n, w.size), dtype=complex)
     with np.errstate(all="ignore"):
         for k in range(n - 1):
-            swap = np.abs(m[k + 1, k]) > np.abs(m[k, k])
-            if swap.any():                                # swap rows k and k + 1 there (by selection:
-                top, low = m[k, k:, :], m[k + 1, k:, :]   # the same values as masked indexing, faster)
-                top_new = np.where(swap, low, top)
-                low[...] = np.where(swap, top, low)
-                top[...] = top_new
-                r_top, r_low = rhs[k], rhs[k + 1]
-                r_top_new = np.where(swap, r_low, r_top)
-                r_low[...] = np.where(swap, r_top, r_low)
-                r_top[...] = r_top_new
-            ell = m[k + 1, k] / m[k, k]
-            m[k + 1, k:] -= ell[None, :] * m[k, k:]
-            rhs[k + 1] -= ell * rhs[k]
+            sub, diag = neg_h[k + 1, k], neg_h[k + 1, k + 1] + pts      # row k + 1: (sub, diag, rest)
+            rest, r_nxt = neg_h[k + 1, k + 2:, None], bq.astype(complex)[k + 1]
+            swap = np.abs(sub) > np.abs(cur[0])
+            if swap.any():                                # pivot row and the other, by selection
+                nxt = np.empty_like(cur)
+                nxt[0], nxt[1], nxt[2:] = sub, diag, rest
+                cur, nxt = np.where(swap, nxt, cur), np.where(swap, cur, nxt)
+                r_cur, r_nxt = np.where(swap, r_nxt, r_cur), np.where(swap, r_cur, r_nxt)
+                sub, diag, rest = nxt[0], nxt[1], nxt[2:]
+            ell = sub / cur[0]
+            u_rows.append(cur)
+            rhs[k] = r_cur
+            new = np.empty((n - k - 1, w.size), dtype=complex)
+            new[0] = diag - ell * cur[1]
+            new[1:] = rest - ell[None, :] * cur[2:]
+            cur, r_cur = new, r_nxt - ell * r_cur
+        u_rows.append(cur)
+        rhs[n - 1] = r_cur
         x = np.empty_like(rhs)
         for i in range(n - 1, -1, -1):
-            x[i] = (rhs[i] - np.einsum("jf,jf->f", m[i, i + 1:], x[i + 1:])) / m[i, i]
+            x[i] = (rhs[i] - np.einsum("jf,jf->f", u_rows[i][1:], x[i + 1:])) / u_rows[i][0]
     return cq @ x + sys.d[0, 0]
 
 
@@ -459,6 +496,7 @@ def grid_norm(system: Any, *, n: int = 1000) -> tuple[float, float]:
     return float(mag[i]), float(w[i])
 
 
+@small_matrix_blas
 def linf_norm(system: Any, *, tol: float = 1e-10, grid_points: int = 1000) -> NormResult:
     """Certified L-infinity norm of a SISO system or :class:`Advanced` operator.
 

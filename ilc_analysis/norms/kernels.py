@@ -23,7 +23,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 from scipy.optimize import minimize_scalar
 
-__all__ = ["SigmaEvaluator", "bounded_max", "level_pencil", "pencil_eigvals"]
+__all__ = ["SigmaEvaluator", "bounded_max", "level_pencil", "pencil_eigvals", "balance"]
 
 #: Frequencies per batched triangular solve.
 _CHUNK = 256
@@ -195,6 +195,20 @@ def level_pencil(a: NDArray, b: NDArray, c: NDArray, d: NDArray, discrete: bool)
     return e, f
 
 
+def balance(a: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(D^-1 A D, diag(D)) with D of powers of two: ``scipy.linalg.matrix_balance(a, permute=False,
+    separate=True)`` (LAPACK dgebal, the same call and so the same numbers) without its wrapper's
+    permutation bookkeeping, a sixth of its cost on these matrices."""
+    if not np.isfinite(a).all():
+        raise ValueError("array must not contain infs or NaNs")
+    ba, lo, hi, ps, info = _GEBAL(a, scale=1, permute=0)
+    if info < 0:
+        raise ValueError(f"xGEBAL exited with the internal error \"illegal value in argument number {-info}.\"")
+    scaling = np.ones_like(ps, dtype=float)
+    scaling[lo:hi + 1] = ps[lo:hi + 1]
+    return ba, scaling
+
+
 #: LAPACK workspace size of dggev per pencil size: the query depends on the size only.
 _GGEV_LWORK: dict[int, int] = {}
 
@@ -222,4 +236,5 @@ def pencil_eigvals(f: NDArray, e: NDArray) -> tuple[NDArray, NDArray]:
 
 
 _GGEV = sla.get_lapack_funcs("ggev", (np.zeros((1, 1)), np.zeros((1, 1))))
+_GEBAL = sla.get_lapack_funcs("gebal", (np.zeros((1, 1)),))
 _I = np.array(1j, dtype="F")    # scipy.linalg._decomp's constant
