@@ -26,6 +26,7 @@ from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.systems.pd_loops import PdGains, paper_gains
 from ilc_analysis.dob.sampled_loop import DOB_METHODS, LoopFactor, discretize_dob, loop_factor
 from ilc_analysis.arguments import as_float, nonneg_int, positive_float, positive_int
+from ilc_analysis.compute.blas_threads import small_matrix_blas
 
 __all__ = ["CutoffBound", "max_stable_cutoff", "JointCutoff", "CutoffReport", "cutoff_report", "MarginSweep",
            "margin_sweep"]
@@ -181,6 +182,7 @@ class _CutoffMemo:
         return self.pm_at[f]
 
 
+@small_matrix_blas
 def max_stable_cutoff(gains: PdGains, *, order: int = 2, dt_s: float = paper.SAMPLING_PERIOD_S,
                       alpha_min: float = 1.0, alpha_max: float = 1.0, delay_samples: int = 0,
                       phase_margin_deg: float = DEFAULT_PHASE_MARGIN_DEG, method: str = "tustin",
@@ -271,6 +273,7 @@ class CutoffReport:
                 "given_cutoffs_stable": self.given_cutoffs_stable, "joints": [j.to_dict() for j in self.joints]}
 
 
+@small_matrix_blas
 def cutoff_report(*, gains: Sequence[PdGains] | None = None, cutoffs_hz: Sequence[float | None] | None = None,
                   order: int = 2, dt_s: float = paper.SAMPLING_PERIOD_S, alpha_min: float = 1.0,
                   alpha_max: float = 1.0, delay_samples: int = 0,
@@ -325,6 +328,7 @@ class MarginSweep:
                 "alpha_min": self.alpha_min, "alpha_max": self.alpha_max, "delay_samples": self.delay_samples}
 
 
+@small_matrix_blas
 def margin_sweep(gains: PdGains, cutoffs_hz: Any, *, order: int = 2, dt_s: float = paper.SAMPLING_PERIOD_S,
                  alpha_min: float = 1.0, alpha_max: float = 1.0, delay_samples: int = 0,
                  method: str = "tustin") -> MarginSweep:
