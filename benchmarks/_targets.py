@@ -30,3 +30,9 @@ def emit(res: dict[str, Any], as_json: bool, *, width: int = 34) -> None:
             print(f"{k:{width}s} {v:.4g}" if isinstance(v, float) else f"{k:{width}s} {v}")
     if "note" in res:
         print(res["note"])
+
+
+#: benchmarks/hinf_speed.py (issue 26): the certified H-infinity norm (``linf_norm`` as ``analyze`` calls it)
+#: per paper loop at most twice a plain level-set bisection measured in the same run.
+HINF_SPEED: dict[str, tuple[str, float]] = {"hinf_ratio_to_bisection": ("<=", 2.0),
+                                            "all_verified_and_consistent": (">=", 1.0)}

@@ -83,7 +83,7 @@ from numpy.typing import NDArray
 
 from ilc_analysis.compute.blas_threads import small_matrix_blas
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.norms.kernels import SigmaEvaluator, balance, level_pencil, pencil_eigvals
+from ilc_analysis.norms.kernels import SigmaEvaluator, balance, hessenberg_q, level_pencil, pencil_eigvals
 from ilc_analysis.systems.operators import Advanced
 from ilc_analysis.systems.lti import as_lti
 
@@ -246,8 +246,10 @@ def _probe_points(w_rad_s: NDArray, dt_s: float | None) -> NDArray:
     return np.concatenate([w, 0.5 * (w[1:] + w[:-1])])
 
 
-def _level_test(a, b, c, d, sigma: _Sigma, gamma: float, best: tuple[float, float]) -> tuple[bool, tuple]:
-    """(gamma verified as an upper bound, improved (lower, w)): one pencil solve, one batched evaluation."""
+def _level_test(a, b, c, d, sigma: _Sigma, gamma: float,
+                best: tuple[float, float]) -> tuple[bool, tuple, NDArray]:
+    """(gamma verified as an upper bound, improved (lower, w), the frequencies of the pencil's eigenvalues
+    within BAND of the boundary): one pencil solve, one batched evaluation."""
     dist, w = _boundary_eigs(a, b, c, d, gamma, sigma.dt_s)
     if w.size:
         pts = _probe_points(w, sigma.dt_s)
@@ -255,7 +257,7 @@ def _level_test(a, b, c, d, sigma: _Sigma, gamma: float, best: tuple[float, floa
         i = int(np.argmax(vals))
         best = max(best, (float(vals[i]), float(pts[i])))
     verified = bool(not np.any(dist <= CIRCLE_TOL) and best[0] < gamma)
-    return verified, best
+    return verified, best, w
 
 
 def _ab13dd(a, b, c, d, dt_s: float | None, tol: float) -> tuple[float, float]:
@@ -294,26 +296,27 @@ def _next_gamma(gamma: float, hi: float, lo: float, best: tuple, step: float, ra
     return best[0] * (1 + 0.5 * TARGET_GAP), step
 
 
-def _level_set(a, b, c, d, sigma: _Sigma, best: tuple, ab: float) -> tuple[float, tuple, int]:
-    """Level tests from the warm start until one verifies with the target gap: (level_upper or inf, best, tests).
+def _level_set(a, b, c, d, sigma: _Sigma, best: tuple, ab: float) -> tuple[float, tuple, int, NDArray]:
+    """Level tests from the warm start until one verifies with the target gap: (level_upper or inf, best,
+    tests, the frequencies where the pencil at level_upper comes near the boundary).
 
     The gap: TARGET_GAP relative, or half the absolute GRID_ABS_SLACK (a near-zero norm of roundoff, e.g.
     exact inversion on the nominal plant: bisecting a level of 1e-13 further says nothing)."""
-    hi, step, failed_at = float("inf"), LEVEL_STEP, 0.0
+    hi, step, failed_at, near = float("inf"), LEVEL_STEP, 0.0, np.zeros(0)
     gamma = max(best[0], ab if np.isfinite(ab) else 0.0) * (1 + step)
     for it in range(1, _MAX_ITER + 1):
-        ok, new = _level_test(a, b, c, d, sigma, gamma, best)
+        ok, new, w_near = _level_test(a, b, c, d, sigma, gamma, best)
         raised, best = new[0] > best[0], new
-        if ok:
-            hi = min(hi, gamma)
-        else:
+        if ok and gamma < hi:
+            hi, near = gamma, w_near
+        elif not ok:
             failed_at = max(failed_at, gamma)
         if np.isfinite(hi) and hi - best[0] <= TARGET_GAP * hi + 0.5 * GRID_ABS_SLACK:
-            return hi, best, it
+            return hi, best, it, near
         gamma, step = _next_gamma(gamma, hi, max(best[0], failed_at), best, step, raised)
         if step > 1e3:
             break
-    return hi, best, _MAX_ITER
+    return hi, best, _MAX_ITER, near
 
 
 def _as_matrices(a: Any, b: Any, c: Any, d: Any) -> tuple[NDArray, ...]:
@@ -384,10 +387,16 @@ def certified_hinf(a: Any, b: Any, c: Any, d: Any, *, dt_s: float | None, tol: f
     Examples
     --------
     >>> r = certified_hinf([[0.9]], [[1.0]], [[0.3]], [[0.0]], dt_s=1e-3)   # 0.3 / (z - 0.9): peak 3 at w = 0
-    >>> r.lower <= 3.0 <= r.upper, r.upper - r.lower < 1e-6 * r.upper, r.disagreement
-    (True, True, '')
+    >>> round(r.lower, 12), round(r.upper, 9), r.upper >= 3.0, r.disagreement
+    (3.0, 3.0, True, '')
     """
     a_, b_, c_, d_ = _as_matrices(a, b, c, d)
+    return _certified(a_, b_, c_, d_, dt_s, tol, grid)
+
+
+def _certified(a_: NDArray, b_: NDArray, c_: NDArray, d_: NDArray, dt_s: float | None, tol: float,
+               grid: tuple[float, float] | None) -> NormResult:
+    """:func:`certified_hinf` on validated float64 matrices (an :class:`~ilc_analysis.systems.lti.Lti`'s)."""
     if a_.shape[0]:
         ab_, scale = balance(a_)
         a_, b_, c_ = ab_, b_ / scale[:, None], c_ * scale[None, :]
@@ -406,8 +415,10 @@ def certified_hinf(a: Any, b: Any, c: Any, d: Any, *, dt_s: float | None, tol: f
         return _result(float("inf"), _start(sigma, (ab_value, ab_peak), grid), grid, tol, ab_value,
                        "not verified: a pole on the stability boundary (unbounded norm)")
     best = _start(sigma, (ab_value, ab_peak), grid)
-    level, best, it = _level_set(a_, b_, c_, d_, sigma, best, ab_value)
-    w_check = np.unique(np.concatenate([_frequency_grid(dt_s, 64), [best[1], grid[1]]]))
+    level, best, it, near = _level_set(a_, b_, c_, d_, sigma, best, ab_value)
+    # The roundoff bound where sigma_max can come near the level (the peak, the frequencies the pencil at
+    # the level points at) and on the check grid: elsewhere the level test leaves a margin to the level.
+    w_check = np.unique(np.concatenate([_frequency_grid(dt_s, 64), [best[1], grid[1]], near]))
     roundoff = sigma.roundoff(w_check[np.isfinite(w_check)])
     how = (f"level-gamma pencil: no eigenvalue within {CIRCLE_TOL:g} of the "
            f"{'unit circle' if dt_s is not None else 'imaginary axis'} at gamma = {level:.12g} and sigma_max < "
@@ -448,7 +459,7 @@ def hessenberg_freqresp(system: Any, w_rad_s: Any) -> NDArray[np.complex128]:
         return np.full(w.shape, sys.d[0, 0], dtype=np.complex128)
     pts = np.exp(1j * w * sys.dt_s) if sys.is_discrete else 1j * w
     ab, scale = balance(sys.a)
-    h, q = sla.hessenberg(ab, calc_q=True)
+    h, q = hessenberg_q(ab)
     bq, cq = q.T @ (sys.b[:, 0] / scale), (sys.c[0] * scale) @ q
     # Frequencies last: every step works on contiguous rows of F values.  Row k + 1 of pI - H is still the
     # matrix's own when step k reaches it (constants but its diagonal entry), so it is formed for every
@@ -521,4 +532,4 @@ def linf_norm(system: Any, *, tol: float = 1e-10, grid_points: int = 1000) -> No
     """
     sys = system.causal if isinstance(system, Advanced) else as_lti(system)
     grid = grid_norm(sys, n=grid_points)
-    return certified_hinf(sys.a, sys.b, sys.c, sys.d, dt_s=sys.dt_s, tol=tol, grid=grid)
+    return _certified(sys.a, sys.b, sys.c, sys.d, sys.dt_s, tol, grid)       # an Lti is validated already

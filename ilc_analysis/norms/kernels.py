@@ -21,9 +21,11 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
+from scipy.linalg.lapack import _compute_lwork
 from scipy.optimize import minimize_scalar
 
-__all__ = ["SigmaEvaluator", "bounded_max", "level_pencil", "pencil_eigvals", "balance"]
+__all__ = ["SigmaEvaluator", "bounded_max", "level_pencil", "pencil_eigvals", "balance", "complex_schur",
+           "hessenberg_q"]
 
 #: Frequencies per batched triangular solve.
 _CHUNK = 256
@@ -44,7 +46,7 @@ class SigmaEvaluator:
         self.a_norm = float(np.linalg.norm(a)) if self.n else 0.0
         self.refined: list[tuple[float, float, tuple[float, float]]] = []     # (lo, hi, (value, w)) of _refine
         if self.n:
-            t, u = sla.schur(a.astype(complex), output="complex")
+            t, u = complex_schur(a)
             self.t, self.b, self.c = t, u.conj().T @ b, c @ u
             self._trtrs = sla.get_lapack_funcs("trtrs", (t,))
             self._neg_t = -t
@@ -209,6 +211,55 @@ def balance(a: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.flo
     return ba, scaling
 
 
+def complex_schur(a: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """(T, U) with A = U T U^H, U unitary, T upper triangular: ``scipy.linalg.schur(a.astype(complex),
+    output="complex")`` (LAPACK zgees, the same call with the same workspace, so the same numbers) without
+    its wrapper's checks and workspace query per call."""
+    ac = np.array(a, dtype=complex, order="F")
+    n = ac.shape[0]
+    lwork = _GEES_LWORK.get(n)
+    if lwork is None:
+        lwork = _GEES_LWORK[n] = int(_GEES(_no_sort, ac, lwork=-1)[-2][0].real)
+    out = _GEES(_no_sort, ac, lwork=lwork, overwrite_a=1, sort_t=0)
+    if out[-1] != 0:
+        raise np.linalg.LinAlgError(f"Schur form (zgees) did not converge (LAPACK info={out[-1]})")
+    return out[0], out[-3]
+
+
+def hessenberg_q(a: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(H, Q) with A = Q H Q', H upper Hessenberg: ``scipy.linalg.hessenberg(a, calc_q=True)`` (LAPACK
+    dgebal without scaling or permuting, dgehrd, dorghr: the same calls with the same workspace, so the
+    same numbers) without its wrapper's checks and two workspace queries per call."""
+    n = a.shape[0]
+    if n <= 2:
+        return np.array(a, dtype=float), np.eye(n)
+    lwork = _HESS_LWORK.get(n)
+    if lwork is None:
+        lwork = _HESS_LWORK[n] = (_compute_lwork(_GEHRD_LWORK, n, lo=0, hi=n - 1),
+                                  _compute_lwork(_ORGHR_LWORK, n, lo=0, hi=n - 1))
+    ba, lo, hi, _, info = _GEBAL(a, scale=0, permute=0)       # lo = 0, hi = n - 1: scipy's calls exactly
+    hq, tau, info = _GEHRD(ba, lo=lo, hi=hi, lwork=lwork[0], overwrite_a=1)
+    if info != 0:
+        raise ValueError(f"gehrd (hessenberg) failed (LAPACK info={info})")
+    h = np.triu(hq, -1)
+    q, info = _ORGHR(a=hq, tau=tau, lo=lo, hi=hi, lwork=lwork[1], overwrite_a=1)
+    if info != 0:
+        raise ValueError(f"orghr (hessenberg) failed (LAPACK info={info})")
+    return h, q
+
+
+#: LAPACK workspace sizes of dgehrd and dorghr per matrix size.
+_HESS_LWORK: dict[int, tuple[int, int]] = {}
+
+
+def _no_sort(_x: Any) -> None:
+    return None
+
+
+#: LAPACK workspace size of zgees per matrix size: the query depends on the size only.
+_GEES_LWORK: dict[int, int] = {}
+
+
 #: LAPACK workspace size of dggev per pencil size: the query depends on the size only.
 _GGEV_LWORK: dict[int, int] = {}
 
@@ -237,4 +288,7 @@ def pencil_eigvals(f: NDArray, e: NDArray) -> tuple[NDArray, NDArray]:
 
 _GGEV = sla.get_lapack_funcs("ggev", (np.zeros((1, 1)), np.zeros((1, 1))))
 _GEBAL = sla.get_lapack_funcs("gebal", (np.zeros((1, 1)),))
+_GEES = sla.get_lapack_funcs("gees", (np.zeros((1, 1), dtype=complex),))
+_GEHRD, _GEHRD_LWORK, _ORGHR, _ORGHR_LWORK = sla.get_lapack_funcs(("gehrd", "gehrd_lwork", "orghr", "orghr_lwork"),
+                                                                  (np.zeros((1, 1)),))
 _I = np.array(1j, dtype="F")    # scipy.linalg._decomp's constant
