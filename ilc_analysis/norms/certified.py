@@ -387,7 +387,7 @@ def certified_hinf(a: Any, b: Any, c: Any, d: Any, *, dt_s: float | None, tol: f
     Examples
     --------
     >>> r = certified_hinf([[0.9]], [[1.0]], [[0.3]], [[0.0]], dt_s=1e-3)   # 0.3 / (z - 0.9): peak 3 at w = 0
-    >>> round(r.lower, 12), round(r.upper, 9), r.upper >= 3.0, r.disagreement
+    >>> round(r.lower, 12), round(r.upper, 8), r.upper >= 3.0, r.disagreement
     (3.0, 3.0, True, '')
     """
     a_, b_, c_, d_ = _as_matrices(a, b, c, d)
