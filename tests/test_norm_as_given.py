@@ -23,7 +23,7 @@ import pytest
 
 from ilc_analysis.analysis import N_ALPHA_POINTS, _law_of, joint_plants
 from ilc_analysis.ilc.convergence import convergence, error_operator
-from ilc_analysis.norms.certified import LEVEL_STEP, linf_norm
+from ilc_analysis.norms.certified import LEVEL_STEP, TARGET_GAP, linf_norm
 from ilc_analysis.systems.lti import Lti
 from ilc_analysis.systems.pd_loops import PdGains
 
@@ -105,3 +105,29 @@ def test_upper_bounds_the_norm_in_ill_conditioned_coordinates(paper_loop, seed):
     true = _mp_peak(sys, res.peak_rad_s, 2 * np.pi * 0.5)
     assert true <= res.upper
     assert res.level_upper < true           # the level test alone is fooled here: the roundoff bound matters
+
+
+def test_roundoff_bound_survives_the_balancing_of_a_plant_inverse():
+    """(z P)^{-1} of joint 2's impulse-invariant G: an almost nilpotent A (eigenvalues 0 and 7.5e-19),
+    which the diagonal balancing scales by 2^-60 (B by 2^60).  The roundoff bound is componentwise in the
+    solves, so it stays ~1e-14 of the norm there (the normwise bound was 5.6e9 = 1400x the norm 4.0e6 and
+    moved the reported invertibility gain as much); the interval still contains the 40-digit peak (at
+    Nyquist), and the Schur evaluator agrees with 40-digit mpmath within the bound at every frequency tried."""
+    from ilc_analysis.ilc.filters import learning_operator  # noqa: PLC0415
+    from ilc_analysis.norms.kernels import SigmaEvaluator, balance  # noqa: PLC0415
+    from ilc_analysis.systems.discretize import impulse_invariant  # noqa: PLC0415
+    from ilc_analysis.systems.pd_loops import loop_G  # noqa: PLC0415
+
+    inv = learning_operator(impulse_invariant(loop_G(PdGains(kp=1600.0, kd=80.0)), 1e-3)).causal
+    res = linf_norm(inv)
+    nyq = np.pi / inv.dt_s
+    true = _mp_peak(inv, nyq - 2 * np.pi * 0.5, 2 * np.pi * 0.5)       # the window ends at Nyquist
+    assert true <= res.upper <= true * (1 + TARGET_GAP)
+    assert res.roundoff <= 1e-12 * res.upper and res.disagreement == ""
+    a, scale = balance(inv.a)
+    assert scale.min() < 2.0 ** -50                                      # the pathological balancing
+    sigma = SigmaEvaluator(a, inv.b / scale[:, None], inv.c * scale[None, :], inv.d, inv.dt_s)
+    w = np.array([0.0, 10.0, 1e3, nyq])
+    bound = sigma.roundoff(w)
+    for wk, got in zip(w, sigma(w)):
+        assert abs(got - float(_mp_gain(inv, wk))) <= bound

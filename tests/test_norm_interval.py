@@ -138,8 +138,12 @@ def test_grid_cross_check_catches_a_broken_level_test(monkeypatch):
     gains = PdGains.critically_damped(3600.0)
     p = impulse_invariant(loop_G(gains), 1e-3)
     law = make_law("control", p, robust_filter(2, 20.0, 1e-3), variant="printed")
-    real_call, real_lin = norms._Sigma.__call__, control.linfnorm
+    real_call, real_lin, real_terms = norms._Sigma.__call__, control.linfnorm, norms._Sigma.roundoff_terms
     monkeypatch.setattr(norms._Sigma, "__call__", lambda self, w: 0.4 * real_call(self, w))
+    # the evaluator's values beside its roundoff bound (issue 26: the upper end adds the bound where they
+    # may reach the level) are the same broken evaluator's
+    monkeypatch.setattr(norms._Sigma, "roundoff_terms",
+                        lambda self, w: (lambda bound, values: (bound, 0.4 * values))(*real_terms(self, w)))
     monkeypatch.setattr(norms, "_boundary_eigs", lambda *a, **k: (np.zeros(0), np.zeros(0)))
     monkeypatch.setattr(control, "linfnorm", lambda s, tol=1e-10: (0.4 * real_lin(s, tol=tol)[0], real_lin(s, tol=tol)[1]))
     c = convergence(law, p)

@@ -334,10 +334,28 @@ def _as_matrices(a: Any, b: Any, c: Any, d: Any) -> tuple[NDArray, ...]:
     return a_, b_, c_, d_
 
 
+def _hidden(level: float, w_rad_s: NDArray, bound: NDArray, values: NDArray, w_near: NDArray) -> float:
+    """What the realization as given may hide above the verified level (first order).
+
+    sigma_max of the system as given is within ``bound`` of the computed one; the level test proved the
+    computed one below ``level`` at every frequency.  So the norm is at most ``level`` plus the bound
+    where sigma_max comes near the level -- the peak and the frequencies the final pencil points at
+    (``w_near``) -- and at most sigma_max + bound at the check frequencies (``w_rad_s``, which include
+    them): a large bound where sigma_max is far below the level (near a cancelled pole) hides nothing.
+    """
+    if not np.isfinite(level):
+        return 0.0
+    fin = np.isfinite(bound) & np.isfinite(values)
+    at_peak = fin & np.isin(w_rad_s, w_near)
+    near = float(np.max(bound[at_peak])) if at_peak.any() else float(np.max(bound[fin], initial=0.0))
+    return max(near, float(np.max(values[fin] + bound[fin] - level, initial=0.0)))
+
+
 def _result(level: float, best: tuple, grid: tuple[float, float], tol: float, ab: float, how: str,
-            roundoff: float = 0.0) -> NormResult:
-    """The NormResult of a verified level (or inf): upper = level + roundoff, at least every evaluation."""
-    upper = level + roundoff
+            roundoff: float = 0.0, hidden: float | None = None) -> NormResult:
+    """The NormResult of a verified level (or inf): upper = level + hidden (default: + roundoff), at least
+    every evaluation."""
+    upper = level + (roundoff if hidden is None else hidden)
     verified = bool(np.isfinite(upper) and best[0] <= upper)
     if verified and upper < grid[0] <= upper * (1.0 + GRID_REL_SLACK) + max(GRID_ABS_SLACK, roundoff):
         # The grid's own evaluation above the upper end by less than roundoff (a near-zero norm): the
@@ -416,16 +434,18 @@ def _certified(a_: NDArray, b_: NDArray, c_: NDArray, d_: NDArray, dt_s: float |
                        "not verified: a pole on the stability boundary (unbounded norm)")
     best = _start(sigma, (ab_value, ab_peak), grid)
     level, best, it, near = _level_set(a_, b_, c_, d_, sigma, best, ab_value)
-    # The roundoff bound where sigma_max can come near the level (the peak, the frequencies the pencil at
-    # the level points at) and on the check grid: elsewhere the level test leaves a margin to the level.
     w_check = np.unique(np.concatenate([_frequency_grid(dt_s, 64), [best[1], grid[1]], near]))
-    roundoff = sigma.roundoff(w_check[np.isfinite(w_check)])
+    w_check = w_check[np.isfinite(w_check)]
+    bound, values = sigma.roundoff_terms(w_check)
+    fin = np.isfinite(bound)
+    roundoff = float(np.max(bound[fin])) if fin.any() else float("inf")
+    hidden = _hidden(level, w_check, bound, values, np.concatenate([[best[1]], near]))
     how = (f"level-gamma pencil: no eigenvalue within {CIRCLE_TOL:g} of the "
            f"{'unit circle' if dt_s is not None else 'imaginary axis'} at gamma = {level:.12g} and sigma_max < "
            f"gamma at {best[1]:.6g} rad/s ({it} level tests from max(lower, AB13DD)); upper = gamma + "
-           f"roundoff bound {roundoff:.3g} (the realization as given)"
+           f"{hidden:.3g}, the roundoff bound where sigma_max may reach the level (the realization as given)"
            if np.isfinite(level) else f"not verified: level test did not converge in {it} steps")
-    return _result(level, best, grid, tol, ab_value, how, roundoff)
+    return _result(level, best, grid, tol, ab_value, how, roundoff, hidden)
 
 
 @functools.lru_cache(maxsize=64)

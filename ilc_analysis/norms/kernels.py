@@ -44,10 +44,12 @@ class SigmaEvaluator:
     def __init__(self, a: NDArray, b: NDArray, c: NDArray, d: NDArray, dt_s: float | None) -> None:
         self.n, self.dt_s, self.d = a.shape[0], dt_s, d.astype(complex)
         self.a_norm = float(np.linalg.norm(a)) if self.n else 0.0
-        self.refined: list[tuple[float, float, tuple[float, float]]] = []     # (lo, hi, (value, w)) of _refine
         if self.n:
             t, u = complex_schur(a)
             self.t, self.b, self.c = t, u.conj().T @ b, c @ u
+            # for the componentwise roundoff bound: |U^H| |B|, |C| |U| and |T| off its diagonal
+            self._abs_uhb, self._abs_cu = np.abs(u.conj().T) @ np.abs(b), np.abs(c) @ np.abs(u)
+            self._abs_t_off = np.abs(np.triu(t, 1))
             self._trtrs = sla.get_lapack_funcs("trtrs", (t,))
             self._neg_t = -t
 
@@ -121,7 +123,11 @@ class SigmaEvaluator:
     def __call__(self, w_rad_s: Any) -> NDArray[np.float64]:
         if isinstance(w_rad_s, float) and w_rad_s >= 0.0 and self.n and self.d.shape == (1, 1):   # float, np.float64
             return self._at(w_rad_s)
-        resp = self.response(w_rad_s)
+        return self._sigma_of(self.response(w_rad_s))
+
+    @staticmethod
+    def _sigma_of(resp: NDArray[np.complex128]) -> NDArray[np.float64]:
+        """sigma_max of each H(p) in ``resp`` (F, p, m); inf where H is not finite (a pole on the point)."""
         if resp.shape[1:] == (1, 1):
             out = np.abs(resp[:, 0, 0])
             out[~np.isfinite(out)] = np.inf         # a pole on the point (0/0 included)
@@ -138,27 +144,51 @@ class SigmaEvaluator:
         return out
 
     def roundoff(self, w_rad_s: Any) -> float:
-        """First-order bound of the evaluation error over ``w_rad_s``.
+        """First-order bound of the evaluation error of sigma_max over ``w_rad_s`` (absolute): the largest
+        of :meth:`roundoff_terms`."""
+        bound = self.roundoff_terms(w_rad_s)[0]
+        return float(np.max(bound[np.isfinite(bound)])) if np.any(np.isfinite(bound)) else float("inf")
 
-        The Schur form is backward stable (T = U^H (A + E) U, ||E|| <~ n eps
-        ||A||) and so is the triangular solve (X = (pI - T + dT)^{-1} U^H B,
-        |dT| <~ n eps |pI - T|); the error of C X is then about
-        ||C (pI - A)^{-1}|| (||E|| + ||dT||) ||X||.  Near-zero norms of
-        non-minimal realizations (P^{-1} P with poles near z = 1) are
-        dominated by it.
+    def roundoff_terms(self, w_rad_s: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(first-order bound of the evaluation error of sigma_max, sigma_max) at each of ``w_rad_s``.
+
+        With x = (pI - T)^{-1} U^H B and y = (pI - T)^{-H} (C U)^H (so |C (pI - A)^{-1} dM x| <=
+        |y|' |dM| |x|), each step's backward error enters as
+
+        * the Schur form, normwise (T = U^H (A + E) U, ||E||_F <~ n eps ||A||_F): ||E|| ||x|| ||y||;
+        * U^H B and C U, componentwise (|d(U^H B)| <~ n eps |U^H| |B|): |y|' |U^H| |B| and |C| |U| |x|;
+        * the triangular solve, componentwise (|dT| <~ n eps |pI - T|, Higham 2002, Thm 8.5):
+          |y|' |pI - T| |x|;
+        * the product (C U) x + D: |C U| |x| + |D|,
+
+        each with the factor 8 n eps (n eps the textbook constant, 8 a margin).  The componentwise terms
+        do not change under a diagonal scaling of the realization (the balancing of an almost nilpotent
+        A, as in the plant inverse (z P)^{-1} of tests/test_norm_as_given.py, scales by 2^-60: a normwise
+        bound of the solve then grew ~1e3 x the norm itself).  Near-zero norms of non-minimal
+        realizations (P^{-1} P with poles near z = 1) are dominated by this bound.
+
+        References
+        ----------
+        N. J. Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., SIAM 2002 (Thm 8.5,
+        triangular systems; sec. 3.5, matrix products); Golub and Van Loan, *Matrix Computations*, 4th ed.
+        (sec. 7.5.6, backward stability of the QR algorithm).
         """
-        if self.n == 0:
-            return 0.0
         w, pts = self._points(w_rad_s)
+        if self.n == 0:
+            return np.zeros(w.size), self._sigma_of(np.array(np.broadcast_to(self.d, (w.size,) + self.d.shape)))
         x = self._solve(pts, self.b)
         y = self._solve(pts, np.ascontiguousarray(self.c.conj().T), adjoint=True)
         nrm = lambda m: np.linalg.norm(m, axis=(1, 2))  # noqa: E731 - Frobenius >= 2-norm
         eps = np.finfo(float).eps
-        shifted = np.sqrt(np.linalg.norm(np.triu(self.t, 1)) ** 2
-                          + np.sum(np.abs(pts[:, None] - np.diag(self.t)[None, :]) ** 2, axis=1))
         with np.errstate(all="ignore"):
-            err = 8 * self.n * eps * (shifted + self.a_norm) * nrm(y) * nrm(x) + eps * np.linalg.norm(self.d)
-        return float(np.max(err[np.isfinite(err)])) if np.any(np.isfinite(err)) else float("inf")
+            ax, ay_t = np.abs(x), np.swapaxes(np.abs(y), 1, 2)                          # (F, n, m), (F, p, n)
+            m_ax = self._abs_t_off @ ax + np.abs(pts[:, None, None] - np.diag(self.t)[None, :, None]) * ax
+            componentwise = (ay_t @ m_ax + ay_t @ self._abs_uhb + self._abs_cu @ ax
+                             + np.abs(self.c) @ ax + np.abs(self.d)[None])               # (F, p, m)
+            err = 8 * self.n * eps * (nrm(componentwise) + self.a_norm * nrm(y) * nrm(x)) + eps * np.linalg.norm(self.d)
+            values = self._sigma_of(self.c @ x + self.d)
+        err[~np.isfinite(err)] = np.inf
+        return err, values
 
 
 
