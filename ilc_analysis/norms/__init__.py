@@ -3,7 +3,8 @@
 :mod:`~ilc_analysis.norms.certified` brackets ||G||_inf by an interval whose
 upper end is verified by a level test on a structured pencil (no unit-circle
 eigenvalue at that level), independently of the optimizer that found the
-lower end; :mod:`~ilc_analysis.norms.kernels` holds its numeric kernels and
+lower end; :mod:`~ilc_analysis.norms.kernels` holds its numeric kernels,
+:mod:`~ilc_analysis.norms.grid` its independent dense-grid cross-check, and
 :mod:`~ilc_analysis.norms.roots` the certified isolation of the roots of a
 scalar function on an interval.  Imports only :mod:`ilc_analysis.systems`
 and the foundation.

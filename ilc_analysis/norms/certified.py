@@ -72,18 +72,17 @@ SLICOT AB13DD (Benner, Sima and Voigt).
 
 from __future__ import annotations
 
-import functools
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import control
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from ilc_analysis.compute.blas_threads import small_matrix_blas
 from ilc_analysis.exceptions import InvalidParameter
-from ilc_analysis.norms.kernels import SigmaEvaluator, balance, hessenberg_q, level_pencil, pencil_eigvals
+from ilc_analysis.norms.grid import _frequency_grid, _grid_peak, grid_norm, hessenberg_freqresp
+from ilc_analysis.norms.kernels import SigmaEvaluator, balance, level_pencil, pencil_eigvals
 from ilc_analysis.systems.operators import Advanced
 from ilc_analysis.systems.lti import as_lti
 
@@ -242,17 +241,19 @@ def _probe_points(w_rad_s: NDArray, dt_s: float | None) -> NDArray:
     """The boundary eigenvalues' frequencies and the midpoints between consecutive ones (and the ends
     0 and Nyquist): where gamma is below sigma_max, a midpoint of two crossings lies where it is above."""
     ends = [0.0, np.pi / dt_s] if dt_s is not None else [0.0]
-    w = np.unique(np.concatenate([ends, np.clip(w_rad_s, 0.0, _w_max(dt_s))]))
+    w = np.sort(np.concatenate([ends, np.clip(w_rad_s, 0.0, _w_max(dt_s))]))
     return np.concatenate([w, 0.5 * (w[1:] + w[:-1])])
 
 
-def _level_test(a, b, c, d, sigma: _Sigma, gamma: float,
-                best: tuple[float, float]) -> tuple[bool, tuple, NDArray]:
+def _level_test(a, b, c, d, sigma: _Sigma, gamma: float, best: tuple[float, float],
+                extra: NDArray | None = None) -> tuple[bool, tuple, NDArray]:
     """(gamma verified as an upper bound, improved (lower, w), the frequencies of the pencil's eigenvalues
-    within BAND of the boundary): one pencil solve, one batched evaluation."""
+    within BAND of the boundary): one pencil solve, one batched evaluation (at the probe points and at
+    ``extra``, the warm start's frequencies on the first test)."""
     dist, w = _boundary_eigs(a, b, c, d, gamma, sigma.dt_s)
-    if w.size:
-        pts = _probe_points(w, sigma.dt_s)
+    if w.size or extra is not None:
+        pts = _probe_points(w, sigma.dt_s) if w.size else np.zeros(0)
+        pts = pts if extra is None else np.concatenate([pts, extra])
         vals = sigma(pts)
         i = int(np.argmax(vals))
         best = max(best, (float(vals[i]), float(pts[i])))
@@ -268,13 +269,18 @@ def _ab13dd(a, b, c, d, dt_s: float | None, tol: float) -> tuple[float, float]:
         return float("nan"), float("nan")
 
 
-def _start(sigma: _Sigma, ab: tuple[float, float], grid: tuple[float, float]) -> tuple[float, float]:
-    """The warm start: sigma_max evaluated at 0, Nyquist (1e12 rad/s in continuous time), AB13DD's and the
-    grid's peak frequencies, in one batched evaluation: (value, w)."""
-    nyq = _w_max(sigma.dt_s)
+def _start_points(dt_s: float | None, ab_w: float, grid_w: float) -> NDArray:
+    """0, Nyquist (1e12 rad/s in continuous time), AB13DD's and the grid's peak frequencies."""
+    nyq = _w_max(dt_s)
     pts = [0.0, nyq if np.isfinite(nyq) else 1e12]
-    pts += [float(min(max(x, 0.0), nyq)) for x in (ab[1], grid[1]) if np.isfinite(x)]
-    vals = sigma(np.asarray(pts))
+    return np.asarray(pts + [float(min(max(x, 0.0), nyq)) for x in (ab_w, grid_w) if np.isfinite(x)])
+
+
+def _start(sigma: _Sigma, ab: tuple[float, float], grid: tuple[float, float]) -> tuple[float, float]:
+    """The warm start: sigma_max evaluated at :func:`_start_points` in one batched evaluation (and on a
+    64-point grid if that is all zero): (value, w)."""
+    pts = _start_points(sigma.dt_s, ab[1], grid[1])
+    vals = sigma(pts)
     i = int(np.argmax(vals))
     best = (float(vals[i]), float(pts[i]))
     if best[0] == 0.0 and not (np.isfinite(ab[0]) and ab[0] > 0):
@@ -296,16 +302,26 @@ def _next_gamma(gamma: float, hi: float, lo: float, best: tuple, step: float, ra
     return best[0] * (1 + 0.5 * TARGET_GAP), step
 
 
-def _level_set(a, b, c, d, sigma: _Sigma, best: tuple, ab: float) -> tuple[float, tuple, int, NDArray]:
+def _level_set(a, b, c, d, sigma: _Sigma, ab: tuple[float, float],
+               grid: tuple[float, float]) -> tuple[float, tuple, int, NDArray]:
     """Level tests from the warm start until one verifies with the target gap: (level_upper or inf, best,
     tests, the frequencies where the pencil at level_upper comes near the boundary).
+
+    The first level is LEVEL_STEP above the larger of AB13DD's and the grid's values; sigma_max at the
+    start points (:func:`_start_points`) is evaluated with that test's probes (one batch).  Without either
+    value (AB13DD failed, no grid value) the start points are evaluated first (:func:`_start`).
 
     The gap: TARGET_GAP relative, or half the absolute GRID_ABS_SLACK (a near-zero norm of roundoff, e.g.
     exact inversion on the nominal plant: bisecting a level of 1e-13 further says nothing)."""
     hi, step, failed_at, near = float("inf"), LEVEL_STEP, 0.0, np.zeros(0)
-    gamma = max(best[0], ab if np.isfinite(ab) else 0.0) * (1 + step)
+    warm = max((x for x in (ab[0], grid[0]) if np.isfinite(x)), default=0.0)
+    best, extra = (0.0, 0.0), _start_points(sigma.dt_s, ab[1], grid[1])
+    if not warm > 0.0:
+        best, extra = _start(sigma, ab, grid), None
+    gamma = max(best[0], warm) * (1 + step)
     for it in range(1, _MAX_ITER + 1):
-        ok, new, w_near = _level_test(a, b, c, d, sigma, gamma, best)
+        ok, new, w_near = _level_test(a, b, c, d, sigma, gamma, best, extra)
+        extra = None
         raised, best = new[0] > best[0], new
         if ok and gamma < hi:
             hi, near = gamma, w_near
@@ -346,7 +362,9 @@ def _hidden(level: float, w_rad_s: NDArray, bound: NDArray, values: NDArray, w_n
     if not np.isfinite(level):
         return 0.0
     fin = np.isfinite(bound) & np.isfinite(values)
-    at_peak = fin & np.isin(w_rad_s, w_near)
+    at_peak = np.zeros(w_rad_s.size, dtype=bool)
+    at_peak[np.minimum(np.searchsorted(w_rad_s, w_near), w_rad_s.size - 1)] = True     # w_rad_s: sorted, has them
+    at_peak &= fin
     near = float(np.max(bound[at_peak])) if at_peak.any() else float(np.max(bound[fin], initial=0.0))
     return max(near, float(np.max(values[fin] + bound[fin] - level, initial=0.0)))
 
@@ -413,10 +431,11 @@ def certified_hinf(a: Any, b: Any, c: Any, d: Any, *, dt_s: float | None, tol: f
 
 
 def _certified(a_: NDArray, b_: NDArray, c_: NDArray, d_: NDArray, dt_s: float | None, tol: float,
-               grid: tuple[float, float] | None) -> NormResult:
-    """:func:`certified_hinf` on validated float64 matrices (an :class:`~ilc_analysis.systems.lti.Lti`'s)."""
+               grid: tuple[float, float] | None, balanced: tuple[NDArray, NDArray] | None = None) -> NormResult:
+    """:func:`certified_hinf` on validated float64 matrices (an :class:`~ilc_analysis.systems.lti.Lti`'s),
+    with the balancing of ``a_`` when already computed."""
     if a_.shape[0]:
-        ab_, scale = balance(a_)
+        ab_, scale = balance(a_) if balanced is None else balanced
         a_, b_, c_ = ab_, b_ / scale[:, None], c_ * scale[None, :]
     sigma = _Sigma(a_, b_, c_, d_, dt_s)
     if grid is None:
@@ -432,8 +451,7 @@ def _certified(a_: NDArray, b_: NDArray, c_: NDArray, d_: NDArray, dt_s: float |
     if np.any(edge <= 1e-12 * (1 + np.abs(poles))):
         return _result(float("inf"), _start(sigma, (ab_value, ab_peak), grid), grid, tol, ab_value,
                        "not verified: a pole on the stability boundary (unbounded norm)")
-    best = _start(sigma, (ab_value, ab_peak), grid)
-    level, best, it, near = _level_set(a_, b_, c_, d_, sigma, best, ab_value)
+    level, best, it, near = _level_set(a_, b_, c_, d_, sigma, (ab_value, ab_peak), grid)
     w_check = np.unique(np.concatenate([_frequency_grid(dt_s, 64), [best[1], grid[1]], near]))
     w_check = w_check[np.isfinite(w_check)]
     bound, values = sigma.roundoff_terms(w_check)
@@ -446,85 +464,6 @@ def _certified(a_: NDArray, b_: NDArray, c_: NDArray, d_: NDArray, dt_s: float |
            f"{hidden:.3g}, the roundoff bound where sigma_max may reach the level (the realization as given)"
            if np.isfinite(level) else f"not verified: level test did not converge in {it} steps")
     return _result(level, best, grid, tol, ab_value, how, roundoff, hidden)
-
-
-@functools.lru_cache(maxsize=64)
-def _frequency_grid(dt_s: float | None, n: int) -> np.ndarray:
-    """Frequencies in rad/s (read-only: one array per (T, n), shared by the nominal and
-    sampled norms of a sweep point and by each norm's grid and roundoff check)."""
-    if dt_s is None:
-        w = np.geomspace(1e-3, 1e6, n)
-    else:
-        nyq = np.pi / dt_s
-        w = np.unique(np.concatenate([np.geomspace(nyq * 1e-6, nyq, n // 2), np.linspace(0.0, nyq, n // 2)]))
-    w.setflags(write=False)
-    return w
-
-
-def hessenberg_freqresp(system: Any, w_rad_s: Any) -> NDArray[np.complex128]:
-    """SISO H at ``w_rad_s`` by a route independent of the certificate's evaluator.
-
-    Diagonally balanced, reduced to upper Hessenberg form H = Q' A Q, then
-    (pI - H) x = Q' B by Gaussian elimination with adjacent-row partial
-    pivoting (the only pivoting a Hessenberg matrix needs; backward stable,
-    growth <= n), vectorised over the frequencies: O(n^2) per frequency, as
-    :meth:`ilc_analysis.systems.lti.Lti.freqresp` computes with a general LU.
-    The certificate's evaluator (:class:`~ilc_analysis.norms.kernels.SigmaEvaluator`) uses a complex Schur form and
-    triangular solves instead.
-    """
-    sys = as_lti(system)
-    w = np.atleast_1d(np.asarray(w_rad_s, dtype=np.float64))
-    n = sys.order
-    if n == 0:
-        return np.full(w.shape, sys.d[0, 0], dtype=np.complex128)
-    pts = np.exp(1j * w * sys.dt_s) if sys.is_discrete else 1j * w
-    ab, scale = balance(sys.a)
-    h, q = hessenberg_q(ab)
-    bq, cq = q.T @ (sys.b[:, 0] / scale), (sys.c[0] * scale) @ q
-    # Frequencies last: every step works on contiguous rows of F values.  Row k + 1 of pI - H is still the
-    # matrix's own when step k reaches it (constants but its diagonal entry), so it is formed for every
-    # frequency only where a pivot swap needs it, and only the row carried down from step k - 1 is held per
-    # frequency; the pivot rows are kept for the back substitution.  Each entry gets the operations, and so
-    # the bits, of eliminating in a full (n, n, F) array (tests/test_sweep_fast_paths.py).
-    neg_h = -h.astype(complex)
-    cur = np.repeat(neg_h[0, :, None], w.size, axis=1)
-    cur[0] += pts
-    r_cur = np.repeat(bq.astype(complex)[:1], w.size)
-    u_rows, rhs = [], np.empty((n, w.size), dtype=complex)
-    with np.errstate(all="ignore"):
-        for k in range(n - 1):
-            sub, diag = neg_h[k + 1, k], neg_h[k + 1, k + 1] + pts      # row k + 1: (sub, diag, rest)
-            rest, r_nxt = neg_h[k + 1, k + 2:, None], bq.astype(complex)[k + 1]
-            swap = np.abs(sub) > np.abs(cur[0])
-            if swap.any():                                # pivot row and the other, by selection
-                nxt = np.empty_like(cur)
-                nxt[0], nxt[1], nxt[2:] = sub, diag, rest
-                cur, nxt = np.where(swap, nxt, cur), np.where(swap, cur, nxt)
-                r_cur, r_nxt = np.where(swap, r_nxt, r_cur), np.where(swap, r_cur, r_nxt)
-                sub, diag, rest = nxt[0], nxt[1], nxt[2:]
-            ell = sub / cur[0]
-            u_rows.append(cur)
-            rhs[k] = r_cur
-            new = np.empty((n - k - 1, w.size), dtype=complex)
-            new[0] = diag - ell * cur[1]
-            new[1:] = rest - ell[None, :] * cur[2:]
-            cur, r_cur = new, r_nxt - ell * r_cur
-        u_rows.append(cur)
-        rhs[n - 1] = r_cur
-        x = np.empty_like(rhs)
-        for i in range(n - 1, -1, -1):
-            x[i] = (rhs[i] - np.einsum("jf,jf->f", u_rows[i][1:], x[i + 1:])) / u_rows[i][0]
-    return cq @ x + sys.d[0, 0]
-
-
-def grid_norm(system: Any, *, n: int = 1000) -> tuple[float, float]:
-    """Peak |H| over a dense grid: (value, frequency in rad/s), by :func:`hessenberg_freqresp`."""
-    op = system if isinstance(system, Advanced) else Advanced.of(system) if as_lti(system).is_discrete else None
-    sys = op.causal if op is not None else as_lti(system)
-    w = _frequency_grid(sys.dt_s, n)
-    mag = np.abs(hessenberg_freqresp(sys, w))
-    i = int(np.argmax(mag))
-    return float(mag[i]), float(w[i])
 
 
 @small_matrix_blas
@@ -551,5 +490,6 @@ def linf_norm(system: Any, *, tol: float = 1e-10, grid_points: int = 1000) -> No
     Boyd, Balakrishnan and Kabamba, Math. Control Signals Systems 2 (1989).
     """
     sys = system.causal if isinstance(system, Advanced) else as_lti(system)
-    grid = grid_norm(sys, n=grid_points)
-    return _certified(sys.a, sys.b, sys.c, sys.d, sys.dt_s, tol, grid)       # an Lti is validated already
+    balanced = balance(sys.a) if sys.order else None                         # shared by the grid and the certificate
+    grid = _grid_peak(sys, grid_points, balanced)
+    return _certified(sys.a, sys.b, sys.c, sys.d, sys.dt_s, tol, grid, balanced)   # an Lti is validated already
