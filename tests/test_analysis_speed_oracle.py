@@ -14,10 +14,11 @@ with a factor ~2, far below any verdict's margin (the closest, the coupled
 command condition, is 0.50 away from 1).
 
 Issue 26: ``upper`` now bounds the norm of the realization *as given*: it is
-the level the pencil verified plus the evaluation's roundoff bound
-(``norm.roundoff``, up to 4.8e-7 on the 60-state coupled operator, 1.4e-8 on
-the per-joint loops), and the level is tried first LEVEL_STEP = 2e-10
-(relative) above the warm start.  So the new upper end may exceed the old one
+the level the pencil verified plus the evaluation's roundoff bound where
+sigma_max may reach that level (at most ``norm.roundoff``, the largest bound
+over the check frequencies: 2.2e-7 added on the 60-state coupled operator,
+<= 4.4e-9 on the per-joint loops), and the level is tried first
+LEVEL_STEP = 2e-10 (relative) above the warm start.  So the new upper end may exceed the old one
 by roundoff + LEVEL_STEP * upper (+ REL), never fall below it by more than
 REL; where the roundoff is not at hand (the coupled per-sample bounds) the
 allowance is the stated precision of the certificate, TARGET_GAP = 1e-6

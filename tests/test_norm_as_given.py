@@ -3,8 +3,9 @@
 The paper loop of the issue: joint 3, control-based ILC, the sampled loop at the worst inertia ratio of
 the arm's plant set with one more sample of delay (``analyze``'s ``delay_plus_1`` perturbation): order
 11, cond(A - e^{j theta} I) ~ 3e14 at its peak.  Before issue 26 its certified upper end was 3.6e-12
-(relative) *below* a 40-digit evaluation of the same matrices, with an 8.5e-9 roundoff bound reported
-beside it but not added.  Now ``upper = level_upper + roundoff``.
+(relative) *below* a 40-digit evaluation of the same matrices, with an 8.5e-9 (normwise) roundoff bound
+reported beside it but not added.  Now the upper end adds the evaluator's roundoff bound where sigma_max
+may reach the verified level (ilc_analysis.norms.certified._hidden; 2.3e-9 on this loop).
 
 Reference: mpmath at 40 digits evaluates C (zI - A)^{-1} B + D of the float entries exactly (LU in
 40-digit arithmetic on a matrix of condition ~3e14 leaves ~26 correct digits) and a golden-section search

@@ -8,32 +8,41 @@ norm is an interval ``[lower, upper]``:
 * ``lower`` is a largest singular value actually evaluated at a frequency:
   at 0, Nyquist, AB13DD's peak frequency and the grid's peak (the warm
   start), then at the frequencies the level tests point at.
-* ``upper`` is ``level_upper + roundoff``.  ``level_upper`` is a level
-  gamma verified by the level test: gamma is not a singular value of H at
-  any frequency iff the pencil below has no eigenvalue on the unit circle
-  (imaginary axis for continuous time); together with ``lower < gamma``
-  (continuity: sigma_max(H) < gamma at one frequency, hence everywhere)
-  this proves ``||H||_inf < gamma`` for the system the floating-point
-  computation saw.  ``roundoff`` (:meth:`SigmaEvaluator.roundoff
-  <ilc_analysis.norms.kernels.SigmaEvaluator.roundoff>`, the first-order
-  bound of how far the backward errors of the Schur form and of the solves
-  move sigma_max, over the check frequencies and the peak) is what that
-  computation can hide of the system *as given*: on the paper's
-  ill-conditioned loops (cond(A - e^{j theta} I) ~ 3e14) the level test
-  alone verified a gamma 3.6e-12 (relative) below a 40-digit evaluation,
-  with ``roundoff`` = 8.5e-9 (tests/test_norm_level_set.py).
+* ``upper`` is ``level_upper`` plus what the realization as given may hide
+  above it.  ``level_upper`` is a level gamma verified by the level test:
+  gamma is not a singular value of H at any frequency iff the pencil below
+  has no eigenvalue on the unit circle (imaginary axis for continuous time);
+  together with ``lower < gamma`` (continuity: sigma_max(H) < gamma at one
+  frequency, hence everywhere) this proves ``||H||_inf < gamma`` for the
+  system the floating-point computation saw.  The evaluator's first-order
+  roundoff bound (:meth:`SigmaEvaluator.roundoff_terms
+  <ilc_analysis.norms.kernels.SigmaEvaluator.roundoff_terms>`: the backward
+  errors of the Schur form, of the transformed B and C, of the triangular
+  solves and of the products) bounds how far that system is from the one
+  given; it is added where sigma_max may reach the level (the peak and the
+  frequencies the final pencil points at), and sigma_max + bound must stay
+  below ``upper`` on the check grid (:func:`_hidden`).  ``roundoff`` is the
+  largest bound over the check frequencies (the slack of the cross-checks).
+  On the paper's order-11 loop of issue 26 (cond(A - e^{j theta} I) ~ 3e14)
+  the level test alone, bisected to a 1e-12 gap, verified a gamma 3.6e-12
+  (relative) *below* a 40-digit evaluation of the given matrices, with a
+  normwise roundoff figure of 8.5e-9 reported beside it; now 2.3e-9 is added
+  (tests/test_norm_as_given.py).
 
 The level-set iteration (Boyd and Balakrishnan 1990; Bruinsma and Steinbuch
-1990): start from the warm value, test gamma = max(lower, AB13DD)
-(1 + :data:`LEVEL_STEP`); where the test finds eigenvalues near the
+1990): test gamma = max(AB13DD, grid peak) (1 + :data:`LEVEL_STEP`), with
+sigma_max at 0, Nyquist and both warm frequencies evaluated in the same
+batch as that test's probes; where a test finds eigenvalues near the
 boundary, sigma_max is evaluated at their frequencies and at the midpoints
 between consecutive ones (one batched evaluation), which raises ``lower``
 above gamma wherever gamma was below the peak, and the next gamma is
 ``lower (1 + LEVEL_STEP)``; where it finds them on the boundary without a
 larger value (a flat or very sharp peak at roundoff level) the step grows
-x4.  One pencil solve per step; from AB13DD's warm start the first gamma is
-verified in one solve on every paper loop.  Once verified, gamma is bisected
-towards ``lower`` only if the gap exceeds :data:`TARGET_GAP`.
+x4.  One pencil solve per step: on 124 of the 132 paper loops the first
+level is verified, on the others the second (AB13DD's value was up to
+~4e-8 below the peak).  Once verified, gamma is bisected towards ``lower``
+only if the gap exceeds :data:`TARGET_GAP` (or, for a norm of roundoff,
+half the absolute slack).
 
 The level-gamma pencil, with C and D scaled by 1/gamma (so the level is 1)
 and v = [x; q; u]:  discrete  lambda E v = F v,
@@ -56,10 +65,13 @@ form and Gaussian elimination), is reported beside the interval: the grid
 can only miss a peak, so it must not exceed ``upper``; AB13DD must lie in
 the interval; otherwise the result fails closed (:attr:`NormResult.disagreement`).
 
-Speed (issue 26): the previous iteration refined every window the level
-test pointed at by a bounded Brent maximization (~40 % of its time) and
-bisected gamma to a 1e-12 gap; the level-set steps above need no scalar
-optimizer.  Every function runs with BLAS on one thread
+Speed (issue 26, benchmarks/hinf_speed.py): the previous iteration refined
+every window the level test pointed at by a bounded Brent maximization
+(~40 % of its time) and bisected gamma to a 1e-12 gap; the level-set steps
+above need no scalar optimizer.  On the 132 paper loops ``linf_norm`` (grid
+and AB13DD cross-checks included) went from 2.3-2.5 to 1.7 CPU-ms per loop,
+1.85x a plain level-set bisection measured in the same run.  The public
+functions run with BLAS on one thread
 (:func:`~ilc_analysis.compute.blas_threads.small_matrix_blas`).
 
 References
