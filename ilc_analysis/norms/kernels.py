@@ -176,6 +176,8 @@ class SigmaEvaluator:
         w, pts = self._points(w_rad_s)
         if self.n == 0:
             return np.zeros(w.size), self._sigma_of(np.array(np.broadcast_to(self.d, (w.size,) + self.d.shape)))
+        if self.d.shape == (1, 1):
+            return self._roundoff_siso(pts)
         x = self._solve(pts, self.b)
         y = self._solve(pts, np.ascontiguousarray(self.c.conj().T), adjoint=True)
         nrm = lambda m: np.linalg.norm(m, axis=(1, 2))  # noqa: E731 - Frobenius >= 2-norm
@@ -187,6 +189,25 @@ class SigmaEvaluator:
                              + np.abs(self.c) @ ax + np.abs(self.d)[None])               # (F, p, m)
             err = 8 * self.n * eps * (nrm(componentwise) + self.a_norm * nrm(y) * nrm(x)) + eps * np.linalg.norm(self.d)
             values = self._sigma_of(self.c @ x + self.d)
+        err[~np.isfinite(err)] = np.inf
+        return err, values
+
+    def _roundoff_siso(self, pts: NDArray) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`roundoff_terms` of a SISO system: the same terms on (n, F) arrays (vectors per frequency,
+        2-D products instead of stacked ones)."""
+        x = self._solve(pts, self.b)[:, :, 0].T                                        # (n, F)
+        y = self._solve(pts, np.ascontiguousarray(self.c.conj().T), adjoint=True)[:, :, 0].T
+        eps = np.finfo(float).eps
+        with np.errstate(all="ignore"):
+            ax, ay = np.abs(x), np.abs(y)
+            m_ax = self._abs_t_off @ ax + np.abs(np.diag(self.t)[:, None] - pts[None, :]) * ax
+            d_abs = abs(self.d[0, 0])
+            componentwise = (np.einsum("if,if->f", ay, m_ax) + self._abs_uhb[:, 0] @ ay + self._abs_cu[0] @ ax
+                             + np.abs(self.c[0]) @ ax + d_abs)
+            norms = np.sqrt(np.einsum("if,if->f", ax, ax) * np.einsum("if,if->f", ay, ay))
+            err = 8 * self.n * eps * (componentwise + self.a_norm * norms) + eps * d_abs
+            values = np.abs(self.c[0] @ x + self.d[0, 0])
+        values[~np.isfinite(values)] = np.inf
         err[~np.isfinite(err)] = np.inf
         return err, values
 
