@@ -472,7 +472,7 @@ def _certified(a_: NDArray, b_: NDArray, c_: NDArray, d_: NDArray, dt_s: float |
     hidden = _hidden(level, w_check, bound, values, np.concatenate([[best[1]], near]))
     how = (f"level-gamma pencil: no eigenvalue within {CIRCLE_TOL:g} of the "
            f"{'unit circle' if dt_s is not None else 'imaginary axis'} at gamma = {level:.12g} and sigma_max < "
-           f"gamma at {best[1]:.6g} rad/s ({it} level tests from max(lower, AB13DD)); upper = gamma + "
+           f"gamma at {best[1]:.6g} rad/s ({it} level tests from max(AB13DD, grid peak)); upper = gamma + "
            f"{hidden:.3g}, the roundoff bound where sigma_max may reach the level (the realization as given)"
            if np.isfinite(level) else f"not verified: level test did not converge in {it} steps")
     return _result(level, best, grid, tol, ab_value, how, roundoff, hidden)
