@@ -38,7 +38,7 @@ between consecutive ones (one batched evaluation), which raises ``lower``
 above gamma wherever gamma was below the peak, and the next gamma is
 ``lower (1 + LEVEL_STEP)``; where it finds them on the boundary without a
 larger value (a flat or very sharp peak at roundoff level) the step grows
-x4.  One pencil solve per step: on 124 of the 132 paper loops the first
+x4.  One pencil solve per step: on 123 of the 132 paper loops the first
 level is verified, on the others the second (AB13DD's value was up to
 ~4e-8 below the peak).  Once verified, gamma is bisected towards ``lower``
 only if the gap exceeds :data:`TARGET_GAP` (or, for a norm of roundoff,
@@ -258,19 +258,26 @@ def _probe_points(w_rad_s: NDArray, dt_s: float | None) -> NDArray:
 
 
 def _level_test(a, b, c, d, sigma: _Sigma, gamma: float, best: tuple[float, float],
-                extra: NDArray | None = None) -> tuple[bool, tuple, NDArray]:
+                extra: NDArray | None = None) -> tuple[bool, tuple, NDArray, tuple | None]:
     """(gamma verified as an upper bound, improved (lower, w), the frequencies of the pencil's eigenvalues
-    within BAND of the boundary): one pencil solve, one batched evaluation (at the probe points and at
-    ``extra``, the warm start's frequencies on the first test)."""
+    within BAND of the boundary, the roundoff terms evaluated or None): one pencil solve, one batched
+    evaluation.  With ``extra`` (the first test: the warm start's frequencies and the check grid) the
+    evaluation is :meth:`~SigmaEvaluator.roundoff_terms` there and at the probes, (w, bound, sigma_max),
+    which the upper end reuses when this test verifies the level."""
     dist, w = _boundary_eigs(a, b, c, d, gamma, sigma.dt_s)
+    terms = None
     if w.size or extra is not None:
         pts = _probe_points(w, sigma.dt_s) if w.size else np.zeros(0)
-        pts = pts if extra is None else np.concatenate([pts, extra])
-        vals = sigma(pts)
+        if extra is None:
+            vals = sigma(pts)
+        else:
+            pts = np.concatenate([pts, extra])
+            bound, vals = sigma.roundoff_terms(pts)
+            terms = (pts, bound, vals)
         i = int(np.argmax(vals))
         best = max(best, (float(vals[i]), float(pts[i])))
     verified = bool(not np.any(dist <= CIRCLE_TOL) and best[0] < gamma)
-    return verified, best, w
+    return verified, best, w, terms
 
 
 def _ab13dd(a, b, c, d, dt_s: float | None, tol: float) -> tuple[float, float]:
@@ -315,36 +322,39 @@ def _next_gamma(gamma: float, hi: float, lo: float, best: tuple, step: float, ra
 
 
 def _level_set(a, b, c, d, sigma: _Sigma, ab: tuple[float, float],
-               grid: tuple[float, float]) -> tuple[float, tuple, int, NDArray]:
+               grid: tuple[float, float]) -> tuple[float, tuple, int, NDArray, tuple | None]:
     """Level tests from the warm start until one verifies with the target gap: (level_upper or inf, best,
-    tests, the frequencies where the pencil at level_upper comes near the boundary).
+    tests, the frequencies where the pencil at level_upper comes near the boundary, the first test's
+    roundoff terms when that test gave level_upper, else None).
 
     The first level is LEVEL_STEP above the larger of AB13DD's and the grid's values; sigma_max at the
-    start points (:func:`_start_points`) is evaluated with that test's probes (one batch).  Without either
-    value (AB13DD failed, no grid value) the start points are evaluated first (:func:`_start`).
+    start points (:func:`_start_points`) and the roundoff terms on the check grid are evaluated with that
+    test's probes (one batch).  Without either value (AB13DD failed, no grid value) the start points are
+    evaluated first (:func:`_start`).
 
     The gap: TARGET_GAP relative, or half the absolute GRID_ABS_SLACK (a near-zero norm of roundoff, e.g.
     exact inversion on the nominal plant: bisecting a level of 1e-13 further says nothing)."""
-    hi, step, failed_at, near = float("inf"), LEVEL_STEP, 0.0, np.zeros(0)
+    hi, step, failed_at, near, kept = float("inf"), LEVEL_STEP, 0.0, np.zeros(0), None
     warm = max((x for x in (ab[0], grid[0]) if np.isfinite(x)), default=0.0)
-    best, extra = (0.0, 0.0), _start_points(sigma.dt_s, ab[1], grid[1])
+    best = (0.0, 0.0)
+    extra = np.concatenate([_start_points(sigma.dt_s, ab[1], grid[1]), _frequency_grid(sigma.dt_s, 64)])
     if not warm > 0.0:
         best, extra = _start(sigma, ab, grid), None
     gamma = max(best[0], warm) * (1 + step)
     for it in range(1, _MAX_ITER + 1):
-        ok, new, w_near = _level_test(a, b, c, d, sigma, gamma, best, extra)
+        ok, new, w_near, terms = _level_test(a, b, c, d, sigma, gamma, best, extra)
         extra = None
         raised, best = new[0] > best[0], new
         if ok and gamma < hi:
-            hi, near = gamma, w_near
+            hi, near, kept = gamma, w_near, terms
         elif not ok:
             failed_at = max(failed_at, gamma)
         if np.isfinite(hi) and hi - best[0] <= TARGET_GAP * hi + 0.5 * GRID_ABS_SLACK:
-            return hi, best, it, near
+            return hi, best, it, near, kept
         gamma, step = _next_gamma(gamma, hi, max(best[0], failed_at), best, step, raised)
         if step > 1e3:
             break
-    return hi, best, _MAX_ITER, near
+    return hi, best, _MAX_ITER, near, kept
 
 
 def _as_matrices(a: Any, b: Any, c: Any, d: Any) -> tuple[NDArray, ...]:
@@ -463,10 +473,15 @@ def _certified(a_: NDArray, b_: NDArray, c_: NDArray, d_: NDArray, dt_s: float |
     if np.any(edge <= 1e-12 * (1 + np.abs(poles))):
         return _result(float("inf"), _start(sigma, (ab_value, ab_peak), grid), grid, tol, ab_value,
                        "not verified: a pole on the stability boundary (unbounded norm)")
-    level, best, it, near = _level_set(a_, b_, c_, d_, sigma, (ab_value, ab_peak), grid)
-    w_check = np.unique(np.concatenate([_frequency_grid(dt_s, 64), [best[1], grid[1]], near]))
-    w_check = w_check[np.isfinite(w_check)]
-    bound, values = sigma.roundoff_terms(w_check)
+    level, best, it, near, kept = _level_set(a_, b_, c_, d_, sigma, (ab_value, ab_peak), grid)
+    if kept is not None:          # the first test verified: its batch has the check grid, the peak, near
+        w_all, bound_all, values_all = kept
+        w_check, first = np.unique(w_all, return_index=True)
+        bound, values = bound_all[first], values_all[first]
+    else:
+        w_check = np.unique(np.concatenate([_frequency_grid(dt_s, 64), [best[1], grid[1]], near]))
+        w_check = w_check[np.isfinite(w_check)]
+        bound, values = sigma.roundoff_terms(w_check)
     fin = np.isfinite(bound)
     roundoff = float(np.max(bound[fin])) if fin.any() else float("inf")
     hidden = _hidden(level, w_check, bound, values, np.concatenate([[best[1]], near]))
