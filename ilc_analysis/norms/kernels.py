@@ -21,9 +21,11 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
+from scipy.linalg.lapack import _compute_lwork
 from scipy.optimize import minimize_scalar
 
-__all__ = ["SigmaEvaluator", "bounded_max", "level_pencil", "pencil_eigvals"]
+__all__ = ["SigmaEvaluator", "bounded_max", "level_pencil", "pencil_eigvals", "balance", "complex_schur",
+           "hessenberg_q"]
 
 #: Frequencies per batched triangular solve.
 _CHUNK = 256
@@ -42,10 +44,12 @@ class SigmaEvaluator:
     def __init__(self, a: NDArray, b: NDArray, c: NDArray, d: NDArray, dt_s: float | None) -> None:
         self.n, self.dt_s, self.d = a.shape[0], dt_s, d.astype(complex)
         self.a_norm = float(np.linalg.norm(a)) if self.n else 0.0
-        self.refined: list[tuple[float, float, tuple[float, float]]] = []     # (lo, hi, (value, w)) of _refine
         if self.n:
-            t, u = sla.schur(a.astype(complex), output="complex")
+            t, u = complex_schur(a)
             self.t, self.b, self.c = t, u.conj().T @ b, c @ u
+            # for the componentwise roundoff bound: |U^H| |B|, |C| |U| and |T| off its diagonal
+            self._abs_uhb, self._abs_cu = np.abs(u.conj().T) @ np.abs(b), np.abs(c) @ np.abs(u)
+            self._abs_t_off = np.abs(np.triu(t, 1))
             self._trtrs = sla.get_lapack_funcs("trtrs", (t,))
             self._neg_t = -t
 
@@ -119,7 +123,11 @@ class SigmaEvaluator:
     def __call__(self, w_rad_s: Any) -> NDArray[np.float64]:
         if isinstance(w_rad_s, float) and w_rad_s >= 0.0 and self.n and self.d.shape == (1, 1):   # float, np.float64
             return self._at(w_rad_s)
-        resp = self.response(w_rad_s)
+        return self._sigma_of(self.response(w_rad_s))
+
+    @staticmethod
+    def _sigma_of(resp: NDArray[np.complex128]) -> NDArray[np.float64]:
+        """sigma_max of each H(p) in ``resp`` (F, p, m); inf where H is not finite (a pole on the point)."""
         if resp.shape[1:] == (1, 1):
             out = np.abs(resp[:, 0, 0])
             out[~np.isfinite(out)] = np.inf         # a pole on the point (0/0 included)
@@ -136,27 +144,72 @@ class SigmaEvaluator:
         return out
 
     def roundoff(self, w_rad_s: Any) -> float:
-        """First-order bound of the evaluation error over ``w_rad_s``.
+        """First-order bound of the evaluation error of sigma_max over ``w_rad_s`` (absolute): the largest
+        of :meth:`roundoff_terms`."""
+        bound = self.roundoff_terms(w_rad_s)[0]
+        return float(np.max(bound[np.isfinite(bound)])) if np.any(np.isfinite(bound)) else float("inf")
 
-        The Schur form is backward stable (T = U^H (A + E) U, ||E|| <~ n eps
-        ||A||) and so is the triangular solve (X = (pI - T + dT)^{-1} U^H B,
-        |dT| <~ n eps |pI - T|); the error of C X is then about
-        ||C (pI - A)^{-1}|| (||E|| + ||dT||) ||X||.  Near-zero norms of
-        non-minimal realizations (P^{-1} P with poles near z = 1) are
-        dominated by it.
+    def roundoff_terms(self, w_rad_s: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(first-order bound of the evaluation error of sigma_max, sigma_max) at each of ``w_rad_s``.
+
+        With x = (pI - T)^{-1} U^H B and y = (pI - T)^{-H} (C U)^H (so |C (pI - A)^{-1} dM x| <=
+        |y|' |dM| |x|), each step's backward error enters as
+
+        * the Schur form, normwise (T = U^H (A + E) U, ||E||_F <~ n eps ||A||_F): ||E|| ||x|| ||y||;
+        * U^H B and C U, componentwise (|d(U^H B)| <~ n eps |U^H| |B|): |y|' |U^H| |B| and |C| |U| |x|;
+        * the triangular solve, componentwise (|dT| <~ n eps |pI - T|, Higham 2002, Thm 8.5):
+          |y|' |pI - T| |x|;
+        * the product (C U) x + D: |C U| |x| + |D|,
+
+        each with the factor 8 n eps (n eps the textbook constant, 8 a margin).  The componentwise terms
+        do not change under a diagonal scaling of the realization (the balancing of an almost nilpotent
+        A, as in the plant inverse (z P)^{-1} of tests/test_norm_as_given.py, scales by 2^-60: a normwise
+        bound of the solve then grew ~1e3 x the norm itself).  Near-zero norms of non-minimal
+        realizations (P^{-1} P with poles near z = 1) are dominated by this bound.
+
+        References
+        ----------
+        N. J. Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd ed., SIAM 2002 (Thm 8.5,
+        triangular systems; sec. 3.5, matrix products); Golub and Van Loan, *Matrix Computations*, 4th ed.
+        (sec. 7.5.6, backward stability of the QR algorithm).
         """
-        if self.n == 0:
-            return 0.0
         w, pts = self._points(w_rad_s)
+        if self.n == 0:
+            return np.zeros(w.size), self._sigma_of(np.array(np.broadcast_to(self.d, (w.size,) + self.d.shape)))
+        if self.d.shape == (1, 1):
+            return self._roundoff_siso(pts)
         x = self._solve(pts, self.b)
         y = self._solve(pts, np.ascontiguousarray(self.c.conj().T), adjoint=True)
         nrm = lambda m: np.linalg.norm(m, axis=(1, 2))  # noqa: E731 - Frobenius >= 2-norm
         eps = np.finfo(float).eps
-        shifted = np.sqrt(np.linalg.norm(np.triu(self.t, 1)) ** 2
-                          + np.sum(np.abs(pts[:, None] - np.diag(self.t)[None, :]) ** 2, axis=1))
         with np.errstate(all="ignore"):
-            err = 8 * self.n * eps * (shifted + self.a_norm) * nrm(y) * nrm(x) + eps * np.linalg.norm(self.d)
-        return float(np.max(err[np.isfinite(err)])) if np.any(np.isfinite(err)) else float("inf")
+            ax, ay_t = np.abs(x), np.swapaxes(np.abs(y), 1, 2)                          # (F, n, m), (F, p, n)
+            m_ax = self._abs_t_off @ ax + np.abs(pts[:, None, None] - np.diag(self.t)[None, :, None]) * ax
+            componentwise = (ay_t @ m_ax + ay_t @ self._abs_uhb + self._abs_cu @ ax
+                             + np.abs(self.c) @ ax + np.abs(self.d)[None])               # (F, p, m)
+            err = 8 * self.n * eps * (nrm(componentwise) + self.a_norm * nrm(y) * nrm(x)) + eps * np.linalg.norm(self.d)
+            values = self._sigma_of(self.c @ x + self.d)
+        err[~np.isfinite(err)] = np.inf
+        return err, values
+
+    def _roundoff_siso(self, pts: NDArray) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`roundoff_terms` of a SISO system: the same terms on (n, F) arrays (vectors per frequency,
+        2-D products instead of stacked ones)."""
+        x = self._solve(pts, self.b)[:, :, 0].T                                        # (n, F)
+        y = self._solve(pts, np.ascontiguousarray(self.c.conj().T), adjoint=True)[:, :, 0].T
+        eps = np.finfo(float).eps
+        with np.errstate(all="ignore"):
+            ax, ay = np.abs(x), np.abs(y)
+            m_ax = self._abs_t_off @ ax + np.abs(np.diag(self.t)[:, None] - pts[None, :]) * ax
+            d_abs = abs(self.d[0, 0])
+            componentwise = (np.einsum("if,if->f", ay, m_ax) + self._abs_uhb[:, 0] @ ay + self._abs_cu[0] @ ax
+                             + np.abs(self.c[0]) @ ax + d_abs)
+            norms = np.sqrt(np.einsum("if,if->f", ax, ax) * np.einsum("if,if->f", ay, ay))
+            err = 8 * self.n * eps * (componentwise + self.a_norm * norms) + eps * d_abs
+            values = np.abs(self.c[0] @ x + self.d[0, 0])
+        values[~np.isfinite(values)] = np.inf
+        err[~np.isfinite(err)] = np.inf
+        return err, values
 
 
 
@@ -195,6 +248,69 @@ def level_pencil(a: NDArray, b: NDArray, c: NDArray, d: NDArray, discrete: bool)
     return e, f
 
 
+def balance(a: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(D^-1 A D, diag(D)) with D of powers of two: ``scipy.linalg.matrix_balance(a, permute=False,
+    separate=True)`` (LAPACK dgebal, the same call and so the same numbers) without its wrapper's
+    permutation bookkeeping, a sixth of its cost on these matrices."""
+    if not np.isfinite(a).all():
+        raise ValueError("array must not contain infs or NaNs")
+    ba, lo, hi, ps, info = _GEBAL(a, scale=1, permute=0)
+    if info < 0:
+        raise ValueError(f"xGEBAL exited with the internal error \"illegal value in argument number {-info}.\"")
+    scaling = np.ones_like(ps, dtype=float)
+    scaling[lo:hi + 1] = ps[lo:hi + 1]
+    return ba, scaling
+
+
+def complex_schur(a: NDArray[np.float64]) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """(T, U) with A = U T U^H, U unitary, T upper triangular: ``scipy.linalg.schur(a.astype(complex),
+    output="complex")`` (LAPACK zgees, the same call with the same workspace, so the same numbers) without
+    its wrapper's checks and workspace query per call."""
+    ac = np.array(a, dtype=complex, order="F")
+    n = ac.shape[0]
+    lwork = _GEES_LWORK.get(n)
+    if lwork is None:
+        lwork = _GEES_LWORK[n] = int(_GEES(_no_sort, ac, lwork=-1)[-2][0].real)
+    out = _GEES(_no_sort, ac, lwork=lwork, overwrite_a=1, sort_t=0)
+    if out[-1] != 0:
+        raise np.linalg.LinAlgError(f"Schur form (zgees) did not converge (LAPACK info={out[-1]})")
+    return out[0], out[-3]
+
+
+def hessenberg_q(a: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(H, Q) with A = Q H Q', H upper Hessenberg: ``scipy.linalg.hessenberg(a, calc_q=True)`` (LAPACK
+    dgebal without scaling or permuting, dgehrd, dorghr: the same calls with the same workspace, so the
+    same numbers) without its wrapper's checks and two workspace queries per call."""
+    n = a.shape[0]
+    if n <= 2:
+        return np.array(a, dtype=float), np.eye(n)
+    lwork = _HESS_LWORK.get(n)
+    if lwork is None:
+        lwork = _HESS_LWORK[n] = (_compute_lwork(_GEHRD_LWORK, n, lo=0, hi=n - 1),
+                                  _compute_lwork(_ORGHR_LWORK, n, lo=0, hi=n - 1))
+    ba, lo, hi, _, info = _GEBAL(a, scale=0, permute=0)       # lo = 0, hi = n - 1: scipy's calls exactly
+    hq, tau, info = _GEHRD(ba, lo=lo, hi=hi, lwork=lwork[0], overwrite_a=1)
+    if info != 0:
+        raise ValueError(f"gehrd (hessenberg) failed (LAPACK info={info})")
+    h = np.triu(hq, -1)
+    q, info = _ORGHR(a=hq, tau=tau, lo=lo, hi=hi, lwork=lwork[1], overwrite_a=1)
+    if info != 0:
+        raise ValueError(f"orghr (hessenberg) failed (LAPACK info={info})")
+    return h, q
+
+
+#: LAPACK workspace sizes of dgehrd and dorghr per matrix size.
+_HESS_LWORK: dict[int, tuple[int, int]] = {}
+
+
+def _no_sort(_x: Any) -> None:
+    return None
+
+
+#: LAPACK workspace size of zgees per matrix size: the query depends on the size only.
+_GEES_LWORK: dict[int, int] = {}
+
+
 #: LAPACK workspace size of dggev per pencil size: the query depends on the size only.
 _GGEV_LWORK: dict[int, int] = {}
 
@@ -222,4 +338,8 @@ def pencil_eigvals(f: NDArray, e: NDArray) -> tuple[NDArray, NDArray]:
 
 
 _GGEV = sla.get_lapack_funcs("ggev", (np.zeros((1, 1)), np.zeros((1, 1))))
+_GEBAL = sla.get_lapack_funcs("gebal", (np.zeros((1, 1)),))
+_GEES = sla.get_lapack_funcs("gees", (np.zeros((1, 1), dtype=complex),))
+_GEHRD, _GEHRD_LWORK, _ORGHR, _ORGHR_LWORK = sla.get_lapack_funcs(("gehrd", "gehrd_lwork", "orghr", "orghr_lwork"),
+                                                                  (np.zeros((1, 1)),))
 _I = np.array(1j, dtype="F")    # scipy.linalg._decomp's constant
