@@ -58,6 +58,7 @@ from ctilc_runtime.experiment.config import RunSettings
 from ctilc_runtime.experiment import trial_log
 from ctilc_runtime.sim.trajectory import Trajectory, multisine_trajectory
 from ctilc_runtime.sim.trajectory_file import FileTrajectoryConfig, check_trajectory_limits, file_trajectory
+from ctilc_runtime.sim.linearize import RecordingLoop
 from ctilc_runtime.sim.trial import ClosedLoop, LoopState
 
 __all__ = ["ConfigurationSpec", "SPECS", "Job", "JobResult", "Arm", "learning_laws", "error_metrics_deg",
@@ -142,6 +143,9 @@ class JobResult:
         Files written.
     failure : dict or None
         ``{"type", "message", "joint", "iteration", "time_s"}`` when the job stopped.
+    operating_point : OperatingPoint or None
+        The recording of trial 0 of a noise-free ILC job (the ``ltv`` model's linearization point,
+        :mod:`ctilc_runtime.sim.linearize`); None otherwise.
     """
 
     job: Job
@@ -151,6 +155,7 @@ class JobResult:
     max_deg: list[list[float]] = field(default_factory=list)
     files: list[str] = field(default_factory=list)
     failure: dict[str, Any] | None = None
+    operating_point: Any = None
 
     def raise_failure(self) -> None:
         """Re-raise the job's failure in this process (domain error with joint, iteration, time)."""
@@ -247,10 +252,11 @@ class Arm:
         self.n_samples = self.trajectory.time_s.size
         self.n_settle = int(round(settings.settle_s / settings.dt_s))
 
-    def closed_loop(self, *, dob: bool) -> ClosedLoop:
-        """The controller (with or without DOB) around this arm."""
+    def closed_loop(self, *, dob: bool, recording: bool = False) -> ClosedLoop:
+        """The controller (with or without DOB) around this arm; ``recording``: a
+        :class:`~ctilc_runtime.sim.linearize.RecordingLoop` (the same loop, able to record a trial)."""
         ctrl = self.settings.controller if dob else self.settings.controller.without_dob()
-        return ClosedLoop(self.robot, linear_law(ctrl), pin_nominal=self.pin_nominal, friction=self.friction,
+        return (RecordingLoop if recording else ClosedLoop)(self.robot, linear_law(ctrl), pin_nominal=self.pin_nominal, friction=self.friction,
                           max_samples=max(self.n_samples, self.n_settle, 1),
                           encoder_bits=self.settings.encoder_bits)
 
@@ -346,7 +352,8 @@ def _write_trial_meta(arm: Arm, job: Job, folder: Path | None) -> None:
 def _run_trials(arm: Arm, job: Job, out: Path | None, result: JobResult) -> None:
     s, spec = arm.settings, SPECS[job.configuration]
     laws = learning_laws(s, spec.ilc) if spec.ilc else None
-    loop = arm.closed_loop(dob=spec.dob)
+    record = bool(spec.ilc) and not job.noise            # trial 0: the ltv model's operating point
+    loop = arm.closed_loop(dob=spec.dob, recording=record)
     dist_cfg = _disturbance_for(job, s)
     snap = arm.settled(loop, dist_cfg)
     traj, n = arm.trajectory, arm.n_samples
@@ -357,7 +364,11 @@ def _run_trials(arm: Arm, job: Job, out: Path | None, result: JobResult) -> None
     for j in range(job.n_trials):
         dist = disturbance_trial(dist_cfg, n_samples=n, dt_s=s.dt_s, trial=j)
         loop.restore(snap)
+        if record and j == 0:
+            loop.record_next()
         log = loop.run(arm.exogenous(spec.ilc, v), qd_d_rad_s=traj.qd_rad_s, tau_d_nm=dist.total_nm, iteration=j)
+        if record and j == 0:
+            result.operating_point = loop.take_recording()
         e = traj.q_rad - log.q_meas_rad
         rms, mx = error_metrics_deg(e)
         result.errors_rad.append(e)

@@ -31,6 +31,7 @@ from ilc_analysis.exceptions import InvalidParameter
 from ctilc_runtime.output.atomic import write_json, write_text
 from ctilc_runtime.experiment.jobs import SPECS, Arm, Job, JobResult, learning_laws, run_jobs
 from ctilc_runtime.experiment.config import RunSettings
+from ctilc_runtime.experiment.prediction import run_models
 from ctilc_runtime.experiment.validation import Validation, coupling_matrix, validate
 
 __all__ = ["plan_jobs", "baseline_jobs", "relative_paths", "ConfigurationResult", "ExperimentResult", "run_experiment", "table1", "table1_markdown"]
@@ -150,8 +151,11 @@ def table1_markdown(table: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _validations(settings: RunSettings, results: list[JobResult], coupling: np.ndarray) -> dict[str, Validation]:
+def _validations(settings: RunSettings, results: list[JobResult], coupling: np.ndarray,
+                 arm: Arm | None = None) -> dict[str, Validation]:
     by = {(r.job.configuration, r.job.noise): r for r in results}
+    models = run_models(settings, arm, coupling, {SPECS[n].ilc: by[(n, False)] for n in
+                                                  ("CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC")}) if arm is not None else {}
     tol = {"contraction_abs_tol": settings.contraction_abs_tol, "contraction_rel_tol": settings.contraction_rel_tol,
            "converged_tol": settings.converged_tol}
     out = {}
@@ -161,7 +165,7 @@ def _validations(settings: RunSettings, results: list[JobResult], coupling: np.n
         out[name] = validate(kind, learning_laws(settings, kind), settings.controller, coupling,
                              noise_free_errors=noise_free.errors_rad, noise_free_v1=noise_free.inputs[1],
                              ilc_errors=by[(name, True)].errors_rad, reference_errors=by[("CT+DOB", True)].errors_rad,
-                             tolerances=tol)
+                             tolerances=tol, models=models.get(kind))
     return out
 
 
@@ -235,7 +239,7 @@ def run_experiment(settings: RunSettings, *, out: str | Path | None = None, work
     arm = Arm(settings)
     coupling = coupling_matrix(arm.robot.mj_model, arm.pin_nominal, arm.trajectory.q_rad[0])
     say("validating against the sampled-loop analysis")
-    configs = _configurations(results, _validations(settings, results, coupling))
+    configs = _configurations(results, _validations(settings, results, coupling, arm))
     table = table1(configs, settings.table_iteration, paper_columns=settings.robot_model == "ra605")
     by = {r.job.configuration: r for r in results if r.job.noise}
     errors = {n: by[n].errors_rad[v["iteration"]] for n, v in table["ours"].items()}

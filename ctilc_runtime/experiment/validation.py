@@ -101,7 +101,7 @@ the same band around that alternative's prediction.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -113,6 +113,8 @@ from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.ilc import LearningLaw, convergence, lti_filter
 from ilc_analysis.laws import update_joints
 from ilc_analysis.lifted import lifted_operator
+from ilc_analysis.prediction.band import BAND_FORMULA, contraction_band as derived_band
+from ilc_analysis.prediction.figures import ModelFigures, model_figures
 from ilc_analysis.sampled import loop_factor, sampled_loop
 from ilc_analysis.systems import Lti
 
@@ -353,6 +355,9 @@ class JointValidation:
     contraction_tolerance: float = float("nan")
     verdict: str = "inconclusive"
     alternatives: dict[str, tuple[float, bool]] = field(default_factory=dict)
+    learning_gain: float = float("nan")
+    model: str = "lti"
+    models: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -397,6 +402,25 @@ class Validation:
         """Per joint."""
         return [j.passed for j in self.joints]
 
+    @property
+    def model(self) -> str:
+        """The default model, whose figures are ``contraction_predicted``, ``verdict``, ..."""
+        return self.joints[0].model if self.joints else "lti"
+
+    def _models_dict(self) -> dict[str, Any]:
+        """``model`` (the default), ``models`` (every model's figures per joint) and the ``band``."""
+        names = list(self.joints[0].models) if self.joints else []
+        models = {name: {key: [j.models[name][key] for j in self.joints] for key in self.joints[0].models[name]}
+                  for name in names}
+        for name in names:
+            models[name]["default"] = name == self.model
+        band = {"formula": BAND_FORMULA, "reference_model": self.model,
+                "abs_tol": self.tolerances.get("contraction_abs_tol"),
+                "max_one_step_error": 0.5 * self.tolerances.get("contraction_rel_tol", float("nan")),
+                "one_step_error": [j.model_error_one_step for j in self.joints],
+                "learning_gain": [j.learning_gain for j in self.joints]}
+        return {"model": self.model, "models": models, "band": band}
+
     def to_dict(self) -> dict[str, Any]:
         """The ``ctilc run`` contract keys first, then the details."""
         per = lambda key: [getattr(j, key) for j in self.joints]  # noqa: E731
@@ -413,6 +437,7 @@ class Validation:
                     "e_inf_repetitive_rms_deg", "floor_rms_deg", "model_error_one_step", "alpha"):
             out[key] = per(key)
         out["model_error_limit"] = MODEL_ERROR_LIMIT
+        out.update(self._models_dict())
         e_inf = np.asarray(per("e_inf_repetitive_rms_deg"))
         out["converged_over_floor"] = (conv / np.maximum(floor, 1e-300)).tolist()
         out["quadrature_e_inf_floor_deg"] = np.hypot(e_inf, floor).tolist()
@@ -447,14 +472,21 @@ def verdict_of(*, contraction_ok: bool, converged_ok: bool, model_error: float) 
 
 def alternatives(laws: Sequence[LearningLaw], controller: ControllerSettings, kind: str, alpha: FloatArray,
                  v1: FloatArray, c_meas: FloatArray, tolerances: dict[str, float],
-                 siso_pred: Sequence[float]) -> list[dict[str, tuple[float, bool]]]:
-    """Per joint ``{name: (predicted contraction, rejected by the measurement)}`` (module docstring)."""
+                 siso_pred: Sequence[float], *, band: Callable[[float, int], float] | None = None,
+                 extra: Mapping[str, Sequence[float]] | None = None) -> list[dict[str, tuple[float, bool]]]:
+    """Per joint ``{name: (predicted contraction, rejected by the measurement)}`` (module docstring).
+
+    ``band(c, joint)`` is the half-width around a prediction c (default: :func:`contraction_band`);
+    ``extra`` adds named predictions per joint (e.g. the ``lti`` model against a default ``ltv``).
+    """
     unit = siso_plants(controller, kind, np.ones(len(laws)))
+    width = band if band is not None else (lambda c, i: contraction_band(c, tolerances))  # noqa: E731
     out = []
     for i, law in enumerate(laws):
         preds = {"siso": float(siso_pred[i]), "alpha_1": contraction_siso(law, unit[i], v1[:, i]),
                  "one_iteration": 0.0}
-        out.append({k: (p, bool(not abs(c_meas[i] - p) <= contraction_band(p, tolerances))) for k, p in preds.items()})
+        preds.update({k: float(p[i]) for k, p in (extra or {}).items()})
+        out.append({k: (p, bool(not abs(c_meas[i] - p) <= width(p, i))) for k, p in preds.items()})
     return out
 
 
@@ -465,10 +497,47 @@ def _noisy_contraction(ilc_errors: Sequence[FloatArray], predicted: Sequence[Flo
             "predicted": contraction_measured(predicted).tolist()}
 
 
+def _model_entry(fig: ModelFigures, i: int, *, c_meas: float, rms_meas: float, band: float,
+                 converged_tol: float) -> dict[str, Any]:
+    """One model's figures and verdict on joint i (contraction band of the reference model)."""
+    rms_pred = float(np.degrees(rms(fig.predicted_trials[-1]))[i])
+    learned = float(np.degrees(rms(fig.predicted_trials[-1] - fig.predicted_trials[0]))[i])
+    c_pred, eps = float(fig.contraction_predicted[i]), float(fig.one_step_error[i])
+    c_ok = bool(abs(c_meas - c_pred) <= band)                 # NaN compares False: not ok
+    conv_ok = bool(abs(rms_meas - rms_pred) <= converged_tol * learned)
+    return {"contraction_predicted": c_pred, "model_error_one_step": eps,
+            "learning_gain": float(fig.learning_gain[i]), "contraction_tolerance": float(band),
+            "contraction_ok": c_ok, "converged_rms_predicted_deg": rms_pred, "learned_rms_deg": learned,
+            "converged_ok": conv_ok, "verdict": verdict_of(contraction_ok=c_ok, converged_ok=conv_ok,
+                                                           model_error=eps)}
+
+
+def _band_of(reference: ModelFigures, tolerances: dict[str, float]) -> Callable[[float, int], float]:
+    """The contraction band of joint i around a prediction c, from the reference model's residual."""
+    return lambda c, i: derived_band(c, one_step_error=float(reference.one_step_error[i]),  # noqa: E731
+                                     learning_gain=float(reference.learning_gain[i]),
+                                     abs_tol=tolerances["contraction_abs_tol"],
+                                     rel_tol=tolerances["contraction_rel_tol"])
+
+
+def _figures(kind: str, laws: Sequence[LearningLaw], controller: ControllerSettings, coupling: FloatArray,
+             models: Mapping[str, Any] | None, v1: FloatArray, step1: FloatArray,
+             ref: Sequence[FloatArray]) -> tuple[str, dict[str, ModelFigures]]:
+    """(default model, figures of every model); ``lti`` is always among them."""
+    from ctilc_runtime.experiment.prediction import default_model
+
+    plants = dict(models) if models is not None else {}
+    plants.setdefault("lti", coupled_loop(controller, kind, coupling))
+    upd = lambda v, e: _update(laws, v, e)  # noqa: E731
+    figs = {name: model_figures(name, plant, upd, v1=v1, step1=step1, references=ref)
+            for name, plant in plants.items()}
+    return default_model(plants), figs
+
+
 def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSettings, coupling: FloatArray, *,
              noise_free_errors: Sequence[FloatArray], noise_free_v1: FloatArray,
              ilc_errors: Sequence[FloatArray], reference_errors: Sequence[FloatArray],
-             tolerances: dict[str, float]) -> Validation:
+             tolerances: dict[str, float], models: Mapping[str, Any] | None = None) -> Validation:
     """Compare the arm with the analysis for one ILC type (module docstring).
 
     Parameters
@@ -489,6 +558,11 @@ def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSetti
         Errors of CT+DOB (no ILC) with the same seeds 0..N-1 (rad).
     tolerances : dict
         ``contraction_abs_tol``, ``contraction_rel_tol``, ``converged_tol``.
+    models : mapping, keyword-only, optional
+        Prediction models by name (:mod:`ctilc_runtime.experiment.prediction`); ``lti`` (the coupled
+        loop at ``coupling``) is added when absent.  The most faithful one is the default: its figures
+        are ``contraction_predicted``, ``verdict``, ..., and its residual sizes every band
+        (:mod:`ilc_analysis.prediction.band`).
     """
     if len(noise_free_errors) < 3:
         raise InvalidParameter(f"noise_free_errors: expected 3 trials, got {len(noise_free_errors)}")
@@ -503,32 +577,41 @@ def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSetti
     e_rep = np.asarray(noise_free_errors[0])
     ref = [np.asarray(r) for r in reference_errors[:n_cmp]]
     c_meas = contraction_measured(noise_free_errors)
-    c_pred = contraction_coupled(laws, plant, v1)
-    pred = predicted_trials(laws, plant, ref)
-    rms_pred, rms_meas = np.degrees(rms(pred[-1])), np.degrees(rms(np.asarray(ilc_errors[n_cmp - 1])))
-    learned = np.degrees(rms(pred[-1] - pred[0]))           # what the ILC changed, predicted
+    default, figs = _figures(kind, laws, controller, coupling, models, v1, np.asarray(noise_free_errors[1]) - e_rep,
+                             ref)
+    band = _band_of(figs[default], tolerances)
+    rms_meas = np.degrees(rms(np.asarray(ilc_errors[n_cmp - 1])))
+    entries = [{name: _model_entry(fig, i, c_meas=float(c_meas[i]), rms_meas=float(rms_meas[i]),
+                                   band=band(float(fig.contraction_predicted[i]), i),
+                                   converged_tol=tolerances["converged_tol"]) for name, fig in figs.items()}
+               for i in range(len(laws))]
     try:
         e_inf = np.degrees(rms(converged_error(laws, plant, e_rep)))
     except InvalidParameter:                 # the predicted recursion does not settle: no e_inf to report
         e_inf = np.full(len(laws), np.nan)
     floor = np.degrees(rms(np.concatenate([r - e_rep for r in ref])))
-    step1 = np.asarray(noise_free_errors[1]) - e_rep
-    model_err = rms(step1 - plant.apply(v1, e_rep.shape[0])) / rms(step1)
-    band = np.array([contraction_band(c, tolerances) for c in c_pred])
-    c_ok = np.abs(c_meas - c_pred) <= band                    # NaN compares False: not ok
-    conv_ok = np.abs(rms_meas - rms_pred) <= tolerances["converged_tol"] * learned
     c_siso = [contraction_siso(laws[i], siso[i], v1[:, i]) for i in range(len(laws))]
-    alts = alternatives(laws, controller, kind, alpha, v1, c_meas, tolerances, c_siso)
-    joints = tuple(JointValidation(
-        joint=i + 1, alpha=float(alpha[i]), hinf_siso=convergence(laws[i], siso[i]).hinf,
-        contraction_predicted=float(c_pred[i]), contraction_predicted_siso=c_siso[i],
-        contraction_measured=float(c_meas[i]), contraction_ok=bool(c_ok[i]),
-        converged_rms_predicted_deg=float(rms_pred[i]), converged_rms_measured_deg=float(rms_meas[i]),
-        converged_ok=bool(conv_ok[i]), learned_rms_deg=float(learned[i]), e_inf_repetitive_rms_deg=float(e_inf[i]),
-        floor_rms_deg=float(floor[i]), model_error_one_step=float(model_err[i]), contraction_tolerance=float(band[i]),
-        verdict=verdict_of(contraction_ok=bool(c_ok[i]), converged_ok=bool(conv_ok[i]),
-                           model_error=float(model_err[i])),
-        alternatives=alts[i])
-        for i in range(len(laws)))
+    extra = {"lti": figs["lti"].contraction_predicted} if default != "lti" else None
+    alts = alternatives(laws, controller, kind, alpha, v1, c_meas, tolerances, c_siso, band=band, extra=extra)
+    joints = tuple(_joint(i, entries[i], default, alpha=alpha, hinf_siso=convergence(laws[i], siso[i]).hinf,
+                          c_siso=c_siso[i], c_meas=float(c_meas[i]), rms_meas=float(rms_meas[i]),
+                          e_inf=float(e_inf[i]), floor=float(floor[i]), alts=alts[i])
+                   for i in range(len(laws)))
+    pred = figs[default].predicted_trials
     return Validation(kind, joints, dict(tolerances), n_cmp - 1, [np.degrees(rms(p)).tolist() for p in pred],
                       _noisy_contraction(ilc_errors, pred))
+
+
+def _joint(i: int, entry: dict[str, dict[str, Any]], default: str, *, alpha: FloatArray, hinf_siso: float,
+           c_siso: float, c_meas: float, rms_meas: float, e_inf: float, floor: float,
+           alts: dict[str, tuple[float, bool]]) -> JointValidation:
+    """Joint i's :class:`JointValidation`: the default model's figures, every model's beside them."""
+    d = entry[default]
+    return JointValidation(
+        joint=i + 1, alpha=float(alpha[i]), hinf_siso=hinf_siso, contraction_predicted=d["contraction_predicted"],
+        contraction_predicted_siso=c_siso, contraction_measured=c_meas, contraction_ok=d["contraction_ok"],
+        converged_rms_predicted_deg=d["converged_rms_predicted_deg"], converged_rms_measured_deg=rms_meas,
+        converged_ok=d["converged_ok"], learned_rms_deg=d["learned_rms_deg"], e_inf_repetitive_rms_deg=e_inf,
+        floor_rms_deg=floor, model_error_one_step=d["model_error_one_step"],
+        contraction_tolerance=d["contraction_tolerance"], verdict=d["verdict"], alternatives=alts,
+        learning_gain=d["learning_gain"], model=default, models=entry)
