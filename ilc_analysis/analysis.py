@@ -39,8 +39,10 @@ import numpy as np
 from .blas_threads import single_threaded_blas
 from .config import Config
 from .coupled import CoupledCondition, coupled_condition
+from .prediction.transient import CoupledTransient, coupled_transient
 from .discretize import impulse_invariant
 from .dob import design_q, dob_filters
+from .exceptions import InvalidParameter
 from .gain_check import GainCheck, check_gain_pair
 from .ilc import Convergence, LearningLaw, convergence, make_law
 from .ilc_filters import causality_requirement, robust_filter
@@ -153,15 +155,28 @@ class Analysis:
     config: dict[str, Any] = field(default_factory=dict)
     coupled: dict[str, CoupledCondition] | None = None
     plant_source: str = "configured plant.inertia_ratio"
+    transient: dict[str, CoupledTransient] | None = None
+    require: str = "converges"
 
     @property
     def holds(self) -> bool:
-        """Every deciding verdict holds: every joint's, and the coupled condition where it was evaluated.
+        """Every deciding verdict holds: every joint's, and the coupled arm's where it was evaluated.
 
-        The coupled condition fails closed like every other: a per-joint
+        The coupled arm's verdict is ``converges`` (some certified ||E^j||_inf < 1,
+        :mod:`ilc_analysis.prediction.transient`), or with ``require="monotone"`` the
+        monotone condition ||E||_inf < 1.  It fails closed like every other: a per-joint
         "holds" does not certify the arm whose joints the nominal model couples.
         """
-        return all(j.holds for j in self.joints) and self.coupled_holds is not False
+        coupled = self.coupled_holds if self.require == "monotone" else self.coupled_converges
+        return all(j.holds for j in self.joints) and coupled is not False
+
+    @property
+    def coupled_converges(self) -> bool | None:
+        """The coupled arm of both types converges (None when not evaluated)."""
+        if self.coupled is None:
+            return None
+        return all(self.transient is not None and k in self.transient and self.transient[k].converges
+                   for k in self.coupled)
 
     @property
     def coupled_holds(self) -> bool | None:
@@ -170,8 +185,12 @@ class Analysis:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (the ``ctilc analyze --json`` contract)."""
-        return {"holds": self.holds, "coupled_holds": self.coupled_holds, "joints": [j.to_dict() for j in self.joints],
-                "coupled": None if self.coupled is None else {k: v.to_dict() for k, v in self.coupled.items()},
+        coupled = None if self.coupled is None else {
+            k: dict(v.to_dict(), **(self.transient[k].to_dict() if self.transient and k in self.transient else {}))
+            for k, v in self.coupled.items()}
+        return {"holds": self.holds, "coupled_holds": self.coupled_holds,
+                "coupled_converges": self.coupled_converges, "require": self.require,
+                "joints": [j.to_dict() for j in self.joints], "coupled": coupled,
                 "plant_source": self.plant_source, "config": self.config}
 
 
@@ -343,8 +362,18 @@ def _coupled_kind(config: Config, plant_set: PlantSet, kind: str) -> CoupledCond
 def _analysis_task(task: str, config: Config, plant_set: PlantSet | None, arg: Any) -> Any:
     """One independent part of :func:`analyze` (module level: run by :func:`ilc_analysis.workers.run_tasks`)."""
     if task == "coupled":
-        return _coupled_kind(config, plant_set, arg)
+        cond = _coupled_kind(config, plant_set, arg)
+        return cond, _transient_kind(config, plant_set, arg, cond)
     return analyze_joint(config, arg, plant_set=plant_set)
+
+
+def _transient_kind(config: Config, plant_set: PlantSet, kind: str, cond: Any) -> CoupledTransient | None:
+    """How the coupled arm of ``kind`` converges (None without a coupled condition; fails closed with it)."""
+    if not isinstance(cond, CoupledCondition):
+        return None
+    laws, factors = _coupled_inputs(config)           # not None: a DOB is proper when cond exists
+    return coupled_transient(laws[kind], factors, plant_set.couplings, times_s=plant_set.coupling_times_s,
+                             condition=cond)
 
 
 def _coupled_inputs(config: Config) -> tuple[dict[str, list], list] | None:
@@ -374,7 +403,8 @@ def _coupled_not_evaluated(kind: str, laws: list[Any]) -> CoupledCondition:
                             "law K = z^m H): fails closed")
 
 
-def analyze(config: Config, *, plant_set: PlantSet | None = None, workers: int | None = None) -> Analysis:
+def analyze(config: Config, *, plant_set: PlantSet | None = None, workers: int | None = None,
+            require: str = "converges") -> Analysis:
     """The stability report for every joint of ``config``.
 
     Parameters
@@ -390,6 +420,8 @@ def analyze(config: Config, *, plant_set: PlantSet | None = None, workers: int |
         coupled condition): ``None`` uses up to ``os.cpu_count()``, 1 runs
         serially; serial inside a worker process or without ``fork``
         (:mod:`ilc_analysis.workers`).  The result does not depend on it.
+    require : {"converges", "monotone"}, keyword-only
+        Which verdict of the coupled arm decides :attr:`Analysis.holds`.
 
     Examples
     --------
@@ -398,15 +430,20 @@ def analyze(config: Config, *, plant_set: PlantSet | None = None, workers: int |
     >>> len(a.joints), a.holds
     (6, True)
     """
+    if require not in ("converges", "monotone"):
+        raise InvalidParameter(f"require: expected 'converges' or 'monotone', got {require!r}")
     n = len(config.get("pd.kp"))
     # the coupled conditions first: the longest tasks, so that the pool's last tasks are short joints
     tasks = [("coupled", config, plant_set, k) for k in (KINDS if plant_set is not None else ())]
     tasks += [("joint", config, plant_set, j) for j in range(n)]
     with single_threaded_blas():       # small matrices: BLAS threads only contend (ilc_analysis/blas_threads.py)
         results = run_tasks(_analysis_task, tasks, workers=workers)
-    coupled, joints = dict(zip(KINDS, results[:len(tasks) - n])), results[len(tasks) - n:]
+    pairs, joints = dict(zip(KINDS, results[:len(tasks) - n])), results[len(tasks) - n:]
+    coupled = {k: v[0] for k, v in pairs.items()}
+    transient = {k: v[1] for k, v in pairs.items() if v[1] is not None}
     if plant_set is None:
-        return Analysis(joints, config.to_dict())
+        return Analysis(joints, config.to_dict(), require=require)
     if any(v is _NO_DOB for v in coupled.values()):
-        return Analysis(joints, config.to_dict(), None, plant_set.source)
-    return Analysis(joints, config.to_dict(), {k: v for k, v in coupled.items() if v is not None}, plant_set.source)
+        return Analysis(joints, config.to_dict(), None, plant_set.source, require=require)
+    return Analysis(joints, config.to_dict(), {k: v for k, v in coupled.items() if v is not None}, plant_set.source,
+                    transient, require)

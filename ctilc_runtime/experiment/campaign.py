@@ -67,6 +67,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from ilc_analysis.exceptions import InvalidParameter, SimulationDiverged
+from ilc_analysis.prediction.figures import MODELS
 
 from ctilc_runtime.output.atomic import write_bytes, write_json
 from ctilc_runtime.output.manifest import PREVIOUS_NAME
@@ -81,6 +82,8 @@ VERDICTS = ("validated", "refuted", "inconclusive")
 _PER_JOINT = ("contraction_predicted", "contraction_measured", "contraction_tolerance", "converged_rms_predicted_deg",
               "converged_rms_measured_deg", "floor_rms_deg", "model_error_one_step")
 _NAN = float("nan")
+#: Per model, type and joint (``<kind>.j<i>.<model>_<figure>``; issue 24).
+_PER_MODEL = ("contraction_predicted", "model_error_one_step", "verdict")
 
 
 # ----------------------------------------------------------------- one point
@@ -120,6 +123,9 @@ def run_point(spec: CampaignSpec, knobs: Mapping[str, Any]) -> dict[str, Any]:
             for i in range(1, n + 1):
                 rec.update({f"{kind}.j{i}.{k}": _NAN for k in _PER_JOINT + ("converged_over_floor",)})
                 rec.update({f"{kind}.j{i}.converged_ok": False, f"{kind}.j{i}.verdict": "refuted"})
+                rec.update({f"{kind}.j{i}.{m}_{k}": "refuted" if k == "verdict" else _NAN
+                            for m in MODELS for k in _PER_MODEL})
+            rec[f"{kind}.model"] = ""
         return rec
     for c in result.configurations.values():
         if c.validation is None:
@@ -130,6 +136,11 @@ def run_point(spec: CampaignSpec, knobs: Mapping[str, Any]) -> dict[str, Any]:
             rec[pre + "converged_over_floor"] = float(jv.converged_rms_measured_deg / max(jv.floor_rms_deg, 1e-300))
             rec[pre + "converged_ok"] = bool(jv.converged_ok)
             rec[pre + "verdict"] = jv.verdict
+            rec[f"{c.validation.kind}.model"] = jv.model
+            for m in MODELS:                      # a model the run lacks: NaN and "inconclusive"
+                fig = jv.models.get(m, {})
+                rec.update({f"{pre}{m}_{k}": fig.get(k, "inconclusive" if k == "verdict" else _NAN)
+                            for k in _PER_MODEL})
     return rec
 
 
@@ -293,6 +304,17 @@ def _fractions(records: Sequence[Mapping[str, Any]], n_joints: int) -> list[dict
              for kind in KINDS} for i in range(1, n_joints + 1)]
 
 
+def _fractions_by_model(records: Sequence[Mapping[str, Any]], n_joints: int) -> dict[str, list]:
+    """Per model: per joint and type the verdict fractions (records without a model's columns: skipped)."""
+    out = {}
+    for m in MODELS:
+        have = [r for r in records if f"control.j1.{m}_verdict" in r]
+        den = max(len(have), 1)
+        out[m] = [{kind: {v: sum(r[f"{kind}.j{i}.{m}_verdict"] == v for r in have) / den for v in VERDICTS}
+                   for kind in KINDS} for i in range(1, n_joints + 1)]
+    return out
+
+
 def _false_hold(rec: Mapping[str, Any], kind: str, n_joints: int) -> bool:
     """The analysis says ``kind`` holds and the run diverged or missed the predicted converged error."""
     return bool(rec[f"{kind}.holds"]) and (bool(rec["diverged"]) or not all(
@@ -308,6 +330,8 @@ def summarize(spec: CampaignSpec, records: Sequence[Mapping[str, Any]],
     wall = [r["wall_s.analysis"] + r["wall_s.run"] for r in records]
     return {"points": len(spec.points()), "finished": len(records), "by_joint": _fractions(records, n),
             "false_holds": false_points, "failures": list(failures),
+            "model": sorted({r.get(f"{k}.model", "lti") for r in records for k in KINDS} - {""}),
+            "by_model": _fractions_by_model(records, n),
             "false_holds_by_kind": by_kind, "holds_points": {k: sum(bool(r[f"{k}.holds"]) for r in records)
                                                             for k in KINDS},
             "analysis_holds_points": sum(bool(r["analysis.holds"]) for r in records),
