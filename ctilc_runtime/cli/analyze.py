@@ -6,7 +6,10 @@ the inertia-ratio range 1/(M^-1 M0)_ii over the trajectory (an explicit
 coupled multi-joint condition with W = M^-1 M0 at trajectory samples.
 
 Exit 0 when every condition holds (lemma, DOB, both ILC types on the
-nominal and the sampled plant), 1 when any fails, 2 for bad input.
+nominal and the sampled plant, and the coupled arm converges: some certified
+||E^j||_inf < 1, j <= 10), 1 when any fails, 2 for bad input.  With
+``--require monotone`` the coupled arm must converge monotonically
+(||E||_inf < 1, the condition before issue 24).
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ def register(subs: argparse._SubParsersAction) -> None:
     add_config_args(p)
     p.add_argument("--out", type=Path, default=None, help="write analysis.json, analysis.md and figures here")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--require", choices=("converges", "monotone"), default="converges",
+                   help="which verdict of the coupled arm decides the exit status (default: converges)")
     p.set_defaults(func=run)
 
 
@@ -35,7 +40,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
     config = config_from_args(args)
     plant_set = arm_plant_set(config)
-    result = analyze(config, plant_set=plant_set)
+    result = analyze(config, plant_set=plant_set, require=args.require)
     if args.out is not None:
         write_analysis(result, config, args.out, plant_set=plant_set)
     out.write(dumps_json(result.to_dict()) if args.json else analysis_markdown(result))

@@ -96,7 +96,10 @@ def _text(data: dict[str, Any], wall_s: float) -> str:
     for name in ("CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC"):
         v = data["configurations"][name]["validation"]
         lines.append(f"{name} validation (tolerances {v['tolerances']}):")
-        lines.append(f"  contraction predicted {_row(v['contraction_predicted'])}")
+        lines.append(f"  contraction predicted {_row(v['contraction_predicted'])}  (model {v.get('model', 'lti')})")
+        for m, f in (v.get("models") or {}).items():
+            lines.append(f"    model {m:15s} {_row(f['contraction_predicted'])}  "
+                         + " ".join(x[:4] for x in f["verdict"]))
         lines.append(f"  contraction measured  {_row(v['contraction_measured'])}")
         lines.append(f"  converged RMS pred    {_row(v['converged_rms_predicted_deg'])}")
         lines.append(f"  converged RMS meas    {_row(v['converged_rms_measured_deg'])}")

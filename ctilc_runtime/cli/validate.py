@@ -56,7 +56,7 @@ def _text(data: dict[str, Any]) -> str:
         v, i = c["validation"], c["identified"]
         lines += [f"{name} ({c['kind']}-based, {c['n_trials']} trials in {c['trials']}; contraction: "
                   f"{c['definition']} trials; plant: {c['plant']['coupling_source']})",
-                  f"  contraction predicted {_row(v['contraction_predicted'])}",
+                  f"  contraction predicted {_row(v['contraction_predicted'])}  (model {v.get('model', 'lti')})",
                   f"  contraction measured  {_row(v['contraction_measured'])}",
                   f"  band (abs)            {_row(v['contraction_tolerance'])}",
                   f"  converged RMS pred    {_row(v['converged_rms_predicted_deg'])}",

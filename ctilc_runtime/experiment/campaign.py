@@ -96,14 +96,19 @@ def _analysis_record(config: Any) -> dict[str, Any]:
     rec: dict[str, Any] = {"analysis.holds": bool(result.holds)}
     for kind in KINDS:
         coupled = None if result.coupled is None else result.coupled.get(kind)
+        tr = (result.transient or {}).get(kind)
         rec[f"{kind}.coupled_hinf_upper"] = _NAN if coupled is None else float(coupled.hinf_upper)
+        rec[f"{kind}.coupled_converges"] = bool(coupled is None or (tr is not None and tr.converges))
+        rec[f"{kind}.coupled_monotone_from_trial"] = (
+            _NAN if tr is None or tr.monotone_from_trial is None else float(tr.monotone_from_trial))
         joints_hold = True
         for j in result.joints:
             v = j.ilc[kind]
             rec[f"{kind}.j{j.joint}.analysis_holds"] = bool(j.holds and v.holds)
             rec[f"{kind}.j{j.joint}.hinf_upper"] = float(v.sampled.hinf_upper)
             joints_hold &= bool(j.holds and v.holds)
-        rec[f"{kind}.holds"] = bool(joints_hold and (coupled is None or coupled.holds))
+        # the coupled arm's deciding verdict is ``converges`` (issue 24; ``coupled_hinf_upper`` < 1 is monotone)
+        rec[f"{kind}.holds"] = bool(joints_hold and rec[f"{kind}.coupled_converges"])
     return rec
 
 

@@ -35,20 +35,27 @@ def plant_markdown(result: Analysis) -> list[str]:
         return lines + ["", "Coupled condition: not evaluated (no plant set of an arm given)."]
     lines += ["", "Coupled multi-joint condition ||Q (I - z L P_W)||_inf < 1, W = M^-1 M0 of the arm frozen at "
               "trajectory samples (plant: all six joints coupled; reported beside the per-joint verdicts):", "",
-              "| type | H-inf interval (worst sample) | holds | peak Hz | worst at t (s) | samples |",
-              "|---|---|---|---|---|---|"]
+              "| type | H-inf interval (worst sample) | monotone | peak Hz | worst at t (s) | samples | "
+              "H-inf of E^j (upper), j = 1.. | converges |",
+              "|---|---|---|---|---|---|---|---|"]
     for kind, c in result.coupled.items():
         d = c.to_dict()
+        tr = (result.transient or {}).get(kind)
+        powers = "n/a" if tr is None else ", ".join(_fmt(x) if np.isfinite(x) else "none" for x in tr.transient)
+        conv = "n/a" if tr is None else ("ok" if tr.converges else "**FAIL**")
         lines.append(f"| {kind} | [{_fmt(d['hinf_lower'])}, {_fmt(d['hinf_upper'])}] | "
-                     f"{'ok' if c.holds else '**FAIL**'} | {_fmt(d['peak_hz'])} | {_fmt(d['worst_time_s'])} | "
-                     f"{c.n_samples} |")
+                     f"{'ok' if c.holds else 'not certified'} | {_fmt(d['peak_hz'])} | {_fmt(d['worst_time_s'])} | "
+                     f"{c.n_samples} | {powers} | {conv} |")
+    for kind, tr in (result.transient or {}).items():
+        lines.append(f"\nCoupled {kind}-based ILC: {tr.sentence()}.")
     return lines
 
 
 def analysis_markdown(result: Analysis) -> str:
     """Per-joint tables of the verdicts (each contraction figure names its plant)."""
-    lines = ["# Stability analysis", "", f"**All conditions hold: {result.holds}**"
-             f" (coupled condition: {'not evaluated' if result.coupled_holds is None else result.coupled_holds})",
+    coupled = ("not evaluated" if result.coupled_holds is None else
+               f"converges {result.coupled_converges}, monotone {result.coupled_holds}; deciding: {result.require}")
+    lines = ["# Stability analysis", "", f"**All conditions hold: {result.holds}** (coupled arm: {coupled})",
              *plant_markdown(result), "",
              "Per-joint conditions (nominal: impulse-invariant model; sampled: worst case over the inertia ratios "
              "above):", "",

@@ -313,16 +313,43 @@ def _reconciliation(config: Config, confs: dict[str, Any]) -> list[str]:
         md.append("| coupled H-inf (upper) | all six joints, W = M^-1 M0 at trajectory samples | "
                   + cell(lambda k: f"{an.coupled[k].hinf_upper:.3f}" if an.coupled and k in an.coupled else "n/a")
                   + " |")
-        for label, plant, key in (("SISO prediction for the run", "per-joint loop at alpha_i = 1/W_ii(q_d(0))",
-                                   "contraction_predicted_siso"),
-                                  ("predicted for the run", "coupled loop, W at q_d(0), on the arm's v^1",
-                                   "contraction_predicted"),
-                                  ("measured", "the MuJoCo arm (noise-free trials 0-2)", "contraction_measured")):
-            md.append(f"| {label} | {plant} | "
-                      + cell(lambda k: f"{confs[kinds[k]]['validation'][key][j]:.3f}") + " |")
-        md.append("| verdict | band 0.01 + 0.3 c_pred, model error <= limit | "
-                  + cell(lambda k: confs[kinds[k]]['validation']['verdict'][j]) + " |")
+        md.append("| coupled H-inf of E^j (upper), j = 1.. | the same, worst over the samples; converges? | "
+                  + cell(lambda k: _transient_cell(an, k)) + " |")
+        md += _prediction_rows(confs, kinds, j, cell)
     return md
+
+
+#: The plant each prediction model of the runs refers to (issue 24, ctilc_runtime/experiment/prediction.py).
+_MODEL_PLANTS = {"lti": "coupled sampled loops, W at q_d(0), on the arm's v^1",
+                 "lti_friction": "the same with the arm's viscous joint damping",
+                 "ltv": "whole closed loop linearized along trial 0 (MuJoCo + Pinocchio derivatives)"}
+
+
+def _transient_cell(an: Any, kind: str) -> str:
+    tr = (an.transient or {}).get(kind)
+    if tr is None:
+        return "n/a"
+    powers = ", ".join(f"{x:.3f}" for x in tr.transient)
+    return f"{powers} ({'converges' if tr.converges else 'not certified'})"
+
+
+def _prediction_rows(confs: dict[str, Any], kinds: dict[str, str], j: int, cell: Any) -> list[str]:
+    """SISO, every model's prediction (the default marked), measured, verdict of joint j."""
+    val = lambda k: confs[kinds[k]]["validation"]  # noqa: E731
+    rows = [f"| SISO prediction for the run | per-joint loop at alpha_i = 1/W_ii(q_d(0)) | "
+            + cell(lambda k: f"{val(k)['contraction_predicted_siso'][j]:.3f}") + " |"]
+    models = val("control").get("models") or {"lti": {"contraction_predicted": val("control")["contraction_predicted"]}}
+    default = val("control").get("model", "lti")
+    for name in models:
+        mark = " (default)" if name == default else ""
+        rows.append(f"| predicted for the run, model {name}{mark} | {_MODEL_PLANTS.get(name, name)} | "
+                    + cell(lambda k: f"{(val(k).get('models') or {}).get(name, val(k))['contraction_predicted'][j]:.3f}")
+                    + " |")
+    rows.append("| measured | the MuJoCo arm (noise-free trials 0-2) | "
+                + cell(lambda k: f"{val(k)['contraction_measured'][j]:.3f}") + " |")
+    rows.append(f"| verdict ({default}) | band abs_tol + eps (2 c_pred + g), eps and g of {default}; "
+                "model error <= limit | " + cell(lambda k: val(k)['verdict'][j]) + " |")
+    return rows
 
 
 def _laws(config: Config, _ctx: SectionContext | None = None) -> Section:

@@ -75,7 +75,9 @@ def _stability(data: Mapping[str, Any]) -> dict[str, Any] | None:
         rng = (j.get("plant") or {}).get("inertia_ratio_range")
         per.append({"joint": j["joint"], "holds": bool(j.get("holds")), "inertia_ratio_range": rng})
     coupled = {k: {"hinf_lower": v.get("hinf_lower"), "hinf_upper": v.get("hinf_upper"), "holds": v.get("holds"),
-                   "n_samples": v.get("n_samples")} for k, v in (data.get("coupled") or {}).items()}
+                   "n_samples": v.get("n_samples"), "converges": v.get("converges"),
+                   "transient": v.get("transient"), "sentence": v.get("sentence")}
+               for k, v in (data.get("coupled") or {}).items()}
     return {"joints": per, "coupled": coupled, "plant_source": data.get("plant_source")}
 
 
@@ -92,11 +94,20 @@ def _stability_lines(st: Mapping[str, Any] | None) -> list[str]:
     out = [line]
     for kind, c in st["coupled"].items():
         lo, hi = c.get("hinf_lower"), c.get("hinf_upper")
-        verdict = "holds" if c.get("holds") else "FAILS: monotone convergence of the coupled arm is not certified"
         figure = "unbounded" if hi is None else f"in [{lo:.4g}, {hi:.4g}]"
-        out.append(f"Coupled {kind}-based ILC condition (all joints, W = M^-1 M0 frozen at {c.get('n_samples')} "
-                   f"trajectory samples): ||Q(I - zLP_W)||_inf {figure}, {verdict}")
+        if c.get("converges") is None:           # a report without the transient (before issue 24)
+            verdict = "holds" if c.get("holds") else "FAILS: monotone convergence of the coupled arm is not certified"
+        else:
+            how = c.get("sentence") or ("converges" if c["converges"] else "convergence not certified")
+            verdict = how if c["converges"] else f"FAILS: {how}"
+        out.append(f"Coupled {kind}-based ILC (all joints, W = M^-1 M0 frozen at {c.get('n_samples')} "
+                   f"trajectory samples): ||Q(I - zLP_W)||_inf {figure}; {verdict}")
     return out
+
+
+def _coupled_ok(c: Mapping[str, Any]) -> bool:
+    """The coupled arm's deciding verdict: ``converges`` when reported, else the monotone condition."""
+    return bool(c.get("holds") if c.get("converges") is None else c.get("converges"))
 
 
 def _lemma_margins(data: Mapping[str, Any]) -> list[str]:
@@ -149,7 +160,7 @@ def summarize(sections: Mapping[str, Mapping[str, Any]], passed: Mapping[str, bo
     stability = _stability(sections.get("analysis", {}))
     not_validated = any(v != "validated" for per in runs.values() for v in per)
     unstable = stability is not None and (not all(j["holds"] for j in stability["joints"])
-                                          or not all(c.get("holds") for c in stability["coupled"].values()))
+                                          or not all(_coupled_ok(c) for c in stability["coupled"].values()))
     findings = bool((audit and audit["disagree"]) or margins or not_validated or unstable)
     complete = not missing
     all_pass = complete and all(passed.values())

@@ -33,7 +33,11 @@ worst of the power before) gets the full interval; every other sample is
 screened by ONE level test at the running maximum (:func:`certified_below`:
 certified below it, so it cannot be the worst) and gets its own interval
 only when the screen fails.  The powers stop at the first certified bound
-below 1.
+below 1, or at the first j whose realization would exceed :data:`MAX_STATES`
+states.  Before each power, the spectral radius of E(e^{jwT}) of the worst
+sample so far is evaluated on a grid: above 1 at some frequency,
+||E^j||_inf >= rho^j for every j, so that frozen-W arm does not converge and
+no further power is computed.
 
 References
 ----------
@@ -53,14 +57,19 @@ import scipy.linalg as sla
 from ilc_analysis.coupled import CoupledCondition, coupled_error_operator, mimo_interval
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.ilc import LearningLaw
-from ilc_analysis.norm_kernels import level_pencil, pencil_eigvals
+from ilc_analysis.norm_kernels import SigmaEvaluator, level_pencil, pencil_eigvals
 from ilc_analysis.norms import CIRCLE_TOL
 from ilc_analysis.sampled import LoopFactor
 
-__all__ = ["MAX_POWER", "CoupledTransient", "coupled_transient", "power_intervals", "certified_below"]
+__all__ = ["MAX_POWER", "MAX_STATES", "CoupledTransient", "coupled_transient", "power_intervals", "certified_below",
+           "spectral_radius_peak"]
 
 #: Largest power j evaluated.
 MAX_POWER = 10
+#: Largest realization of E^j certified (states): bounds the cost (cubic in it) of an arm that converges slowly.
+MAX_STATES = 360
+#: Frequencies of the spectral-radius screen (uniform on [0, Nyquist]).
+RHO_GRID = 1000
 
 
 def _fin(x: float) -> float | None:
@@ -153,6 +162,20 @@ def _unique(couplings: Any, times_s: Any) -> tuple[list[np.ndarray], list[float]
     return [w for w, _ in seen.values()], [t for _, t in seen.values()]
 
 
+def spectral_radius_peak(system: Any, *, n: int = RHO_GRID) -> tuple[float, float]:
+    """(max over a uniform grid of the spectral radius of E(e^{jwT}), its frequency in Hz).
+
+    ``||E^j||_inf >= rho(E(e^{jwT}))^j`` at every frequency, so a radius above 1 proves that no
+    power is below 1 (the frozen-W recursion grows without bound at that frequency).
+    """
+    a, b, c, d = (np.atleast_2d(np.asarray(x, dtype=np.float64)) for x in (system.A, system.B, system.C, system.D))
+    w = np.linspace(0.0, np.pi / system.dt, n)
+    resp = SigmaEvaluator(a, b, c, d, system.dt).response(w)
+    rho = np.max(np.abs(np.linalg.eigvals(resp)), axis=1)
+    i = int(np.argmax(rho))
+    return float(rho[i]), float(w[i] / (2 * np.pi))
+
+
 def _failed(kind: str, reason: str, n: int) -> CoupledTransient:
     return CoupledTransient(kind, (float("inf"),), (float("inf"),), None, None, False, n, reason)
 
@@ -234,7 +257,19 @@ def coupled_transient(laws: Sequence[LearningLaw], factors: Sequence[LoopFactor]
     systems = [coupled_error_operator(laws, factors, w) for w in ws]
     powers, rank = list(systems), list(range(len(ws)))
     uppers, lowers, worst_t = [], [], []
+    radius: dict[int, tuple[float, float]] = {}
     for j in range(1, int(max_power) + 1):
+        if j > 1:                                # before a power: the worst sample's spectral radius
+            s = rank[0]
+            r, f = radius.setdefault(s, spectral_radius_peak(systems[s]))
+            if r > 1.0 + 1e-6:                   # evaluated far above roundoff: no power can be below 1
+                return CoupledTransient(kind, tuple(uppers), tuple(lowers), None, None, False, len(ws),
+                                        f"diverges: spectral radius of E = {r:.4g} > 1 at {f:.3g} Hz (W at t = "
+                                        f"{ts[s]:g} s), so ||E^j||_inf >= {r:.4g}^j for every j", tuple(worst_t))
+        if j > 1 and j * systems[0].nstates > MAX_STATES:
+            return CoupledTransient(kind, tuple(uppers), tuple(lowers), None, None, False, len(ws),
+                                    f"not certified up to j = {j - 1} (E^{j} would have {j * systems[0].nstates} "
+                                    f"states, above the {MAX_STATES} certified here)", tuple(worst_t))
         if j > 1:
             powers = [p * e for p, e in zip(powers, systems)]
         if j == 1 and condition is not None and len(condition.per_sample_upper) == len(np.asarray(couplings)):
