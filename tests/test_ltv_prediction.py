@@ -163,7 +163,6 @@ def test_ltv_predicts_a_resimulated_learning_trial(learning_run):
     e0, e1 = res.errors_rad[0], res.errors_rad[1]
     v1, step = res.inputs[1], e1 - e0
     err = {m: V.rms(step - p.apply(v1, step.shape[0])) / V.rms(step) for m, p in models.items()}
-    print(err)
     assert np.all(err["ltv"] < 0.05), err["ltv"]
     assert np.sum(err["ltv"] < err["lti"]) >= 5, (err["ltv"], err["lti"])
     assert res.operating_point is not None and res.operating_point.n_samples == step.shape[0]
