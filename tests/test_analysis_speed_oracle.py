@@ -68,7 +68,8 @@ def _meets(lo: float, hi: float, old_lo: float, old_hi: float) -> bool:
 
 def test_per_joint_intervals_reproduce_the_committed_report(paper):
     _, _, result = paper
-    assert result.holds is False and result.coupled_holds is False          # the committed finding
+    # the committed finding: not monotone (||E||_inf > 1), but the coupled arm converges (issue 24)
+    assert result.holds is True and result.coupled_holds is False and result.coupled_converges is True
     for j in result.joints:
         for kind in ("control", "command"):
             v = j.ilc[kind]

@@ -18,26 +18,24 @@ def paper_result():
 
 
 def test_contract_six_joints(paper_result):
-    """Every joint's verdicts hold on the paper's setup; the coupled condition does not, so exit 1.
+    """Every joint's verdicts hold on the paper's setup; the coupled arm converges but not monotonically: exit 0.
 
     With the default mismatch (2 kg payload unknown to the model, links 12 %
     light) W = M^-1 M0 couples joint 1 into joint 4 (W_41 ~ -0.8) and the
-    coupled ||Q(I - zLP_W)||_inf exceeds 1: the per-joint certificates do not
-    certify the coupled arm, and the analysis fails closed.
+    coupled ||Q(I - zLP_W)||_inf exceeds 1: monotone convergence of the coupled
+    arm is not certified.  ||E^j||_inf < 1 from j = 3 (control) / 4 (command)
+    is: the arm converges, the error growing by at most ||E||_inf first (issue 24).
     """
     code, d = paper_result
-    assert code == 1 and d["holds"] is False
+    assert code == 0 and d["holds"] is True and d["require"] == "converges"
     assert all(j["holds"] for j in d["joints"])
-    assert d["coupled_holds"] is False
+    assert d["coupled_holds"] is False and d["coupled_converges"] is True
     assert all(d["coupled"][k]["hinf_lower"] > 1.0 for k in ("control", "command"))
-    assert len(d["joints"]) == 6
-    for j in d["joints"]:
-        for kind in ("control", "command"):
-            for plant in ("nominal", "sampled"):
-                v = j["ilc"][kind][plant]
-                assert set(v) >= {"hinf", "holds", "margin", "peak_hz"}
-                assert v["margin"] == pytest.approx(1.0 - v["hinf"])
-                assert v["holds"] == (v["hinf"] < 1.0)
+    for kind, j0 in (("control", 3), ("command", 4)):
+        c = d["coupled"][kind]
+        assert c["converges"] and not c["monotone"] and c["monotone_from_trial"] == j0
+        assert len(c["transient"]) == j0 and c["transient"][-1] < 1.0 <= min(c["transient"][:-1])
+        assert c["peak_growth"] == c["transient"][0] and "monotone from trial" in c["sentence"]
 
 
 def test_sampled_plant_is_not_the_nominal_one(paper_result):
@@ -89,8 +87,12 @@ def test_bad_input_exit_2(args, needle):
 
 
 def test_out_dir_writes_files(tmp_path):
-    assert main(["analyze", "--out", str(tmp_path)], out=io.StringIO()) == 1    # coupled condition fails (see above)
+    # --require monotone: the coupled arm must converge monotonically, which it does not (see above): exit 1
+    assert main(["analyze", "--out", str(tmp_path), "--require", "monotone"], out=io.StringIO()) == 1
     assert (tmp_path / "analysis.json").exists() and (tmp_path / "analysis.md").exists()
+    saved = json.loads((tmp_path / "analysis.json").read_text())
+    assert saved["require"] == "monotone" and saved["holds"] is False and saved["coupled_converges"] is True
+    assert "monotone from trial 3" in (tmp_path / "analysis.md").read_text()
     # The text names the lifted verdicts of every joint and type (review finding: they were JSON-only),
     # the same figures as the JSON's.
     data, md = json.loads((tmp_path / "analysis.json").read_text()), (tmp_path / "analysis.md").read_text()

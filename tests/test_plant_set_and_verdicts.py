@@ -68,8 +68,10 @@ def test_coupled_norm_with_a_diagonal_coupling_is_the_worst_joint():
 
 def test_analyze_certifies_the_set_the_arm_presents(analyzed):
     code, d = analyzed
-    # every joint holds over its set; the coupled condition fails on the paper's arm (exit 1, fail closed)
-    assert code == 1 and d["holds"] is False and all(j["holds"] for j in d["joints"])
+    # every joint holds over its set; the coupled arm is not monotone on the paper's arm but converges
+    # (certified ||E^j||_inf < 1 from j = 3 / 4, issue 24): exit 0
+    assert code == 0 and d["holds"] is True and all(j["holds"] for j in d["joints"])
+    assert d["coupled_holds"] is False and d["coupled_converges"] is True
     for j in d["joints"]:
         lo, hi = j["plant"]["inertia_ratio_range"]
         assert 1.2 < lo <= hi < 1.8 and "arm" in j["plant"]["inertia_ratio_source"]

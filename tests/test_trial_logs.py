@@ -145,8 +145,11 @@ def test_validate_reproduces_the_runs_contractions_and_verdicts(run_dir, validat
         assert data["configurations"][name]["definition"] == "noise_free"
         # 1e-9: run's JSON is rounded to 12 significant digits; the logs hold the errors bit for bit.
         np.testing.assert_allclose(mine["contraction_measured"], theirs["contraction_measured"], rtol=0, atol=1e-9)
-        np.testing.assert_allclose(mine["contraction_predicted"], theirs["contraction_predicted"], rtol=0, atol=1e-9)
-        assert mine["verdict"] == theirs["verdict"] and mine["passed"] == theirs["passed"]
+        # logs carry no simulator state: validate's model is lti, run's default ltv (issue 24); run's lti figures
+        # (the same coupled loops on the same v^1 and e^1 - e^0) are reproduced
+        assert mine["model"] == "lti" and theirs["model"] == "ltv"
+        for key in ("contraction_predicted", "model_error_one_step", "learning_gain"):
+            np.testing.assert_allclose(mine["models"]["lti"][key], theirs["models"]["lti"][key], rtol=0, atol=1e-9)
         ident = data["configurations"][name]["identified"]
         assert len(ident["hinf_upper"]) == 6 and all(u >= lo for u, lo in zip(ident["hinf_upper"], ident["hinf_lower"]))
         assert ident["holds"] == [u < 1 for u in ident["hinf_upper"]]

@@ -28,21 +28,24 @@ The default model is the most faithful one available (:data:`DEFAULT_ORDER`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
+from ilc_analysis.laws import update_joints
+from ilc_analysis.prediction.band import contraction_band as derived_band
+from ilc_analysis.prediction.figures import ModelFigures, model_figures
 from ilc_analysis.prediction.friction import coulomb_equivalent_damping, damped_coupled_plant
 from ilc_analysis.sampled import loop_factor
 
 from ctilc_runtime.sim.controller import ControllerSettings
-from ctilc_runtime.experiment.validation import CoupledLoop, coupled_loop
+from ctilc_runtime.experiment.validation import CoupledLoop, coupled_loop, rms, verdict_of
 
 __all__ = ["DEFAULT_ORDER", "ArmFriction", "arm_friction", "lti_friction_loop", "prediction_models",
-           "default_model", "run_models"]
+           "default_model", "run_models", "model_set_figures", "band_of", "model_entry"]
 
 FloatArray = NDArray[np.float64]
 
@@ -155,3 +158,38 @@ def run_models(settings: Any, arm: Any, coupling: Any, noise_free: Mapping[str, 
     ltv = _ltv_models(arm, {k: getattr(r, "operating_point", None) for k, r in noise_free.items()})
     return {k: prediction_models(settings.controller, k, coupling, friction=friction, ltv=ltv.get(k))
             for k in noise_free}
+
+
+# ------------------------------------------------- the figures and verdicts of every model on a run
+def model_entry(fig: ModelFigures, i: int, *, c_meas: float, rms_meas: float, band: float,
+                 converged_tol: float) -> dict[str, Any]:
+    """One model's figures and verdict on joint i (contraction band of the reference model)."""
+    rms_pred = float(np.degrees(rms(fig.predicted_trials[-1]))[i])
+    learned = float(np.degrees(rms(fig.predicted_trials[-1] - fig.predicted_trials[0]))[i])
+    c_pred, eps = float(fig.contraction_predicted[i]), float(fig.one_step_error[i])
+    c_ok = bool(abs(c_meas - c_pred) <= band)                 # NaN compares False: not ok
+    conv_ok = bool(abs(rms_meas - rms_pred) <= converged_tol * learned)
+    return {"contraction_predicted": c_pred, "model_error_one_step": eps,
+            "learning_gain": float(fig.learning_gain[i]), "contraction_tolerance": float(band),
+            "contraction_ok": c_ok, "converged_rms_predicted_deg": rms_pred, "learned_rms_deg": learned,
+            "converged_ok": conv_ok, "verdict": verdict_of(contraction_ok=c_ok, converged_ok=conv_ok,
+                                                           model_error=eps)}
+
+
+def band_of(reference: ModelFigures, tolerances: dict[str, float]) -> Callable[[float, int], float]:
+    """The contraction band of joint i around a prediction c, from the reference model's residual."""
+    return lambda c, i: derived_band(c, one_step_error=float(reference.one_step_error[i]),  # noqa: E731
+                                     learning_gain=float(reference.learning_gain[i]),
+                                     abs_tol=tolerances["contraction_abs_tol"],
+                                     rel_tol=tolerances["contraction_rel_tol"])
+
+
+def model_set_figures(laws: Sequence[Any], models: Mapping[str, Any] | None, lti: Any, v1: FloatArray,
+                      step1: FloatArray, ref: Sequence[FloatArray]) -> tuple[str, dict[str, ModelFigures]]:
+    """(default model, figures of every model); ``lti`` is added when absent."""
+    plants = dict(models) if models is not None else {}
+    plants.setdefault("lti", lti)
+    upd = lambda v, e: update_joints(laws, v, e)  # noqa: E731
+    figs = {name: model_figures(name, plant, upd, v1=v1, step1=step1, references=ref)
+            for name, plant in plants.items()}
+    return default_model(plants), figs

@@ -42,60 +42,57 @@ Converged error (the noisy trials)
     noise-free record: the response to the non-repetitive disturbance alone,
     which no ILC removes), and converged RMS / floor.
 
+Prediction models (issue 24; :mod:`ctilc_runtime.experiment.prediction`)
+    ``lti`` (the coupled loop above), ``lti_friction`` (the same with the
+    arm's viscous damping) and ``ltv`` (the whole closed loop linearized along
+    the run's noise-free trial 0).  Every prediction is made by each model
+    (``models`` in the JSON); the most faithful one available is the default
+    (``model``): its figures are ``contraction_predicted``, ``verdict``, ...
+
 Tolerances (why)
 ----------------
-What the linear model leaves out is measured, not guessed: with the arm's
-joint friction switched off (``robot.friction_scale = 0``) the coupled model
-reproduces the first learning step e^1 - e^0 = P v^1 to 0.3-1.4 %
-(integrator and encoder quantization), the contraction to 0.011 and the
-converged RMS to 0.3 % of what the ILC changed
-(tests/test_runtime_experiment.py).  With friction, the one-step model
-error (``model_error_one_step``) rises to 3-12 % at the defaults (16 % with
-one sample of delay, 21-22 % on joint 5 with a 60 Hz robust filter):
-Coulomb friction is a stick-slip constraint in MuJoCo, and where a joint
-reverses, the friction torque depends on the motion that the ILC is
-changing.
-
-* contraction: ``|c_meas - c_pred| <= contraction_abs_tol + contraction_rel_tol * c_pred``
-  with the defaults 0.01 + 0.3 c_pred, and never wider (:data:`MAX_ABS_TOL`,
-  :data:`MAX_REL_TOL`; a wider configuration is bad input).  The absolute
-  part is the friction-free residual (integrator and quantization: 0.001 to
-  0.011 measured).  The relative part is what a one-step model error eps
-  can do to a ratio of two trial responses that each carry it:
-  (1 + eps) / (1 - eps) <= 1.3 for eps <= 0.13.  A wrong sign, advance or
-  plant changes c by O(1) (the printed law gives c >= 1), a wrong inertia
-  ratio or coupling by a factor 2-6 on joints 2, 4, 5 (see the
-  alternatives below), far beyond this band.
-* one-step model error: at most :data:`MODEL_ERROR_LIMIT` = 0.13, the eps
-  for which the relative band above was sized.  Beyond it the linear model
-  does not describe the arm's trial response; an agreement of the
-  contraction is then no evidence, and the verdict is ``inconclusive``.
+* contraction: ``|c_meas - c_pred| <= abs_tol + eps (2 c_pred + g)``
+  (:mod:`ilc_analysis.prediction.band` derives it): eps is the default
+  model's one-step error on this trial, g = |P Q L r1| / |r1| how much of
+  its residual the law learns back.  abs_tol (0.01, at most
+  :data:`MAX_ABS_TOL`) is the friction-free residual (integrator and
+  quantization, 0.001-0.011 measured, tests/test_runtime_experiment.py);
+  eps is capped at ``contraction_rel_tol / 2`` (at most :data:`MAX_REL_TOL`
+  / 2 = 0.15).  The same band (the default model's eps and g) checks every
+  model and alternative on the trial.  A wrong sign, advance or plant
+  changes c by O(1), a wrong inertia ratio or coupling by a factor 2-6 on
+  joints 2, 4, 5 -- far beyond it (tests/test_prediction_band.py).
+* one-step model error: at most :data:`MODEL_ERROR_LIMIT` = 0.13, the range
+  of eps where the first-order band holds.  Beyond it the linear model does
+  not describe the trial: the contraction is neither evidence for nor
+  against it (``inconclusive``).  The ltv model leaves 1-3.5 % at the
+  defaults (lti 3-13 %: Coulomb friction is a stick-slip constraint, which
+  only the trajectory-local linearization carries).
 * converged RMS: ``|rms_meas - rms_pred| <= converged_tol * learned`` (20 %),
   ``learned`` = predicted RMS change the ILC makes (last trial minus trial
   0).  Most of the converged error is what no ILC touches (the part of the
   disturbance above Q's cutoff and the noise floor); both the model and the
-  arm carry it identically, so it would make any relative tolerance on the
-  total meaningless.  What the model can get wrong is the learned
-  correction, and it gets it wrong by about the one-step model error
-  (<= 0.13 when the verdict can be ``validated``), observed up to 16 % of
-  ``learned``.  The floor does not enter: the prediction is driven by the
-  same noise realization (seeded by the trial index) as the arm.
+  arm carry it identically.  What the model can get wrong is the learned
+  correction, by about its one-step error (observed up to 16 % of
+  ``learned``).  The prediction is driven by the same noise realization
+  (seeded by the trial index) as the arm.
 
-Verdicts (per joint and ILC type; :func:`verdict_of`)
-    ``refuted``      the measured contraction lies outside the band around
-                     the prediction, or the converged RMS outside its band:
-                     the prediction is wrong for this arm, whatever the cause;
-    ``inconclusive`` both agree, but the one-step model error exceeds
-                     :data:`MODEL_ERROR_LIMIT` (or a figure is not finite);
+Verdicts (per joint, ILC type and model; :func:`verdict_of`)
+    ``refuted``      the converged RMS lies outside its band, or (with the
+                     one-step error within the limit) the measured
+                     contraction outside the band: the prediction is wrong;
+    ``inconclusive`` the one-step model error exceeds :data:`MODEL_ERROR_LIMIT`
+                     (or a figure is not finite): no band is derived there;
     ``validated``    both agree and the model describes the trial response.
 Only ``validated`` passes (fail closed).
 
 Alternatives the measurement must tell apart (:func:`alternatives`)
     ``siso``          the per-joint sampled loops at the arm's alpha_i, no coupling;
     ``alpha_1``       the analysis's sampled loop at inertia ratio 1 (no mismatch);
-    ``one_iteration`` the nominal claim "convergence in one iteration", c = 0.
+    ``one_iteration`` the nominal claim "convergence in one iteration", c = 0;
+    ``lti``           today's coupled model, when the default is another one.
 Each is ``rejected`` on a joint when the measured contraction lies outside
-the same band around that alternative's prediction.
+the band around that alternative's prediction.
 """
 
 from __future__ import annotations
@@ -113,8 +110,7 @@ from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.ilc import LearningLaw, convergence, lti_filter
 from ilc_analysis.laws import update_joints
 from ilc_analysis.lifted import lifted_operator
-from ilc_analysis.prediction.band import BAND_FORMULA, contraction_band as derived_band
-from ilc_analysis.prediction.figures import ModelFigures, model_figures
+from ilc_analysis.prediction.band import BAND_FORMULA
 from ilc_analysis.sampled import loop_factor, sampled_loop
 from ilc_analysis.systems import Lti
 
@@ -461,13 +457,15 @@ def _check_tolerances(tolerances: dict[str, float]) -> None:
 
 
 def verdict_of(*, contraction_ok: bool, converged_ok: bool, model_error: float) -> str:
-    """``refuted`` when a measured figure leaves its band, else ``inconclusive`` when the
-    one-step model error exceeds :data:`MODEL_ERROR_LIMIT` (or is not finite), else ``validated``."""
-    if not (contraction_ok and converged_ok):
+    """``refuted`` when the converged RMS leaves its band; else ``inconclusive`` when the one-step model
+    error exceeds :data:`MODEL_ERROR_LIMIT` (or is not finite: the contraction band is derived only
+    within it, :mod:`ilc_analysis.prediction.band`); else ``refuted`` when the contraction leaves its
+    band; else ``validated``."""
+    if not converged_ok:
         return "refuted"
     if not (np.isfinite(model_error) and model_error <= MODEL_ERROR_LIMIT):
         return "inconclusive"
-    return "validated"
+    return "validated" if contraction_ok else "refuted"
 
 
 def alternatives(laws: Sequence[LearningLaw], controller: ControllerSettings, kind: str, alpha: FloatArray,
@@ -495,43 +493,6 @@ def _noisy_contraction(ilc_errors: Sequence[FloatArray], predicted: Sequence[Flo
         return None
     return {"measured": contraction_measured(ilc_errors).tolist(),
             "predicted": contraction_measured(predicted).tolist()}
-
-
-def _model_entry(fig: ModelFigures, i: int, *, c_meas: float, rms_meas: float, band: float,
-                 converged_tol: float) -> dict[str, Any]:
-    """One model's figures and verdict on joint i (contraction band of the reference model)."""
-    rms_pred = float(np.degrees(rms(fig.predicted_trials[-1]))[i])
-    learned = float(np.degrees(rms(fig.predicted_trials[-1] - fig.predicted_trials[0]))[i])
-    c_pred, eps = float(fig.contraction_predicted[i]), float(fig.one_step_error[i])
-    c_ok = bool(abs(c_meas - c_pred) <= band)                 # NaN compares False: not ok
-    conv_ok = bool(abs(rms_meas - rms_pred) <= converged_tol * learned)
-    return {"contraction_predicted": c_pred, "model_error_one_step": eps,
-            "learning_gain": float(fig.learning_gain[i]), "contraction_tolerance": float(band),
-            "contraction_ok": c_ok, "converged_rms_predicted_deg": rms_pred, "learned_rms_deg": learned,
-            "converged_ok": conv_ok, "verdict": verdict_of(contraction_ok=c_ok, converged_ok=conv_ok,
-                                                           model_error=eps)}
-
-
-def _band_of(reference: ModelFigures, tolerances: dict[str, float]) -> Callable[[float, int], float]:
-    """The contraction band of joint i around a prediction c, from the reference model's residual."""
-    return lambda c, i: derived_band(c, one_step_error=float(reference.one_step_error[i]),  # noqa: E731
-                                     learning_gain=float(reference.learning_gain[i]),
-                                     abs_tol=tolerances["contraction_abs_tol"],
-                                     rel_tol=tolerances["contraction_rel_tol"])
-
-
-def _figures(kind: str, laws: Sequence[LearningLaw], controller: ControllerSettings, coupling: FloatArray,
-             models: Mapping[str, Any] | None, v1: FloatArray, step1: FloatArray,
-             ref: Sequence[FloatArray]) -> tuple[str, dict[str, ModelFigures]]:
-    """(default model, figures of every model); ``lti`` is always among them."""
-    from ctilc_runtime.experiment.prediction import default_model
-
-    plants = dict(models) if models is not None else {}
-    plants.setdefault("lti", coupled_loop(controller, kind, coupling))
-    upd = lambda v, e: _update(laws, v, e)  # noqa: E731
-    figs = {name: model_figures(name, plant, upd, v1=v1, step1=step1, references=ref)
-            for name, plant in plants.items()}
-    return default_model(plants), figs
 
 
 def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSettings, coupling: FloatArray, *,
@@ -577,11 +538,13 @@ def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSetti
     e_rep = np.asarray(noise_free_errors[0])
     ref = [np.asarray(r) for r in reference_errors[:n_cmp]]
     c_meas = contraction_measured(noise_free_errors)
-    default, figs = _figures(kind, laws, controller, coupling, models, v1, np.asarray(noise_free_errors[1]) - e_rep,
-                             ref)
-    band = _band_of(figs[default], tolerances)
+    from ctilc_runtime.experiment.prediction import band_of, model_entry, model_set_figures   # (it imports this module)
+
+    default, figs = model_set_figures(laws, models, coupled_loop(controller, kind, coupling), v1,
+                                      np.asarray(noise_free_errors[1]) - e_rep, ref)
+    band = band_of(figs[default], tolerances)
     rms_meas = np.degrees(rms(np.asarray(ilc_errors[n_cmp - 1])))
-    entries = [{name: _model_entry(fig, i, c_meas=float(c_meas[i]), rms_meas=float(rms_meas[i]),
+    entries = [{name: model_entry(fig, i, c_meas=float(c_meas[i]), rms_meas=float(rms_meas[i]),
                                    band=band(float(fig.contraction_predicted[i]), i),
                                    converged_tol=tolerances["converged_tol"]) for name, fig in figs.items()}
                for i in range(len(laws))]
