@@ -173,6 +173,13 @@ def test_every_record_carries_the_validation_per_joint(local_run) -> None:
             for j in range(1, 7):
                 assert r[f"{kind}.j{j}.verdict"] in ("validated", "refuted", "inconclusive")
                 assert r[f"{kind}.j{j}.contraction_predicted"] >= 0.0 or r["diverged"]
+                # issue 24: every model's prediction and verdict, the default's figures in the columns above
+                for m in ("lti", "lti_friction", "ltv"):
+                    assert r[f"{kind}.j{j}.{m}_verdict"] in ("validated", "refuted", "inconclusive")
+                if not r["diverged"]:
+                    assert r[f"{kind}.model"] == "ltv"
+                    assert r[f"{kind}.j{j}.contraction_predicted"] == r[f"{kind}.j{j}.ltv_contraction_predicted"]
+            assert r[f"{kind}.holds"] <= r[f"{kind}.coupled_converges"]
 
 
 def test_dask_local_cluster_gives_the_local_records(local_run) -> None:
@@ -196,6 +203,8 @@ def test_cli_resumes_and_prints_the_json_contract(local_run, tmp_path: Path) -> 
     assert list(data)[:5] == ["points", "finished", "by_joint", "false_holds", "failures"]
     assert (data["run"]["computed"], data["run"]["resumed"], data["finished"]) == (1, 1, 2)
     assert len(data["by_joint"]) == 6
+    assert set(data["by_model"]) == {"lti", "lti_friction", "ltv"} and all(len(v) == 6 for v in data["by_model"].values())
+    assert data["by_model"]["ltv"] == data["by_joint"] and data["model"] == ["ltv"]
     for joint in data["by_joint"]:
         for kind in KINDS:
             assert sum(joint[kind].values()) == pytest.approx(1.0, abs=1e-12)   # three exclusive verdicts

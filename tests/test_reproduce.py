@@ -19,17 +19,19 @@ def two_runs(tmp_path_factory):
 @pytest.mark.slow
 def test_report_keys_and_verdicts(two_runs):
     codes, a, _ = two_runs
-    # Exit 1: the coupled ILC condition of the paper's arm fails (tests/test_analyze_cli.py); every
-    # other section passes and the runs are validated.
-    assert codes == [1, 1]
+    # Exit 0: the coupled arm of the paper is not monotone but converges (issue 24,
+    # tests/test_analyze_cli.py); every section passes and the runs are validated.
+    assert codes == [0, 0]
     d = json.loads((a / "report.json").read_text())
     assert {"lemma", "audit", "analysis", "runs", "config"} <= set(d)
     s = d["summary"]
-    assert s["complete"] and not s["all_pass"] and d["missing"] == []
-    assert s["sections"] == {"lemma": True, "dob": True, "audit": True, "analysis": False, "runs": True, "laws": True}
+    assert s["complete"] and s["all_pass"] and d["missing"] == []
+    assert s["sections"] == {"lemma": True, "dob": True, "audit": True, "analysis": True, "runs": True, "laws": True}
     assert s["stability"]["coupled"]["control"]["holds"] is False
+    assert s["stability"]["coupled"]["control"]["converges"] is True
     assert all(j["holds"] for j in s["stability"]["joints"])
-    assert any(line.startswith("Coupled control-based ILC condition") and "FAILS" in line for line in s["headline"])
+    assert any(line.startswith("Coupled control-based ILC") and "converges; the error can grow by up to" in line
+               and "monotone from trial" in line for line in s["headline"])
     assert d["lemma"]["proven"] is True
     assert len(d["analysis"]["joints"]) == 6
     assert set(d["runs"]["configurations"]) == {"CT", "CT+DOB", "CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC"}
