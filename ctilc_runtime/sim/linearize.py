@@ -55,7 +55,7 @@ from ilc_analysis.validation import positive_float, positive_int
 
 from ctilc_runtime.sim.controller import LinearLaw
 from ctilc_runtime.sim.robot.model import RobotModel
-from ctilc_runtime.sim.trial import ClosedLoop
+from ctilc_runtime.sim.trial import ClosedLoop, PhaseLog
 
 __all__ = ["OperatingPoint", "RecordingLoop", "PlantJacobians", "plant_jacobians", "controller_matrices",
            "linearize_trial", "SUBSTEP_MODES"]
@@ -123,8 +123,8 @@ class RecordingLoop(ClosedLoop):
         out, self._recorded = self._recorded, None
         return out
 
-    def run(self, w: FloatArray, **kwargs) -> object:
-        """:meth:`ClosedLoop.run`, recording when armed."""
+    def run(self, w: FloatArray, **kwargs: object) -> PhaseLog:
+        """:meth:`ClosedLoop.run` (the same keyword-only arguments), recording when armed."""
         if self._rec is None:
             return super().run(w, **kwargs)
         m, n, nj = self.robot.mj_model, int(np.shape(w)[0]), self.law.n_joints
