@@ -19,13 +19,16 @@ against
 
 Verdicts that decide the exit status: the lemma check (with sampling and
 invertibility), DOB properness and sampled-loop stability, both ILC
-conditions on ``nominal`` and ``sampled``, and the coupled condition (its
-own verdict, decided on the upper end of its interval, ``coupled_holds``;
-it fails closed like the others).  Perturbed plants are reported beside
-them.  On the paper's arm with the default mismatch the coupled norm
-exceeds 1 (joint 1 drives joint 4 through W_41 ~ -0.8 near Q's cutoff): the
-per-joint certificates do not certify monotone convergence of the coupled
-arm, and ``analyze`` says so with exit status 1.
+conditions on ``nominal`` and ``sampled``, and the coupled arm: its
+``converges`` verdict (some certified ||E^j||_inf < 1,
+:mod:`ilc_analysis.prediction.transient`), or with ``require="monotone"``
+the monotone condition ||E||_inf < 1 (``coupled_holds``, decided on the
+upper end of its interval); both fail closed like the others.  Perturbed
+plants are reported beside them.  On the paper's arm with the default
+mismatch the coupled norm exceeds 1 (joint 1 drives joint 4 through
+W_41 ~ -0.8 near Q's cutoff): monotone convergence of the coupled arm is not
+certified, but ||E^3||_inf (control) and ||E^4||_inf (command) are below 1:
+the arm converges, the error growing by at most 29 % / 50 % first.
 """
 
 from __future__ import annotations
