@@ -102,9 +102,10 @@ def test_lifted_operator_matches_finite_differences(case, where):
     """The ltv lifted block equals central differences of the simulated closed loop.
 
     At rest (the trial's start, joints held by the friction constraint) and in a window where every
-    joint slides.  Measured 6e-5 - 1.4e-4: the forward differences (eps 1e-6) of mjd_transitionFD
-    and the O(h^2) of the reference; 1e-3 leaves a factor 7.  The LTI coupled loop misses the same
-    block by 3 % sliding and 74 % at rest: the check can tell a wrong model from the right one.
+    joint slides.  Measured 4.8e-5 (at rest) and 6.0e-5 / 7.9e-5 (sliding, each / first): the forward
+    differences (eps 1e-6) of mjd_transitionFD and the O(h^2) of the reference; 1e-3 leaves a factor
+    12.  The LTI coupled loop misses the same block by 2.8 % sliding and 101 % at rest: the check can
+    tell a wrong model from the right one.
     """
     vel = case.op.mj_states[:, 7:13]
     ok = np.all(np.abs(vel) > 0.02, axis=1)
@@ -123,8 +124,8 @@ def test_decimated_linearization_matches_every_period(case):
     rng = np.random.default_rng(24)
     v = rng.standard_normal((case.arm.n_samples - 1, 6))
     n = case.arm.n_samples
-    # measured 2e-4 relative on this trial (the interpolation between evaluations); 2e-3 a factor 10 above
-    assert rel(dec.apply(v, n), full.apply(v, n)) < 2e-3
+    # measured 6.1e-5 relative on this trial (the interpolation between evaluations); 1e-3 a factor 16 above
+    assert rel(dec.apply(v, n), full.apply(v, n)) < 1e-3
 
 
 def test_apply_batches_and_refuses_bad_shapes(case):
@@ -155,7 +156,7 @@ def learning_run():
 def test_ltv_predicts_a_resimulated_learning_trial(learning_run):
     """e^1 - e^0 of the re-simulated trial 1 (input v^1 = update(0, e^0)) against P v^1 of each model.
 
-    The one-step error of ltv is measured 1-3 % per joint here (quantization, the stick-slip of a
+    The one-step error of ltv is measured 0.8-3.5 % per joint here (quantization, the stick-slip of a
     finite perturbation); the LTI models leave 3-13 %.  ltv must be below 5 % on every joint and
     below lti on every joint but one.
     """
@@ -171,13 +172,20 @@ def test_ltv_predicts_a_resimulated_learning_trial(learning_run):
 def test_frictionless_exact_arm_ltv_agrees_with_the_lti_loops():
     """Exact nominal model and no friction: W = I, and the LTV linearization (MuJoCo finite differences,
     Pinocchio derivatives, the controller's S and G) must reproduce the independent LTI sampled loops
-    of ilc_analysis.  What remains is the sampling of CT (a backward-difference velocity in C0 qd and
-    a torque held while q moves): measured 3e-4 relative; 5e-3 is 15 times that."""
+    of ilc_analysis on inputs in the band ILC inputs occupy (below Q's 13-20 Hz: white noise through a
+    20 Hz Butterworth).  Measured 2.9e-3 (control) and 6.9e-3 (command): MuJoCo integrates each 1 ms
+    period by 4 semi-implicit Euler steps (q gains 10 h^2 a = 0.625 T^2 a where the ZOH of the LTI loops
+    has 0.5 T^2 a), which the LTV model carries and the LTI loops do not; it grows with frequency (white
+    inputs: 0.6 % / 7 %).  1.5e-2 is twice the larger figure; a wrong sign, delay or gain is O(1)."""
+    import scipy.signal as sg
+
     c = Case(["sensors.encoder_bits=32", "robot.friction_scale=0", "mismatch.payload_mass_kg=0",
               "mismatch.link_mass_scale=1", "mismatch.link_inertia_scale=1", "mismatch.armature_scale=1"])
-    for kind in ("control", "command"):
+    sos = sg.butter(4, 20.0, fs=1.0 / c.settings.dt_s, output="sos")
+    white = np.random.default_rng(7).standard_normal((c.arm.n_samples - 1, 6))
+    for kind, scale in (("control", 1.0), ("command", 1e-4)):
         ltv = c.ltv(kind)
         lti = V.coupled_loop(c.settings.controller, kind, np.eye(6))
-        v = np.random.default_rng(7).standard_normal((c.arm.n_samples - 1, 6)) * (1.0 if kind == "control" else 1e-4)
+        v = scale * sg.sosfilt(sos, white, axis=0)
         n = c.arm.n_samples
-        assert rel(ltv.apply(v, n), lti.apply(v, n)) < 5e-3, kind
+        assert rel(ltv.apply(v, n), lti.apply(v, n)) < 1.5e-2, kind

@@ -35,8 +35,9 @@ def _linear_trials(settings, kind, plant, d):
 def test_derived_band_bounds_linear_model_errors(kind):
     """True plant: coupled loops with joint damping (as friction gives the arm); model: the undamped loops
     with W off by up to 20 %.  Over 8 seeded plants, |c_meas - c_pred| <= 1.1 eps (2 c_pred + g) whenever
-    eps < 0.13 (measured worst ratio 1.05: second order in eps); the old band 0.01 + 0.3 c_pred misses
-    some of the same cases (it has no g eps term)."""
+    eps < 0.13: measured worst ratio 0.92 (control) / 0.86 (command) at these seeds, 1.05 on others (the
+    bound is first order in eps).  The old band 0.01 + 0.3 c_pred misses 3 of 46 / 6 of 47 of the same
+    joints: it has no g eps term."""
     s = run_settings(load_runtime_config(None, ["experiment.duration_s=2.0"]))
     rng = np.random.default_rng(24 if kind == "control" else 25)
     t = np.arange(N) * s.dt_s
@@ -60,8 +61,7 @@ def test_derived_band_bounds_linear_model_errors(kind):
             worst = max(worst, err / band)
             old_missed += err > 0.01 + 0.3 * f.contraction_predicted[i]
     assert worst <= 1.1
-    if kind == "control":
-        assert old_missed >= 1
+    assert old_missed >= 1
 
 
 def test_band_caps_and_floors():
@@ -93,8 +93,9 @@ def test_default_model_validated_and_wrong_models_rejected(short_run):
 
 
 def test_the_band_rejects_a_model_made_wrong_on_the_same_data(short_run):
-    """Re-validate the same trials with an extra model whose W is 0.6 times the arm's: the band of the
-    (right) default model refutes it where the data tells (measured: 4-6 joints per type)."""
+    """Re-validate the same trials with the lti model's W made 0.6 times the arm's: the band of the (right)
+    default model rejects it, while the default stays validated.  Measured: rejected on 6 of 6 joints;
+    its own verdict refuted on 3, inconclusive on 3 (its one-step error is above the limit there)."""
     settings, _ = short_run
     from ctilc_runtime.experiment.jobs import Arm, Job, run_job
     from ctilc_runtime.experiment.prediction import run_models
@@ -111,5 +112,5 @@ def test_the_band_rejects_a_model_made_wrong_on_the_same_data(short_run):
                      noise_free_errors=res.errors_rad, noise_free_v1=res.inputs[1], ilc_errors=res.errors_rad,
                      reference_errors=[res.errors_rad[0]] * 3, tolerances=tol, models=models).to_dict()
     assert val["verdict"] == ["validated"] * 6                                   # the default is untouched
-    assert sum(x == "refuted" for x in val["models"]["lti"]["verdict"]) >= 3
-    assert sum(val["alternatives"]["lti"]["rejected"]) >= 3
+    assert "validated" not in val["models"]["lti"]["verdict"] and "refuted" in val["models"]["lti"]["verdict"]
+    assert sum(val["alternatives"]["lti"]["rejected"]) >= 5
