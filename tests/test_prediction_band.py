@@ -79,8 +79,9 @@ def short_run():
 
 
 def test_default_model_validated_and_wrong_models_rejected(short_run):
-    """ltv (the default) validated on every joint; one_iteration and alpha_1 rejected on every joint of both
-    types, lti (today's model) on joint 2 of both types (it under-predicts the friction floor there)."""
+    """ltv (the default) validated on every joint; one_iteration rejected on every joint of both types,
+    alpha_1 on all but command joint 6 (measured), lti (today's model) on joint 2 of both types (it
+    under-predicts the friction floor there)."""
     _, result = short_run
     for name in ("CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC"):
         v = result.configurations[name].validation.to_dict()
