@@ -19,13 +19,16 @@ against
 
 Verdicts that decide the exit status: the lemma check (with sampling and
 invertibility), DOB properness and sampled-loop stability, both ILC
-conditions on ``nominal`` and ``sampled``, and the coupled condition (its
-own verdict, decided on the upper end of its interval, ``coupled_holds``;
-it fails closed like the others).  Perturbed plants are reported beside
-them.  On the paper's arm with the default mismatch the coupled norm
-exceeds 1 (joint 1 drives joint 4 through W_41 ~ -0.8 near Q's cutoff): the
-per-joint certificates do not certify monotone convergence of the coupled
-arm, and ``analyze`` says so with exit status 1.
+conditions on ``nominal`` and ``sampled``, and the coupled arm: its
+``converges`` verdict (some certified ||E^j||_inf < 1,
+:mod:`ilc_analysis.prediction.transient`), or with ``require="monotone"``
+the monotone condition ||E||_inf < 1 (``coupled_holds``, decided on the
+upper end of its interval); both fail closed like the others.  Perturbed
+plants are reported beside them.  On the paper's arm with the default
+mismatch the coupled norm exceeds 1 (joint 1 drives joint 4 through
+W_41 ~ -0.8 near Q's cutoff): monotone convergence of the coupled arm is not
+certified, but ||E^3||_inf (control) and ||E^4||_inf (command) are below 1:
+the arm converges, the error growing by at most 29 % / 50 % first.
 """
 
 from __future__ import annotations
@@ -55,6 +58,7 @@ from ilc_analysis.dob.sampled_loop import DiscreteDob, discretize_dob, loop_fact
 from ilc_analysis.systems.lti import Lti
 from ilc_analysis.compute.workers import run_tasks
 from ilc_analysis.results import ShortRepr
+from ilc_analysis.prediction.transient import CoupledTransient, coupled_transient
 
 __all__ = ["IlcVerdicts", "JointAnalysis", "Analysis", "analyze", "joint_plants", "E_INF_FREQUENCIES_HZ"]
 
@@ -158,15 +162,28 @@ class Analysis(ShortRepr):
     config: dict[str, Any] = field(default_factory=dict)
     coupled: dict[str, CoupledCondition] | None = None
     plant_source: str = "configured plant.inertia_ratio"
+    transient: dict[str, CoupledTransient] | None = None
+    require: str = "converges"
 
     @property
     def holds(self) -> bool:
-        """Every deciding verdict holds: every joint's, and the coupled condition where it was evaluated.
+        """Every deciding verdict holds: every joint's, and the coupled arm's where it was evaluated.
 
-        The coupled condition fails closed like every other: a per-joint
+        The coupled arm's verdict is ``converges`` (some certified ||E^j||_inf < 1,
+        :mod:`ilc_analysis.prediction.transient`), or with ``require="monotone"`` the
+        monotone condition ||E||_inf < 1.  It fails closed like every other: a per-joint
         "holds" does not certify the arm whose joints the nominal model couples.
         """
-        return all(j.holds for j in self.joints) and self.coupled_holds is not False
+        coupled = self.coupled_holds if self.require == "monotone" else self.coupled_converges
+        return all(j.holds for j in self.joints) and coupled is not False
+
+    @property
+    def coupled_converges(self) -> bool | None:
+        """The coupled arm of both types converges (None when not evaluated)."""
+        if self.coupled is None:
+            return None
+        return all(self.transient is not None and k in self.transient and self.transient[k].converges
+                   for k in self.coupled)
 
     @property
     def coupled_holds(self) -> bool | None:
@@ -175,8 +192,12 @@ class Analysis(ShortRepr):
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (the ``ctilc analyze --json`` contract)."""
-        return {"holds": self.holds, "coupled_holds": self.coupled_holds, "joints": [j.to_dict() for j in self.joints],
-                "coupled": None if self.coupled is None else {k: v.to_dict() for k, v in self.coupled.items()},
+        coupled = None if self.coupled is None else {
+            k: dict(v.to_dict(), **(self.transient[k].to_dict() if self.transient and k in self.transient else {}))
+            for k, v in self.coupled.items()}
+        return {"holds": self.holds, "coupled_holds": self.coupled_holds,
+                "coupled_converges": self.coupled_converges, "require": self.require,
+                "joints": [j.to_dict() for j in self.joints], "coupled": coupled,
                 "plant_source": self.plant_source, "config": self.config}
 
 
@@ -353,8 +374,18 @@ def _coupled_kind(config: Config, plant_set: PlantSet, kind: str) -> CoupledCond
 def _analysis_task(task: str, config: Config, plant_set: PlantSet | None, arg: Any) -> Any:
     """One independent part of :func:`analyze` (module level: run by :func:`ilc_analysis.compute.workers.run_tasks`)."""
     if task == "coupled":
-        return _coupled_kind(config, plant_set, arg)
+        cond = _coupled_kind(config, plant_set, arg)
+        return cond, _transient_kind(config, plant_set, arg, cond)
     return analyze_joint(config, arg, plant_set=plant_set)
+
+
+def _transient_kind(config: Config, plant_set: PlantSet, kind: str, cond: Any) -> CoupledTransient | None:
+    """How the coupled arm of ``kind`` converges (None without a coupled condition; fails closed with it)."""
+    if not isinstance(cond, CoupledCondition):
+        return None
+    laws, factors = _coupled_inputs(config)           # not None: a DOB is proper when cond exists
+    return coupled_transient(laws[kind], factors, plant_set.couplings, times_s=plant_set.coupling_times_s,
+                             condition=cond)
 
 
 def _coupled_inputs(config: Config) -> tuple[dict[str, list], list] | None:
@@ -385,7 +416,7 @@ def _coupled_not_evaluated(kind: str, laws: list[Any]) -> CoupledCondition:
 
 
 def analyze(config: Config | None = None, *, plant_set: PlantSet | None = None,
-            workers: int | None = None) -> Analysis:
+            workers: int | None = None, require: str = "converges") -> Analysis:
     """The stability report for every joint of ``config``.
 
     Parameters
@@ -402,6 +433,8 @@ def analyze(config: Config | None = None, *, plant_set: PlantSet | None = None,
         coupled condition): ``None`` uses up to ``os.cpu_count()``, 1 runs
         serially; serial inside a worker process or without ``fork``
         (:mod:`ilc_analysis.compute.workers`).  The result does not depend on it.
+    require : {"converges", "monotone"}, keyword-only
+        Which verdict of the coupled arm decides :attr:`Analysis.holds`.
 
     Examples
     --------
@@ -414,15 +447,20 @@ def analyze(config: Config | None = None, *, plant_set: PlantSet | None = None,
         config = load_config()
     if not isinstance(config, Config):
         raise InvalidType(f"config: expected a Config (ilc_analysis.load_config), got {type(config).__name__}")
+    if require not in ("converges", "monotone"):
+        raise InvalidParameter(f"require: expected 'converges' or 'monotone', got {require!r}")
     n = len(config.get("pd.kp"))
     # the coupled conditions first: the longest tasks, so that the pool's last tasks are short joints
     tasks = [("coupled", config, plant_set, k) for k in (KINDS if plant_set is not None else ())]
     tasks += [("joint", config, plant_set, j) for j in range(n)]
     with single_threaded_blas():       # small matrices: BLAS threads only contend (ilc_analysis/compute/blas_threads.py)
         results = run_tasks(_analysis_task, tasks, workers=workers)
-    coupled, joints = dict(zip(KINDS, results[:len(tasks) - n])), results[len(tasks) - n:]
+    pairs, joints = dict(zip(KINDS, results[:len(tasks) - n])), results[len(tasks) - n:]
+    coupled = {k: v[0] for k, v in pairs.items()}
+    transient = {k: v[1] for k, v in pairs.items() if v[1] is not None}
     if plant_set is None:
-        return Analysis(joints, config.to_dict())
+        return Analysis(joints, config.to_dict(), require=require)
     if any(v is _NO_DOB for v in coupled.values()):
-        return Analysis(joints, config.to_dict(), None, plant_set.source)
-    return Analysis(joints, config.to_dict(), {k: v for k, v in coupled.items() if v is not None}, plant_set.source)
+        return Analysis(joints, config.to_dict(), None, plant_set.source, require=require)
+    return Analysis(joints, config.to_dict(), {k: v for k, v in coupled.items() if v is not None}, plant_set.source,
+                    transient, require)

@@ -7,9 +7,10 @@ importing anything.  Layers of :mod:`ctilc_runtime`, lowest first:
 import its own layer and the layers below.  Sub-packages of
 :mod:`ilc_analysis`, lowest first (:data:`ANALYSIS_RANKS`): the foundation
 (``exceptions``, ``arguments``, ``limits``, ``paper``, ``compute``) <
-``systems`` < ``norms`` = ``dob`` < ``ilc`` < ``verdicts`` < ``config`` <
-``analysis`` < ``design``; a module may import its own sub-package and those
-of a strictly lower rank (so ``norms`` and ``dob`` never import each other).
+``systems`` < ``norms`` = ``dob`` < ``ilc`` < ``verdicts`` = ``prediction`` <
+``config`` < ``analysis`` < ``design``; a module may import its own
+sub-package and those of a strictly lower rank (so ``norms`` and ``dob``
+never import each other, nor ``verdicts`` and ``prediction``).
 :mod:`ilc_analysis` imports neither :mod:`ctilc_runtime` nor :mod:`proofs`;
 :mod:`proofs` imports only :mod:`ilc_analysis`; matplotlib is imported only
 under ``report``.
@@ -31,7 +32,8 @@ LAYERS = ("output", "sim", "experiment", "report", "cli")
 #: package's ``__init__`` may import every part.
 ANALYSIS_RANKS = {
     "exceptions": 0, "arguments": 0, "limits": 0, "paper": 0, "compute": 0, "results": 0,
-    "systems": 1, "norms": 2, "dob": 2, "ilc": 3, "verdicts": 4, "config": 5, "analysis": 6, "design": 7,
+    "systems": 1, "norms": 2, "dob": 2, "ilc": 3, "verdicts": 4, "prediction": 4, "config": 5, "analysis": 6,
+    "design": 7,
 }
 
 

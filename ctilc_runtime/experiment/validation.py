@@ -42,66 +42,63 @@ Converged error (the noisy trials)
     noise-free record: the response to the non-repetitive disturbance alone,
     which no ILC removes), and converged RMS / floor.
 
+Prediction models (issue 24; :mod:`ctilc_runtime.experiment.prediction`)
+    ``lti`` (the coupled loop above), ``lti_friction`` (the same with the
+    arm's viscous damping) and ``ltv`` (the whole closed loop linearized along
+    the run's noise-free trial 0).  Every prediction is made by each model
+    (``models`` in the JSON); the most faithful one available is the default
+    (``model``): its figures are ``contraction_predicted``, ``verdict``, ...
+
 Tolerances (why)
 ----------------
-What the linear model leaves out is measured, not guessed: with the arm's
-joint friction switched off (``robot.friction_scale = 0``) the coupled model
-reproduces the first learning step e^1 - e^0 = P v^1 to 0.3-1.4 %
-(integrator and encoder quantization), the contraction to 0.011 and the
-converged RMS to 0.3 % of what the ILC changed
-(tests/test_runtime_experiment.py).  With friction, the one-step model
-error (``model_error_one_step``) rises to 3-12 % at the defaults (16 % with
-one sample of delay, 21-22 % on joint 5 with a 60 Hz robust filter):
-Coulomb friction is a stick-slip constraint in MuJoCo, and where a joint
-reverses, the friction torque depends on the motion that the ILC is
-changing.
-
-* contraction: ``|c_meas - c_pred| <= contraction_abs_tol + contraction_rel_tol * c_pred``
-  with the defaults 0.01 + 0.3 c_pred, and never wider (:data:`MAX_ABS_TOL`,
-  :data:`MAX_REL_TOL`; a wider configuration is bad input).  The absolute
-  part is the friction-free residual (integrator and quantization: 0.001 to
-  0.011 measured).  The relative part is what a one-step model error eps
-  can do to a ratio of two trial responses that each carry it:
-  (1 + eps) / (1 - eps) <= 1.3 for eps <= 0.13.  A wrong sign, advance or
-  plant changes c by O(1) (the printed law gives c >= 1), a wrong inertia
-  ratio or coupling by a factor 2-6 on joints 2, 4, 5 (see the
-  alternatives below), far beyond this band.
-* one-step model error: at most :data:`MODEL_ERROR_LIMIT` = 0.13, the eps
-  for which the relative band above was sized.  Beyond it the linear model
-  does not describe the arm's trial response; an agreement of the
-  contraction is then no evidence, and the verdict is ``inconclusive``.
+* contraction: ``|c_meas - c_pred| <= abs_tol + eps (2 c_pred + g)``
+  (:mod:`ilc_analysis.prediction.band` derives it): eps is the default
+  model's one-step error on this trial, g = |P Q L r1| / |r1| how much of
+  its residual the law learns back.  abs_tol (0.01, at most
+  :data:`MAX_ABS_TOL`) is the friction-free residual (integrator and
+  quantization, 0.001-0.011 measured, tests/test_runtime_experiment.py);
+  eps is capped at ``contraction_rel_tol / 2`` (at most :data:`MAX_REL_TOL`
+  / 2 = 0.15).  The same band (the default model's eps and g) checks every
+  model and alternative on the trial.  A wrong sign, advance or plant
+  changes c by O(1), a wrong inertia ratio or coupling by a factor 2-6 on
+  joints 2, 4, 5 -- far beyond it (tests/test_prediction_band.py).
+* one-step model error: at most :data:`MODEL_ERROR_LIMIT` = 0.13, the range
+  of eps where the first-order band holds.  Beyond it the linear model does
+  not describe the trial: the contraction is neither evidence for nor
+  against it (``inconclusive``).  The ltv model leaves 1-3.5 % at the
+  defaults (lti 3-13 %: Coulomb friction is a stick-slip constraint, which
+  only the trajectory-local linearization carries).
 * converged RMS: ``|rms_meas - rms_pred| <= converged_tol * learned`` (20 %),
   ``learned`` = predicted RMS change the ILC makes (last trial minus trial
   0).  Most of the converged error is what no ILC touches (the part of the
   disturbance above Q's cutoff and the noise floor); both the model and the
-  arm carry it identically, so it would make any relative tolerance on the
-  total meaningless.  What the model can get wrong is the learned
-  correction, and it gets it wrong by about the one-step model error
-  (<= 0.13 when the verdict can be ``validated``), observed up to 16 % of
-  ``learned``.  The floor does not enter: the prediction is driven by the
-  same noise realization (seeded by the trial index) as the arm.
+  arm carry it identically.  What the model can get wrong is the learned
+  correction, by about its one-step error (observed up to 16 % of
+  ``learned``).  The prediction is driven by the same noise realization
+  (seeded by the trial index) as the arm.
 
-Verdicts (per joint and ILC type; :func:`verdict_of`)
-    ``refuted``      the measured contraction lies outside the band around
-                     the prediction, or the converged RMS outside its band:
-                     the prediction is wrong for this arm, whatever the cause;
-    ``inconclusive`` both agree, but the one-step model error exceeds
-                     :data:`MODEL_ERROR_LIMIT` (or a figure is not finite);
+Verdicts (per joint, ILC type and model; :func:`verdict_of`)
+    ``refuted``      the converged RMS lies outside its band, or (with the
+                     one-step error within the limit) the measured
+                     contraction outside the band: the prediction is wrong;
+    ``inconclusive`` the one-step model error exceeds :data:`MODEL_ERROR_LIMIT`
+                     (or a figure is not finite): no band is derived there;
     ``validated``    both agree and the model describes the trial response.
 Only ``validated`` passes (fail closed).
 
 Alternatives the measurement must tell apart (:func:`alternatives`)
     ``siso``          the per-joint sampled loops at the arm's alpha_i, no coupling;
     ``alpha_1``       the analysis's sampled loop at inertia ratio 1 (no mismatch);
-    ``one_iteration`` the nominal claim "convergence in one iteration", c = 0.
+    ``one_iteration`` the nominal claim "convergence in one iteration", c = 0;
+    ``lti``           today's coupled model, when the default is another one.
 Each is ``rejected`` on a joint when the measured contraction lies outside
-the same band around that alternative's prediction.
+the band around that alternative's prediction.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import mujoco
 import numpy as np
@@ -115,6 +112,7 @@ from ilc_analysis.ilc.laws import update_joints
 from ilc_analysis.ilc.lifted import lifted_operator
 from ilc_analysis.dob.sampled_loop import loop_factor, sampled_loop
 from ilc_analysis.systems.lti import Lti
+from ilc_analysis.prediction.band import BAND_FORMULA
 
 from ctilc_runtime.sim.controller import ControllerSettings
 
@@ -353,6 +351,9 @@ class JointValidation:
     contraction_tolerance: float = float("nan")
     verdict: str = "inconclusive"
     alternatives: dict[str, tuple[float, bool]] = field(default_factory=dict)
+    learning_gain: float = float("nan")
+    model: str = "lti"
+    models: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     @property
     def passed(self) -> bool:
@@ -397,6 +398,25 @@ class Validation:
         """Per joint."""
         return [j.passed for j in self.joints]
 
+    @property
+    def model(self) -> str:
+        """The default model, whose figures are ``contraction_predicted``, ``verdict``, ..."""
+        return self.joints[0].model if self.joints else "lti"
+
+    def _models_dict(self) -> dict[str, Any]:
+        """``model`` (the default), ``models`` (every model's figures per joint) and the ``band``."""
+        names = list(self.joints[0].models) if self.joints else []
+        models = {name: {key: [j.models[name][key] for j in self.joints] for key in self.joints[0].models[name]}
+                  for name in names}
+        for name in names:
+            models[name]["default"] = name == self.model
+        band = {"formula": BAND_FORMULA, "reference_model": self.model,
+                "abs_tol": self.tolerances.get("contraction_abs_tol"),
+                "max_one_step_error": 0.5 * self.tolerances.get("contraction_rel_tol", float("nan")),
+                "one_step_error": [j.model_error_one_step for j in self.joints],
+                "learning_gain": [j.learning_gain for j in self.joints]}
+        return {"model": self.model, "models": models, "band": band}
+
     def to_dict(self) -> dict[str, Any]:
         """The ``ctilc run`` contract keys first, then the details."""
         per = lambda key: [getattr(j, key) for j in self.joints]  # noqa: E731
@@ -413,6 +433,7 @@ class Validation:
                     "e_inf_repetitive_rms_deg", "floor_rms_deg", "model_error_one_step", "alpha"):
             out[key] = per(key)
         out["model_error_limit"] = MODEL_ERROR_LIMIT
+        out.update(self._models_dict())
         e_inf = np.asarray(per("e_inf_repetitive_rms_deg"))
         out["converged_over_floor"] = (conv / np.maximum(floor, 1e-300)).tolist()
         out["quadrature_e_inf_floor_deg"] = np.hypot(e_inf, floor).tolist()
@@ -436,25 +457,34 @@ def _check_tolerances(tolerances: dict[str, float]) -> None:
 
 
 def verdict_of(*, contraction_ok: bool, converged_ok: bool, model_error: float) -> str:
-    """``refuted`` when a measured figure leaves its band, else ``inconclusive`` when the
-    one-step model error exceeds :data:`MODEL_ERROR_LIMIT` (or is not finite), else ``validated``."""
-    if not (contraction_ok and converged_ok):
+    """``refuted`` when the converged RMS leaves its band; else ``inconclusive`` when the one-step model
+    error exceeds :data:`MODEL_ERROR_LIMIT` (or is not finite: the contraction band is derived only
+    within it, :mod:`ilc_analysis.prediction.band`); else ``refuted`` when the contraction leaves its
+    band; else ``validated``."""
+    if not converged_ok:
         return "refuted"
     if not (np.isfinite(model_error) and model_error <= MODEL_ERROR_LIMIT):
         return "inconclusive"
-    return "validated"
+    return "validated" if contraction_ok else "refuted"
 
 
 def alternatives(laws: Sequence[LearningLaw], controller: ControllerSettings, kind: str, alpha: FloatArray,
                  v1: FloatArray, c_meas: FloatArray, tolerances: dict[str, float],
-                 siso_pred: Sequence[float]) -> list[dict[str, tuple[float, bool]]]:
-    """Per joint ``{name: (predicted contraction, rejected by the measurement)}`` (module docstring)."""
+                 siso_pred: Sequence[float], *, band: Callable[[float, int], float] | None = None,
+                 extra: Mapping[str, Sequence[float]] | None = None) -> list[dict[str, tuple[float, bool]]]:
+    """Per joint ``{name: (predicted contraction, rejected by the measurement)}`` (module docstring).
+
+    ``band(c, joint)`` is the half-width around a prediction c (default: :func:`contraction_band`);
+    ``extra`` adds named predictions per joint (e.g. the ``lti`` model against a default ``ltv``).
+    """
     unit = siso_plants(controller, kind, np.ones(len(laws)))
+    width = band if band is not None else (lambda c, i: contraction_band(c, tolerances))  # noqa: E731
     out = []
     for i, law in enumerate(laws):
         preds = {"siso": float(siso_pred[i]), "alpha_1": contraction_siso(law, unit[i], v1[:, i]),
                  "one_iteration": 0.0}
-        out.append({k: (p, bool(not abs(c_meas[i] - p) <= contraction_band(p, tolerances))) for k, p in preds.items()})
+        preds.update({k: float(p[i]) for k, p in (extra or {}).items()})
+        out.append({k: (p, bool(not abs(c_meas[i] - p) <= width(p, i))) for k, p in preds.items()})
     return out
 
 
@@ -468,7 +498,7 @@ def _noisy_contraction(ilc_errors: Sequence[FloatArray], predicted: Sequence[Flo
 def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSettings, coupling: FloatArray, *,
              noise_free_errors: Sequence[FloatArray], noise_free_v1: FloatArray,
              ilc_errors: Sequence[FloatArray], reference_errors: Sequence[FloatArray],
-             tolerances: dict[str, float]) -> Validation:
+             tolerances: dict[str, float], models: Mapping[str, Any] | None = None) -> Validation:
     """Compare the arm with the analysis for one ILC type (module docstring).
 
     Parameters
@@ -489,6 +519,11 @@ def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSetti
         Errors of CT+DOB (no ILC) with the same seeds 0..N-1 (rad).
     tolerances : dict
         ``contraction_abs_tol``, ``contraction_rel_tol``, ``converged_tol``.
+    models : mapping, keyword-only, optional
+        Prediction models by name (:mod:`ctilc_runtime.experiment.prediction`); ``lti`` (the coupled
+        loop at ``coupling``) is added when absent.  The most faithful one is the default: its figures
+        are ``contraction_predicted``, ``verdict``, ..., and its residual sizes every band
+        (:mod:`ilc_analysis.prediction.band`).
     """
     if len(noise_free_errors) < 3:
         raise InvalidParameter(f"noise_free_errors: expected 3 trials, got {len(noise_free_errors)}")
@@ -503,32 +538,43 @@ def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSetti
     e_rep = np.asarray(noise_free_errors[0])
     ref = [np.asarray(r) for r in reference_errors[:n_cmp]]
     c_meas = contraction_measured(noise_free_errors)
-    c_pred = contraction_coupled(laws, plant, v1)
-    pred = predicted_trials(laws, plant, ref)
-    rms_pred, rms_meas = np.degrees(rms(pred[-1])), np.degrees(rms(np.asarray(ilc_errors[n_cmp - 1])))
-    learned = np.degrees(rms(pred[-1] - pred[0]))           # what the ILC changed, predicted
+    from ctilc_runtime.experiment.prediction import band_of, model_entry, model_set_figures   # (it imports this module)
+
+    default, figs = model_set_figures(laws, models, coupled_loop(controller, kind, coupling), v1,
+                                      np.asarray(noise_free_errors[1]) - e_rep, ref)
+    band = band_of(figs[default], tolerances)
+    rms_meas = np.degrees(rms(np.asarray(ilc_errors[n_cmp - 1])))
+    entries = [{name: model_entry(fig, i, c_meas=float(c_meas[i]), rms_meas=float(rms_meas[i]),
+                                   band=band(float(fig.contraction_predicted[i]), i),
+                                   converged_tol=tolerances["converged_tol"]) for name, fig in figs.items()}
+               for i in range(len(laws))]
     try:
         e_inf = np.degrees(rms(converged_error(laws, plant, e_rep)))
     except InvalidParameter:                 # the predicted recursion does not settle: no e_inf to report
         e_inf = np.full(len(laws), np.nan)
     floor = np.degrees(rms(np.concatenate([r - e_rep for r in ref])))
-    step1 = np.asarray(noise_free_errors[1]) - e_rep
-    model_err = rms(step1 - plant.apply(v1, e_rep.shape[0])) / rms(step1)
-    band = np.array([contraction_band(c, tolerances) for c in c_pred])
-    c_ok = np.abs(c_meas - c_pred) <= band                    # NaN compares False: not ok
-    conv_ok = np.abs(rms_meas - rms_pred) <= tolerances["converged_tol"] * learned
     c_siso = [contraction_siso(laws[i], siso[i], v1[:, i]) for i in range(len(laws))]
-    alts = alternatives(laws, controller, kind, alpha, v1, c_meas, tolerances, c_siso)
-    joints = tuple(JointValidation(
-        joint=i + 1, alpha=float(alpha[i]), hinf_siso=convergence(laws[i], siso[i]).hinf,
-        contraction_predicted=float(c_pred[i]), contraction_predicted_siso=c_siso[i],
-        contraction_measured=float(c_meas[i]), contraction_ok=bool(c_ok[i]),
-        converged_rms_predicted_deg=float(rms_pred[i]), converged_rms_measured_deg=float(rms_meas[i]),
-        converged_ok=bool(conv_ok[i]), learned_rms_deg=float(learned[i]), e_inf_repetitive_rms_deg=float(e_inf[i]),
-        floor_rms_deg=float(floor[i]), model_error_one_step=float(model_err[i]), contraction_tolerance=float(band[i]),
-        verdict=verdict_of(contraction_ok=bool(c_ok[i]), converged_ok=bool(conv_ok[i]),
-                           model_error=float(model_err[i])),
-        alternatives=alts[i])
-        for i in range(len(laws)))
+    extra = {"lti": figs["lti"].contraction_predicted} if default != "lti" else None
+    alts = alternatives(laws, controller, kind, alpha, v1, c_meas, tolerances, c_siso, band=band, extra=extra)
+    joints = tuple(_joint(i, entries[i], default, alpha=alpha, hinf_siso=convergence(laws[i], siso[i]).hinf,
+                          c_siso=c_siso[i], c_meas=float(c_meas[i]), rms_meas=float(rms_meas[i]),
+                          e_inf=float(e_inf[i]), floor=float(floor[i]), alts=alts[i])
+                   for i in range(len(laws)))
+    pred = figs[default].predicted_trials
     return Validation(kind, joints, dict(tolerances), n_cmp - 1, [np.degrees(rms(p)).tolist() for p in pred],
                       _noisy_contraction(ilc_errors, pred))
+
+
+def _joint(i: int, entry: dict[str, dict[str, Any]], default: str, *, alpha: FloatArray, hinf_siso: float,
+           c_siso: float, c_meas: float, rms_meas: float, e_inf: float, floor: float,
+           alts: dict[str, tuple[float, bool]]) -> JointValidation:
+    """Joint i's :class:`JointValidation`: the default model's figures, every model's beside them."""
+    d = entry[default]
+    return JointValidation(
+        joint=i + 1, alpha=float(alpha[i]), hinf_siso=hinf_siso, contraction_predicted=d["contraction_predicted"],
+        contraction_predicted_siso=c_siso, contraction_measured=c_meas, contraction_ok=d["contraction_ok"],
+        converged_rms_predicted_deg=d["converged_rms_predicted_deg"], converged_rms_measured_deg=rms_meas,
+        converged_ok=d["converged_ok"], learned_rms_deg=d["learned_rms_deg"], e_inf_repetitive_rms_deg=e_inf,
+        floor_rms_deg=floor, model_error_one_step=d["model_error_one_step"],
+        contraction_tolerance=d["contraction_tolerance"], verdict=d["verdict"], alternatives=alts,
+        learning_gain=d["learning_gain"], model=default, models=entry)
