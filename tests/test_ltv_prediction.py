@@ -14,7 +14,7 @@ import pytest
 from ctilc_runtime import load_runtime_config, run_settings
 from ctilc_runtime.experiment import validation as V
 from ctilc_runtime.experiment.jobs import Arm, Job, _disturbance_for, learning_laws, run_job
-from ctilc_runtime.experiment.prediction import run_models
+from ctilc_runtime.experiment.run_predictions import run_models
 from ctilc_runtime.sim.controller import linear_law
 from ctilc_runtime.sim.linearize import RecordingLoop, linearize_trial
 from ctilc_runtime.sim.robot.disturbance import disturbance_trial

@@ -14,10 +14,10 @@ import pytest
 from ctilc_runtime import load_runtime_config, run_experiment, run_settings
 from ctilc_runtime.experiment import validation as V
 from ctilc_runtime.experiment.jobs import learning_laws
-from ctilc_runtime.experiment.prediction import ArmFriction, lti_friction_loop
+from ctilc_runtime.experiment.run_predictions import ArmFriction, lti_friction_loop
 from ilc_analysis.ilc.laws import update_joints
 from ilc_analysis.prediction.band import contraction_band
-from ilc_analysis.prediction.figures import model_figures
+from ilc_analysis.prediction.model_figures import model_figures
 
 N = 2001
 
@@ -99,7 +99,7 @@ def test_the_band_rejects_a_model_made_wrong_on_the_same_data(short_run):
     its own verdict refuted on 3, inconclusive on 3 (its one-step error is above the limit there)."""
     settings, _ = short_run
     from ctilc_runtime.experiment.jobs import Arm, Job, run_job
-    from ctilc_runtime.experiment.prediction import run_models
+    from ctilc_runtime.experiment.run_predictions import run_models
 
     arm = Arm(settings)
     coupling = V.coupling_matrix(arm.robot.mj_model, arm.pin_nominal, arm.trajectory.q_rad[0])

@@ -11,7 +11,7 @@ import pytest
 import scipy.signal as sig
 
 from ctilc_runtime import load_runtime_config, run_settings
-from ctilc_runtime.experiment.prediction import DEFAULT_ORDER, default_model, prediction_models
+from ctilc_runtime.experiment.run_predictions import DEFAULT_ORDER, default_model, prediction_models
 from ilc_analysis.ilc.coupled import coupled_plant
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.prediction.friction import _zoh_damped, coulomb_equivalent_damping, damped_coupled_plant

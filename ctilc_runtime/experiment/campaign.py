@@ -67,7 +67,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from ilc_analysis.exceptions import InvalidParameter, SimulationDiverged
-from ilc_analysis.prediction.figures import MODELS
+from ilc_analysis.prediction.model_figures import MODELS
 
 from ctilc_runtime.output.atomic import write_bytes, write_json
 from ctilc_runtime.output.manifest import PREVIOUS_NAME

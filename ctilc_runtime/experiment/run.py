@@ -31,7 +31,7 @@ from ilc_analysis.exceptions import InvalidParameter
 from ctilc_runtime.output.atomic import write_json, write_text
 from ctilc_runtime.experiment.jobs import SPECS, Arm, Job, JobResult, learning_laws, run_jobs
 from ctilc_runtime.experiment.runtime_config import RunSettings
-from ctilc_runtime.experiment.prediction import run_models
+from ctilc_runtime.experiment.run_predictions import run_models
 from ctilc_runtime.experiment.validation import Validation, coupling_matrix, validate
 
 __all__ = ["plan_jobs", "baseline_jobs", "relative_paths", "ConfigurationResult", "ExperimentResult", "run_experiment", "table1", "table1_markdown"]

@@ -42,7 +42,7 @@ Converged error (the noisy trials)
     noise-free record: the response to the non-repetitive disturbance alone,
     which no ILC removes), and converged RMS / floor.
 
-Prediction models (issue 24; :mod:`ctilc_runtime.experiment.prediction`)
+Prediction models (issue 24; :mod:`ctilc_runtime.experiment.run_predictions`)
     ``lti`` (the coupled loop above), ``lti_friction`` (the same with the
     arm's viscous damping) and ``ltv`` (the whole closed loop linearized along
     the run's noise-free trial 0).  Every prediction is made by each model
@@ -100,20 +100,20 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
-import mujoco
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
 
-from ilc_analysis.ilc.coupled import coupled_plant
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.ilc.convergence import LearningLaw, convergence, lti_filter
 from ilc_analysis.ilc.laws import update_joints
 from ilc_analysis.ilc.lifted import lifted_operator
-from ilc_analysis.dob.sampled_loop import loop_factor, sampled_loop
+from ilc_analysis.dob.sampled_loop import loop_factor
 from ilc_analysis.systems.lti import Lti
-from ilc_analysis.prediction.band import BAND_FORMULA
+from ilc_analysis.prediction.band import BAND_FORMULA, MODEL_ERROR_LIMIT, VERDICTS, verdict_of
 
+from ctilc_runtime.experiment.coupled_model import (CoupledLoop, _dobs, _input_name, coupled_loop, coupling_matrix,
+                                                    inertia_ratio, rms, siso_plants)
+from ctilc_runtime.experiment.run_predictions import band_of, model_entry, model_set_figures
 from ctilc_runtime.sim.controller import ControllerSettings
 
 __all__ = ["coupling_matrix", "inertia_ratio", "siso_plants", "CoupledLoop", "coupled_loop", "JointValidation",
@@ -123,103 +123,9 @@ __all__ = ["coupling_matrix", "inertia_ratio", "siso_plants", "CoupledLoop", "co
 
 FloatArray = NDArray[np.float64]
 
-#: The three verdicts of a joint (module docstring).
-VERDICTS = ("validated", "refuted", "inconclusive")
-#: Largest one-step model error for which the contraction band is sized (module docstring).
-MODEL_ERROR_LIMIT = 0.13
 #: The widest contraction band any configuration may ask for: MAX_ABS_TOL + MAX_REL_TOL * c_pred.
 MAX_ABS_TOL = 0.01
 MAX_REL_TOL = 0.3
-
-
-def rms(x: FloatArray, axis: int = 0) -> FloatArray:
-    """Root mean square along ``axis``."""
-    x = np.asarray(x, dtype=np.float64)
-    return np.sqrt(np.mean(x * x, axis=axis))
-
-
-def coupling_matrix(mj_model: mujoco.MjModel, pin_nominal: pin.Model, q_rad: FloatArray) -> FloatArray:
-    """``M(q)^-1 M0(q)``: true (MuJoCo) inverse inertia times the nominal (Pinocchio) inertia.
-
-    Computed torque applies M0(q) a, so the arm accelerates by
-    ``M^-1 M0 a`` (plus the disturbance): the identity for an exact model.
-    """
-    d = mujoco.MjData(mj_model)
-    d.qpos[:] = q_rad
-    mujoco.mj_forward(mj_model, d)
-    m_true = np.zeros((mj_model.nv, mj_model.nv))
-    mujoco.mj_fullM(mj_model, d, m_true)
-    m0 = pin.crba(pin_nominal, pin_nominal.createData(), np.asarray(q_rad, dtype=np.float64))
-    m0 = np.triu(m0) + np.triu(m0, 1).T
-    return np.linalg.solve(m_true, m0)
-
-
-def inertia_ratio(coupling: FloatArray) -> FloatArray:
-    """``alpha_i = 1 / (M^-1 M0)_ii``: the per-joint inertia ratio of :func:`ilc_analysis.dob.sampled_loop.sampled_loop`."""
-    return 1.0 / np.diag(np.asarray(coupling))
-
-
-def _input_name(kind: str) -> str:
-    if kind not in ("control", "command"):
-        raise InvalidParameter(f"kind: expected 'control' or 'command', got {kind!r}")
-    return "u_ilc" if kind == "control" else "r"
-
-
-def _dobs(controller: ControllerSettings) -> tuple[Any, ...]:
-    return controller.dob if controller.dob is not None else (None,) * len(controller.gains)
-
-
-def siso_plants(controller: ControllerSettings, kind: str, alpha: Sequence[float]) -> tuple[Lti, ...]:
-    """The analysis's sampled loops v -> q~ of the six joints at inertia ratios ``alpha``."""
-    inp = _input_name(kind)
-    return tuple(sampled_loop(g, dob, dt_s=controller.dt_s, alpha=float(a), delay_samples=controller.delay_samples,
-                              input=inp) for g, dob, a in zip(controller.gains, _dobs(controller), alpha))
-
-
-@dataclass(frozen=True, eq=False)
-class CoupledLoop:
-    """The six sampled loops coupled by the arm: ``x+ = a x + b v``, ``q~ = c x`` (v, q~ in R^6).
-
-    Built from :func:`ilc_analysis.dob.sampled_loop.loop_factor`: joint i's plant
-    receives ``sum_j W_ij v_a,j`` instead of ``v_a,i / alpha_i``, with
-    W = M^-1 M0 and v_a,j the command joint j's PD + DOB (+ delay) applies.
-    With a diagonal W it is exactly the six :func:`sampled_loop` s.
-    """
-
-    a: FloatArray
-    b: FloatArray
-    c: FloatArray
-    kind: str
-    _cache: dict = field(default_factory=dict, repr=False, compare=False)
-
-    def markov(self, n: int) -> FloatArray:
-        """Impulse response h[k] = c a^(k-1) b (h[0] = 0), shape (n, 6, 6)."""
-        h = np.zeros((n, self.c.shape[0], self.b.shape[1]))
-        x = self.b.copy()
-        for k in range(1, n):
-            h[k] = self.c @ x
-            x = self.a @ x
-        return h
-
-    def apply(self, v: FloatArray, n_out: int) -> FloatArray:
-        """q~ (n_out, 6) for the input v (n_in, 6), zero initial state (FFT convolution)."""
-        v = np.asarray(v, dtype=np.float64)
-        nfft = 1 << int(np.ceil(np.log2(n_out + v.shape[0])))
-        key = (n_out, nfft)
-        if key not in self._cache:                  # one impulse response per record length
-            self._cache.clear()
-            self._cache[key] = np.fft.rfft(self.markov(n_out), nfft, axis=0)
-        hf = self._cache[key]
-        vf = np.fft.rfft(v, nfft, axis=0)
-        return np.fft.irfft(np.einsum("fij,fj->fi", hf, vf), nfft, axis=0)[:n_out]
-
-
-def coupled_loop(controller: ControllerSettings, kind: str, coupling: FloatArray) -> CoupledLoop:
-    """The :class:`CoupledLoop` of ``kind`` for the arm's ``coupling`` = M^-1 M0."""
-    facs = [loop_factor(g, dob, dt_s=controller.dt_s, delay_samples=controller.delay_samples)
-            for g, dob in zip(controller.gains, _dobs(controller))]
-    a, b, c = coupled_plant(facs, coupling, input=_input_name(kind))    # the analysis's coupled condition's plant
-    return CoupledLoop(a, b, c, kind)
 
 
 def sampling_floor(controller: ControllerSettings, q_rad: FloatArray, qd_rad_s: FloatArray,
@@ -456,18 +362,6 @@ def _check_tolerances(tolerances: dict[str, float]) -> None:
                                    f"wider than {MAX_ABS_TOL:g} + {MAX_REL_TOL:g} c_pred), got {tolerances[key]!r}")
 
 
-def verdict_of(*, contraction_ok: bool, converged_ok: bool, model_error: float) -> str:
-    """``refuted`` when the converged RMS leaves its band; else ``inconclusive`` when the one-step model
-    error exceeds :data:`MODEL_ERROR_LIMIT` (or is not finite: the contraction band is derived only
-    within it, :mod:`ilc_analysis.prediction.band`); else ``refuted`` when the contraction leaves its
-    band; else ``validated``."""
-    if not converged_ok:
-        return "refuted"
-    if not (np.isfinite(model_error) and model_error <= MODEL_ERROR_LIMIT):
-        return "inconclusive"
-    return "validated" if contraction_ok else "refuted"
-
-
 def alternatives(laws: Sequence[LearningLaw], controller: ControllerSettings, kind: str, alpha: FloatArray,
                  v1: FloatArray, c_meas: FloatArray, tolerances: dict[str, float],
                  siso_pred: Sequence[float], *, band: Callable[[float, int], float] | None = None,
@@ -520,7 +414,7 @@ def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSetti
     tolerances : dict
         ``contraction_abs_tol``, ``contraction_rel_tol``, ``converged_tol``.
     models : mapping, keyword-only, optional
-        Prediction models by name (:mod:`ctilc_runtime.experiment.prediction`); ``lti`` (the coupled
+        Prediction models by name (:mod:`ctilc_runtime.experiment.run_predictions`); ``lti`` (the coupled
         loop at ``coupling``) is added when absent.  The most faithful one is the default: its figures
         are ``contraction_predicted``, ``verdict``, ..., and its residual sizes every band
         (:mod:`ilc_analysis.prediction.band`).
@@ -538,7 +432,6 @@ def validate(kind: str, laws: Sequence[LearningLaw], controller: ControllerSetti
     e_rep = np.asarray(noise_free_errors[0])
     ref = [np.asarray(r) for r in reference_errors[:n_cmp]]
     c_meas = contraction_measured(noise_free_errors)
-    from ctilc_runtime.experiment.prediction import band_of, model_entry, model_set_figures   # (it imports this module)
 
     default, figs = model_set_figures(laws, models, coupled_loop(controller, kind, coupling), v1,
                                       np.asarray(noise_free_errors[1]) - e_rep, ref)

@@ -319,7 +319,7 @@ def _reconciliation(config: Config, confs: dict[str, Any]) -> list[str]:
     return md
 
 
-#: The plant each prediction model of the runs refers to (issue 24, ctilc_runtime/experiment/prediction.py).
+#: The plant each prediction model of the runs refers to (issue 24, ctilc_runtime/experiment/run_predictions.py).
 _MODEL_PLANTS = {"lti": "coupled sampled loops, W at q_d(0), on the arm's v^1",
                  "lti_friction": "the same with the arm's viscous joint damping",
                  "ltv": "whole closed loop linearized along trial 0 (MuJoCo + Pinocchio derivatives)"}

@@ -16,7 +16,7 @@ simulation (the runtime linearizes, this package only does the algebra).
 """
 
 from ilc_analysis.prediction.band import BAND_FORMULA, contraction_band
-from ilc_analysis.prediction.figures import MODELS, ModelFigures, model_figures
+from ilc_analysis.prediction.model_figures import MODELS, ModelFigures, model_figures
 from ilc_analysis.prediction.friction import coulomb_equivalent_damping, damped_coupled_plant
 from ilc_analysis.prediction.ltv import ControllerMatrices, LtvLoop, ltv_loop
 from ilc_analysis.prediction.transient import CoupledTransient, coupled_transient

@@ -63,7 +63,12 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["contraction_band", "BAND_FORMULA"]
+__all__ = ["contraction_band", "BAND_FORMULA", "VERDICTS", "MODEL_ERROR_LIMIT", "verdict_of"]
+
+#: The three verdicts of a joint.
+VERDICTS = ("validated", "refuted", "inconclusive")
+#: Largest one-step model error for which the contraction band is derived (beyond it: ``inconclusive``).
+MODEL_ERROR_LIMIT = 0.13
 
 #: The band as printed in reports.
 BAND_FORMULA = "abs_tol + eps (2 c_pred + g)"
@@ -93,3 +98,15 @@ def contraction_band(c_pred: float, *, one_step_error: float, learning_gain: flo
     """
     eps = min(float(one_step_error), 0.5 * float(rel_tol)) if math.isfinite(one_step_error) else float("nan")
     return float(abs_tol + eps * (2.0 * abs(float(c_pred)) + abs(float(learning_gain))))
+
+
+def verdict_of(*, contraction_ok: bool, converged_ok: bool, model_error: float) -> str:
+    """``refuted`` when the converged RMS leaves its band; else ``inconclusive`` when the one-step model
+    error exceeds :data:`MODEL_ERROR_LIMIT` (or is not finite: the contraction band is derived only
+    within it, :mod:`ilc_analysis.prediction.band`); else ``refuted`` when the contraction leaves its
+    band; else ``validated``."""
+    if not converged_ok:
+        return "refuted"
+    if not (math.isfinite(float(model_error)) and model_error <= MODEL_ERROR_LIMIT):
+        return "inconclusive"
+    return "validated" if contraction_ok else "refuted"

@@ -37,12 +37,13 @@ from numpy.typing import NDArray
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.ilc.laws import update_joints
 from ilc_analysis.prediction.band import contraction_band as derived_band
-from ilc_analysis.prediction.figures import ModelFigures, model_figures
+from ilc_analysis.prediction.model_figures import ModelFigures, model_figures
 from ilc_analysis.prediction.friction import coulomb_equivalent_damping, damped_coupled_plant
 from ilc_analysis.dob.sampled_loop import loop_factor
 
 from ctilc_runtime.sim.controller import ControllerSettings
-from ctilc_runtime.experiment.validation import CoupledLoop, coupled_loop, rms, verdict_of
+from ctilc_runtime.experiment.coupled_model import CoupledLoop, coupled_loop, rms
+from ilc_analysis.prediction.band import verdict_of
 
 __all__ = ["DEFAULT_ORDER", "ArmFriction", "arm_friction", "lti_friction_loop", "prediction_models",
            "default_model", "run_models", "model_set_figures", "band_of", "model_entry"]
