@@ -33,8 +33,8 @@ test-browser: $(STAMP)
 	fi
 	$(BIN)/python tests/browser/check_report.py reports/ra605_paper --screenshot $(SCREENSHOT)
 
-# Exit 1 means "a verdict fails" (a finding the report states, e.g. the coupled ILC condition of
-# the paper's arm): the report is complete and make succeeds; exit 2 (bad input) or a crash fails.
+# Exit 1 means "a verdict fails" (a finding the report states, e.g. a coupled arm that does not converge):
+# the report is complete and make succeeds; exit 2 (bad input) or a crash fails.
 reproduce: $(STAMP)
 	$(BIN)/ctilc reproduce --out reports/ra605_paper; status=$$?; \
 	if [ $$status -gt 1 ]; then exit $$status; fi

@@ -33,7 +33,7 @@ def serial_and_parallel(tmp_path_factory):
 @pytest.mark.slow
 def test_serial_and_parallel_reports_are_identical(serial_and_parallel):
     (c1, a), (c2, b) = serial_and_parallel["serial"], serial_and_parallel["parallel"]
-    assert c1 == c2 == 1                  # the coupled ILC condition of the paper's arm fails (a finding)
+    assert c1 == c2 == 0                  # every deciding verdict holds: the coupled arm converges (monotone from trial 3)
     for name in ("report.json", "report.md", "report.html"):
         assert (a / name).read_text() == (b / name).read_text(), name
     assert sorted(p.name for p in (a / "sections").iterdir()) == sorted(p.name for p in (b / "sections").iterdir())
