@@ -1,4 +1,11 @@
-"""`ctilc reproduce --quick`: report files, required keys, self-contained HTML, determinism."""
+"""`ctilc reproduce --quick`: report files, required keys, self-contained HTML, determinism, and the same
+report from a serial and a parallel section build.
+
+One fixture builds the report twice: serially (``CTILC_REPORT_WORKERS=1``: every section in this process,
+one after the other) and in parallel (the pool sections in worker processes).  The two reports being
+identical byte for byte shows both that a regeneration is deterministic and that the parallel build changes
+nothing (two runs, not four: the suite's time).
+"""
 
 import io
 import json
@@ -7,13 +14,23 @@ import re
 import pytest
 
 from ctilc_runtime.cli import main
+from ctilc_runtime.report import build
 
 
 @pytest.fixture(scope="module")
 def two_runs(tmp_path_factory):
-    a, b = tmp_path_factory.mktemp("a"), tmp_path_factory.mktemp("b")
-    codes = [main(["reproduce", "--quick", "--out", str(d)], out=io.StringIO()) for d in (a, b)]
-    return codes, a, b
+    """(exit codes, serial report folder, parallel report folder)."""
+    mp = pytest.MonkeyPatch()
+    codes, dirs = [], []
+    try:
+        for label, workers in (("serial", "1"), ("parallel", "2")):
+            mp.setenv("CTILC_REPORT_WORKERS", workers)
+            d = tmp_path_factory.mktemp(label)
+            codes.append(main(["reproduce", "--quick", "--out", str(d)], out=io.StringIO()))
+            dirs.append(d)
+    finally:
+        mp.undo()
+    return codes, dirs[0], dirs[1]
 
 
 @pytest.mark.slow
@@ -61,11 +78,11 @@ def test_regeneration_is_identical_apart_from_timing(two_runs):
     assert set(t) == {"started_utc", "sections_wall_s"}
     assert set(t["sections_wall_s"]) == {"lemma", "dob", "audit", "analysis", "runs", "laws"}
     assert all(v > 0 for v in t["sections_wall_s"].values())
-    assert (a / "report.json").read_text() == (b / "report.json").read_text()
-    assert (a / "report.md").read_text() == (b / "report.md").read_text()
-    assert (a / "report.html").read_text() == (b / "report.html").read_text()
+    for name in ("report.json", "report.md", "report.html"):      # serial and parallel builds, byte for byte
+        assert (a / name).read_text() == (b / name).read_text(), name
+    assert sorted(p.name for p in (a / "sections").iterdir()) == sorted(p.name for p in (b / "sections").iterdir())
     for png in (a / "figures").iterdir():
-        assert png.read_bytes() == (b / "figures" / png.name).read_bytes()
+        assert png.read_bytes() == (b / "figures" / png.name).read_bytes(), png.name
     assert not list(a.glob("**/*.tmp"))          # atomic writes leave no temporary files
 
 
@@ -90,3 +107,44 @@ def test_interrupted_run_keeps_completed_sections(tmp_path, monkeypatch, workers
     assert d["missing"] == (["runs"] if workers == "2" else ["runs", "laws"]) and "joint 3" in d["error"]
     assert {p.name for p in (tmp_path / "sections").iterdir()} == {f"{n}.json" for n in kept}
     assert "missing sections: runs" in out.getvalue()
+
+
+@pytest.mark.slow
+def test_quick_report_has_every_section(two_runs):
+    _, _, d = two_runs
+    rep = json.loads((d / "report.json").read_text())
+    assert rep["missing"] == [] and set(build.SECTION_ORDER) <= set(rep)
+    assert {p.stem for p in (d / "sections").iterdir()} == set(build.SECTION_ORDER)
+    timing = json.loads((d / "timing.json").read_text())["sections_wall_s"]
+    assert set(timing) == set(build.SECTION_ORDER) and all(v > 0 for v in timing.values())
+    # The quick setup is the documented one: 3 iterations of a 2 s trajectory, coarser DOB scans.
+    assert rep["config"]["experiment"]["iterations"] == 3 and rep["config"]["experiment"]["duration_s"] == 2.0
+    assert rep["dob"]["scan"] == {"n_grid": 20, "rtol": 1e-3, "margin_sweep_points": 16}
+    assert rep["runs"]["configurations"] and rep["analysis"]["joints"] and rep["lemma"]["proven"]
+
+
+def test_section_list_is_data():
+    """Every section is one SectionSpec whose builder resolves; the runs alone run in this process."""
+    import importlib
+
+    assert build.SECTION_ORDER == tuple(s.name for s in build.SECTIONS)
+    assert len(set(build.SECTION_ORDER)) == len(build.SECTIONS)
+    for spec in build.SECTIONS:
+        mod, _, func = spec.builder.partition(":")
+        assert callable(getattr(importlib.import_module(mod), func))
+    assert [s.name for s in build.SECTIONS if s.in_process] == ["runs"]
+
+
+def test_workers_default_and_override(monkeypatch):
+    import os
+
+    monkeypatch.delenv("CTILC_REPORT_WORKERS", raising=False)
+    assert build.section_workers(4) == max(1, min(os.cpu_count() or 1, 4))
+    assert build.section_workers(1) == 1
+    monkeypatch.setenv("CTILC_REPORT_WORKERS", "3")
+    assert build.section_workers(4) == 3
+    monkeypatch.setenv("CTILC_REPORT_WORKERS", "0")
+    from ilc_analysis.exceptions import InvalidParameter
+
+    with pytest.raises(InvalidParameter, match="CTILC_REPORT_WORKERS"):
+        build.section_workers(4)
