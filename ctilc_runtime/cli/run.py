@@ -86,13 +86,16 @@ def _row(values: Any, fmt: str = "{:8.4f}") -> str:
 
 def _text(data: dict[str, Any], wall_s: float) -> str:
     t = data["table1"]
-    lines = [f"Table 1 at iteration {t['iteration']} (deg; ours, then the paper's):",
-             f"{'':34s}" + " ".join(f"{'J' + str(i):>8s}" for i in range(1, 7))]
+    paper = t.get("paper")                      # None on any arm but the RA605 (issue 27: a TypeError here)
+    n = len(next(iter(t["ours"].values()))["rms_deg"])
+    lines = [f"Table 1 at iteration {t['iteration']} (deg; ours{', then the paper' + chr(39) + 's' if paper else ''}):",
+             f"{'':34s}" + " ".join(f"{'J' + str(i):>8s}" for i in range(1, n + 1))]
     for name, ours in t["ours"].items():
         for metric in ("max_deg", "rms_deg"):
             tag = metric.split("_")[0].upper()
             lines.append(f"{name + ' ' + tag:26s} ours  " + _row(ours[metric]))
-            lines.append(f"{'':26s} paper " + _row(t["paper"][name][metric]))
+            if paper:
+                lines.append(f"{'':26s} paper " + _row(paper[name][metric]))
     for name in ("CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC"):
         v = data["configurations"][name]["validation"]
         lines.append(f"{name} validation (tolerances {v['tolerances']}):")

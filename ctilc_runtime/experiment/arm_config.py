@@ -102,7 +102,7 @@ def rest_pose(robot: RobotModel, *, max_condition: float = 100.0) -> np.ndarray:
 
     base = check_pose(robot)
     lo, hi = robot.position_limits_rad[:, 0], robot.position_limits_rad[:, 1]
-    span = np.where(hi > lo, hi - lo, np.inf)
+    span = np.where(np.isfinite(lo) & np.isfinite(hi) & (hi > lo), hi - lo, np.inf)   # unlimited hinge: inf
     cands = [[c for c in (b, b + np.pi / 2, b - np.pi / 2) if not np.isfinite(s) or
               lo_ + 0.1 * s <= c <= hi_ - 0.1 * s] for b, lo_, hi_, s in zip(base, lo, hi, span)]
     model, data = robot.pin_model, robot.pin_model.createData()
@@ -114,7 +114,8 @@ def rest_pose(robot: RobotModel, *, max_condition: float = 100.0) -> np.ndarray:
         load = float(np.max(np.abs(pin.computeGeneralizedGravity(model, data, q)) / scale))
         if load >= best:
             continue
-        jac = pin.computeFrameJacobian(model, data, q, robot.tool_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        jac = np.asarray(pin.computeFrameJacobian(model, data, q, robot.tool_frame_id,
+                                                  pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)).reshape(6, -1)   # 1 joint: (6,)
         s = np.linalg.svd(jac, compute_uv=False)
         if s[-1] > 0 and s[0] / s[min(len(s), jac.shape[1]) - 1] < max_condition:
             best, best_q = load, q

@@ -249,7 +249,9 @@ def check_within_limits(config: TrajectoryConfig, position_limits_rad: NDArray[n
     InvalidParameter
         Naming the first joint whose range would be left.
     """
-    limits = as_float_array("position_limits_rad", position_limits_rad)
+    limits = np.asarray(position_limits_rad, dtype=np.float64)      # +-inf: a joint without range
+    if np.isnan(limits).any():
+        raise InvalidParameter("position_limits_rad: expected numbers or +-inf, got nan")
     n = config.n_joints
     if limits.shape != (n, 2):
         raise InvalidParameter(

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
 from ilc_analysis.arguments import as_float_array, nonneg_int, positive_float
 
-from ctilc_runtime.sim.robot.sources import RobotSource, check_serial_chain, robot_source
+from ctilc_runtime.sim.robot.sources import RobotSource, check_independent_joints, check_serial_chain, robot_source
 
 __all__ = [
     "DEFAULT_XML_PATH", "JOINT_NAMES", "ACTUATOR_NAMES", "FLANGE_BODY", "TOOL_FRAME", "PAYLOAD_BODY",
@@ -304,6 +304,7 @@ def _compile_mujoco(source: RobotSource, drive: DriveOverrides, *, timestep_s: f
     except ValueError as exc:
         raise InvalidParameter(f"{where}: MuJoCo cannot compile the file: {str(exc).splitlines()[0]}") from None
     check_serial_chain(probe, where=where)
+    check_independent_joints(probe, where=where)
     names = [probe.joint(i).name for i in range(probe.njnt)]
     if len(names) > MAX_JOINTS:
         raise InvalidParameter(f"{where}: expected at most {MAX_JOINTS} joints, got {len(names)}")
@@ -317,7 +318,11 @@ def _compile_mujoco(source: RobotSource, drive: DriveOverrides, *, timestep_s: f
         spec.option.timestep = positive_float("timestep_s", timestep_s)
     if noslip_iterations is not None:
         spec.option.noslip_iterations = nonneg_int("noslip_iterations", noslip_iterations)
-    return spec.compile(), data
+    try:
+        return spec.compile(), data
+    except ValueError as exc:                  # e.g. an actuator ctilc added to a joint MuJoCo cannot target
+        raise InvalidParameter(f"{where}: MuJoCo cannot compile the file with ctilc's drive data: "
+                               f"{' '.join(str(exc).split())[:200]}") from None
 
 
 def _leaf_body(m: mujoco.MjModel) -> int:
@@ -449,7 +454,7 @@ def _assemble(mj_model: mujoco.MjModel, pin_model: pin.Model, data: dict[str, ND
         joint_torque_limit_nm=_readonly(motor_limit * gears),
         coulomb_friction_nm=_readonly(mj_model.dof_frictionloss[dofs]),
         viscous_friction_nm_s_rad=_readonly(mj_model.dof_damping[dofs]),
-        position_limits_rad=_readonly(mj_model.jnt_range[jnt]),
+        position_limits_rad=_readonly(_position_limits(mj_model)),
         timestep_s=float(mj_model.opt.timestep),
         flange_body_id=int(mj_model.body(carrier).id),
         tool_frame_id=tool_id,
@@ -457,6 +462,15 @@ def _assemble(mj_model: mujoco.MjModel, pin_model: pin.Model, data: dict[str, ND
         source=source.name,
         tool_name=tool_name,
     )
+
+
+def _position_limits(mj_model: mujoco.MjModel) -> NDArray[np.float64]:
+    """(n, 2) joint ranges in rad; a hinge without range (``limited`` false, MuJoCo's range [0, 0]) gets
+    (-inf, inf), as Pinocchio reads it."""
+    limits = np.array(mj_model.jnt_range[:mj_model.njnt], dtype=np.float64)
+    free = ~np.asarray(mj_model.jnt_limited[:mj_model.njnt], dtype=bool)
+    limits[free] = (-np.inf, np.inf)
+    return limits
 
 
 def check_pose(robot: RobotModel) -> NDArray[np.float64]:
@@ -468,7 +482,7 @@ def check_pose(robot: RobotModel) -> NDArray[np.float64]:
     n = robot.n_joints
     q = np.array([(0.3 + 0.1 * i) * (-1) ** i for i in range(n)])
     lo, hi = robot.position_limits_rad[:, 0], robot.position_limits_rad[:, 1]
-    bounded = hi > lo
+    bounded = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)        # a hinge without range has (-inf, inf)
     span = np.where(bounded, hi - lo, 0.0)
     return np.where(bounded, np.clip(q, lo + 0.1 * span, hi - 0.1 * span), q)
 
@@ -530,9 +544,12 @@ def check_engine_agreement(robot: RobotModel, *, q_rad: Sequence[float] | None =
         raise InvalidParameter(f"{where} expected {n} hinge joints with qpos addresses 0..{n - 1}")
     if not np.allclose(mj.dof_armature, pm.armature, rtol=1e-12, atol=0.0):
         raise InvalidParameter(f"{where} armature differs: {mj.dof_armature} vs {pm.armature}")
-    if not (np.allclose(mj.jnt_range[:, 0], pm.lowerPositionLimit)
-            and np.allclose(mj.jnt_range[:, 1], pm.upperPositionLimit)):
-        raise InvalidParameter(f"{where} position limits differ between the engines")
+    limits = _position_limits(mj)
+    pin_limits = np.column_stack([pm.lowerPositionLimit, pm.upperPositionLimit])
+    if not np.allclose(limits, pin_limits, rtol=1e-9, atol=0.0):     # equal infinities compare equal
+        j = int(np.argmax(np.any(~np.isclose(limits, pin_limits, rtol=1e-9, atol=0.0), axis=1)))
+        raise InvalidParameter(f"{where} position limits of joint {robot.joint_names[j]!r} differ between the "
+                               f"engines: MuJoCo {limits[j].tolist()}, Pinocchio {pin_limits[j].tolist()} rad")
     q = np.asarray(_CHECK_POSE_RAD if q_rad is None and robot.source == "ra605"
                    else check_pose(robot) if q_rad is None else q_rad, dtype=np.float64)
     data = mujoco.MjData(mj)

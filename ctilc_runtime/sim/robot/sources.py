@@ -33,7 +33,7 @@ import numpy as np
 from ilc_analysis.exceptions import InvalidParameter
 
 __all__ = ["BUILTIN_ROBOTS", "RobotSource", "robot_source", "prepare_urdf", "check_serial_chain",
-           "example_robot_data_dir"]
+           "check_independent_joints", "example_robot_data_dir"]
 
 #: Builtin arms: name -> (package-relative file, joints locked because they are not arm joints).
 BUILTIN_ROBOTS: dict[str, tuple[str, tuple[str, ...]]] = {
@@ -153,7 +153,7 @@ def robot_source(model: str | Path = "ra605", *, lock: tuple[str, ...] = (), key
     fmt = _format_of(text, path, key)
     efforts: dict[str, float] = {}
     if fmt == "urdf":
-        text = prepare_urdf(text, lock=lock, key=key)
+        text = prepare_urdf(text, lock=lock, key=key if name in BUILTIN_ROBOTS else f"{key}: {path.name}")
         efforts = _effort_limits(text)
     elif lock:
         raise InvalidParameter(f"{key}: locking joints is supported for URDF files only, got {list(lock)}")
@@ -182,6 +182,10 @@ def prepare_urdf(text: str, *, lock: tuple[str, ...] = (), key: str = "robot.mod
         for tag in ("visual", "collision"):
             for element in link.findall(tag):
                 link.remove(element)
+    unnamed = [i for i, j in enumerate(root.findall("joint")) if not (j.get("name") or "").strip()]
+    if unnamed:
+        raise InvalidParameter(f"{key}: expected a name on every <joint>, got <joint> number {unnamed[0] + 1} "
+                               f"without one")
     joints = {j.get("name"): j for j in root.findall("joint")}
     missing = [name for name in lock if name not in joints]
     if missing:
@@ -192,6 +196,11 @@ def prepare_urdf(text: str, *, lock: tuple[str, ...] = (), key: str = "robot.mod
             for tag in ("limit", "dynamics", "mimic", "safety_controller"):
                 for element in joint.findall(tag):
                     joint.remove(element)
+        elif joint.find("mimic") is not None:
+            # A coupling q_j = m q_i + c: neither the controller nor the analysis models it (issue 27: the run then
+            # blamed the ILC for it).  A mimicking joint that is locked above is fixed and harmless.
+            raise InvalidParameter(f"{key}: expected independent joints (ctilc does not model couplings), got "
+                                   f"<mimic joint={joint.find('mimic').get('joint')!r}> in <joint name={name!r}>")
         elif joint.get("type") == "continuous":
             joint.set("type", "revolute")
             limit = joint.find("limit")
@@ -206,6 +215,28 @@ def prepare_urdf(text: str, *, lock: tuple[str, ...] = (), key: str = "robot.mod
     ET.SubElement(mj, "compiler", discardvisual="true", fusestatic="false", balanceinertia="false",
                   angle="radian", inertiafromgeom="false")
     return ET.tostring(root, encoding="unicode")
+
+
+def check_independent_joints(mj_model: mujoco.MjModel, *, where: str) -> None:
+    """Raise unless the joints move independently under the torques ctilc applies.
+
+    Refused: any ``<equality>`` constraint (joint or tendon couplings, welds, connects: the analysis and the
+    computed torque know none of them) and any actuator that is not a plain torque motor on a joint
+    (``<position>``/``<velocity>`` servos or actuator dynamics add a feedback loop the model does not have).
+    """
+    m = mj_model
+    for i in range(m.neq):
+        kind = mujoco.mjtEq(int(m.eq_type[i])).name.removeprefix("mjEQ_").lower()
+        name = m.eq(i).name or f"number {i + 1}"
+        raise InvalidParameter(f"{where}: expected independent joints (ctilc does not model couplings), got the "
+                               f"<equality> constraint <{kind}> {name!r}")
+    for i in range(m.nu):
+        plain = (m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT and m.actuator_dyntype[i] == 0
+                 and m.actuator_biastype[i] == 0 and m.actuator_gaintype[i] == 0 and m.actuator_gainprm[i, 0] == 1.0)
+        if not plain:
+            name = m.actuator(i).name or f"number {i + 1}"
+            raise InvalidParameter(f"{where}: expected <motor> actuators on joints (ctrl = torque / gear), got "
+                                   f"actuator {name!r} with a transmission, gain, bias or dynamics of its own")
 
 
 def check_serial_chain(mj_model: mujoco.MjModel, *, where: str) -> None:
