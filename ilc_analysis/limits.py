@@ -25,7 +25,8 @@ from __future__ import annotations
 
 __all__ = ["T_S", "KP", "KD", "MIN_CUTOFF_T", "FILTER_ORDER", "INERTIA_RATIO", "DURATION_S", "SETTLE_S",
            "TIMESTEP_S", "MAX_SUBSTEPS", "ENCODER_BITS", "ITERATIONS", "WORKERS", "MAX_PHYSICS_STEPS",
-           "GRID_POINTS", "MAX_SWEEP_POINTS", "ILC_GAIN", "ILC_ADVANCE"]
+           "GRID_POINTS", "MAX_SWEEP_POINTS", "ILC_GAIN", "ILC_ADVANCE", "TRIAL_SAMPLES", "TRIAL_SET_SAMPLES",
+           "TRIAL_FILES", "TRIAL_VALUE_ABS", "SUBNORMAL"]
 
 #: Sampling period (s).
 T_S = (1e-6, 1.0)
@@ -66,3 +67,16 @@ MAX_SWEEP_POINTS = 100_000
 ILC_GAIN = (-1e12, 1e12)
 #: Advance m of a learning filter (samples; ``ilc.advance``, ``ctilc ilc --advance``).
 ILC_ADVANCE = (0, 50)
+#: Samples of one logged trial (``learn``, ``validate``, ``import-bag``): 100 s at T = 1 ms.  Checked from the file's
+#: size and line count before any number is parsed; the lifted identification of ``validate`` fits at most its
+#: ``MAX_ENTRIES`` regression entries of a trial pair.
+TRIAL_SAMPLES = (2, 100_000)
+#: Samples of all trials of one set together (e.g. 1000 trials of 2 s at 1 kHz); ~400 MB of float64 cells for six joints.
+TRIAL_SET_SAMPLES = 2_000_000
+#: Trial files in one set.
+TRIAL_FILES = 10_000
+#: Largest |value| of a logged cell (rad, rad/s^2, N m) and of a coupling entry: beyond it no arm's data, and sums
+#: of squares over a trial stay far from overflow.
+TRIAL_VALUE_ABS = 1e6
+#: Smallest normal double: non-zero magnitudes below it (subnormals) are refused everywhere.
+SUBNORMAL = 2.2250738585072014e-308

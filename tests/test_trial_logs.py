@@ -96,9 +96,9 @@ BROKEN = [
     ("units", lambda f: (f / "meta.toml").write_text((f / "meta.toml").read_text().replace('v = "rad/s^2"',
                                                                                             'v = "rad"')),
      ["meta.toml", "units.v", "'rad/s^2'", "'rad'"]),
-    ("version", lambda f: (f / "meta.toml").write_text((f / "meta.toml").read_text().replace("version = 1",
-                                                                                              "version = 2")),
-     ["meta.toml", "'version'", "got 2"]),
+    ("version", lambda f: (f / "meta.toml").write_text((f / "meta.toml").read_text().replace("version = 2",
+                                                                                              "version = 3")),
+     ["meta.toml", "'version'", "got 3"]),
     ("gap", lambda f: (f / "trial_001.csv").rename(f / "trial_005.csv"), ["trial_002.csv where trial_001 belongs", "without gaps"]),
 ]
 
@@ -286,6 +286,7 @@ def test_learn_never_overwrites_its_trials_or_another_commands_files(run_dir, tm
     assert all(p.read_bytes() == b for p, b in before.items())
     target = tmp_path / "next.csv"
     assert cli(["learn", "--trials", str(folder), "--out", str(target)])[0] == 0
-    assert cli(["learn", "--trials", str(folder), "--out", str(target)])[0] == 0      # a rerun over its own file
+    assert cli(["learn", "--trials", str(folder), "--out", str(target)])[0] == 2      # issue 27: a new file only ...
+    assert cli(["learn", "--trials", str(folder), "--out", str(target), "--force"])[0] == 0   # ... or --force
     assert cli(["learn", "--trials", str(folder), "--out", str(folder / "trial_099.csv")])[0] == 2   # a fake trial
     assert not other.exists() and not (run_dir[0] / "next.csv").exists()

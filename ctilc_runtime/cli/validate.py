@@ -1,11 +1,16 @@
 """``ctilc validate --trials D [--config FILE] [--set K=V ...] [--pairs first|all] [--json] [--out DIR]``
 
-Logged ILC trials (trial-log format v1, or a ``ctilc run --out`` folder holding them) against the
+Logged ILC trials (trial-log format v2 or v1, or a ``ctilc run --out`` folder holding them) against the
 analysis: measured contraction and converged error with run's definitions and JSON keys
 (``validation``), the driven plant identified per joint from the trial differences by a lifted
 least-squares fit with its confidence region (``identified``), the ILC condition re-checked on it
 (``identified.hinf_upper``, ``identified.holds``), and the verdicts validated / refuted /
 inconclusive per joint.  With --out: ``validation.json``, ``validation.html`` and ``figures/*.png``.
+
+The logs are checked first (bad input, exit 2, naming trial and joint): a v2 set's recorded law and
+controller agree with the configuration (``--as-law``: judge them with the configured law anyway),
+each trial's input is the law's update of the previous trial, and every trial and companion set tracks
+the same q_d.
 
 Exit 0 when every joint is validated and the condition holds on every identified plant, 1 when one
 fails (fail closed), 2 for bad input.
@@ -14,6 +19,7 @@ fails (fail closed), 2 for bad input.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import IO, Any
 
@@ -26,6 +32,8 @@ def register(subs: argparse._SubParsersAction) -> None:
     p.add_argument("--trials", type=Path, required=True, help="trial-log folder or a ctilc run --out folder")
     add_config_args(p)
     p.add_argument("--pairs", default="first", help="trial pairs for the identification: first (default) or all")
+    p.add_argument("--as-law", action="store_true", dest="as_law",
+                   help="judge the logs with the configured law even where the set records another")
     p.add_argument("--out", type=Path, default=None, help="write validation.json, validation.html, figures here")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -35,7 +43,8 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ctilc_runtime.experiment.validate_logs import validate_folder
     from ctilc_runtime.output.atomic import dumps_json
 
-    results = validate_folder(args.trials, config=args.config, overrides=args.overrides, pairs=args.pairs)
+    results = validate_folder(args.trials, config=args.config, overrides=args.overrides, pairs=args.pairs,
+                              robot=args.robot, as_law=args.as_law)
     data: dict[str, Any] = {"configurations": {r.setup.trials.name: r.to_dict() for r in results},
                             "passed": all(r.passed for r in results)}
     if args.out is not None:
@@ -43,6 +52,8 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
         data["files"] = write_validation_report(results, data, args.out)
     out.write(dumps_json(data) if args.json else _text(data))
+    for note in dict.fromkeys(n for r in results for n in r.notes):
+        sys.stderr.write(f"ctilc validate: note: {note}\n")
     return 0 if data["passed"] else 1
 
 

@@ -318,27 +318,29 @@ def _save_trial(out: Path | None, result: JobResult, trial: int, arrays: dict[st
 
 
 def _log_folder(out: Path | None, job: Job) -> Path | None:
-    """Where the job's trials go in the trial-log format v1 (:mod:`ctilc_runtime.experiment.trial_log`)."""
+    """Where the job's trials go in the trial-log format (:mod:`ctilc_runtime.experiment.trial_log`)."""
     return None if out is None else out / job.subdir / "trials"
 
 
 def _write_trial_meta(arm: Arm, job: Job, folder: Path | None) -> None:
-    """meta.toml + config.toml of the job's trial-log set (the run's configuration, exact)."""
+    """meta.toml (format v2: the record of the law, controller and robot) + config.toml of the job's trial-log
+    set (the run's configuration, exact)."""
     if folder is None:
         return
+    from ctilc_runtime.experiment.trial_record import settings_record
     from ctilc_runtime.experiment.validation import coupling_matrix
 
     s, spec = arm.settings, SPECS[job.configuration]
     cfg = s.config.to_dict()
     if "plant.inertia_ratio" not in getattr(s.config, "explicit", frozenset()):   # else an override for analyze
         cfg.get("plant", {}).pop("inertia_ratio", None)
-    write_text(folder / "config.toml", trial_log.toml_text(cfg))
+    text = trial_log.toml_text(cfg)
+    write_text(folder / "config.toml", text)
     related = {"noise_free": "../noise_free/trials", "reference": "../../ct_dob/trials"} if (spec.ilc and job.noise) \
         else None
-    info = {"learning": s.ilc_learning, "robust_order": s.ilc_robust_order,
-            "robust_cutoff_hz": list(s.ilc_robust_cutoff_hz)} if spec.ilc else None
     trial_log.write_meta(folder, dt_s=s.dt_s, joints=arm.robot.joint_names, kind=spec.ilc or "none", noise=job.noise,
-                         name=job.configuration, config="config.toml", related=related, ilc_info=info,
+                         name=job.configuration, config="config.toml", related=related,
+                         record=settings_record(s, spec.ilc, dob=spec.dob, config_bytes=text.encode("utf-8")),
                          coupling=coupling_matrix(arm.robot.mj_model, arm.pin_nominal, arm.trajectory.q_rad[0]),
                          with_tau=True)
 

@@ -39,18 +39,27 @@ from numpy.typing import NDArray
 from ilc_analysis.exceptions import ILCDiverged, InvalidParameter
 from ilc_analysis.ilc.convergence import LearningLaw, convergence
 
-from ctilc_runtime.experiment.runtime_config import RunSettings, load_runtime_config, run_settings
+from ctilc_runtime.experiment.runtime_config import RunSettings, run_settings
 from ctilc_runtime.experiment.identify import (ESTIMATOR, FrfEstimate, condition_on_identified, identify_frf,
                                                trial_differences)
 from ctilc_runtime.experiment.jobs import learning_laws
 from ctilc_runtime.experiment.trial_log import TrialSet, is_trial_set, read_meta, read_trial_set
+from ctilc_runtime.experiment.trial_record import check_agreement, sha256_of
 from ctilc_runtime.experiment.validation import (Validation, coupled_loop, inertia_ratio, rms, siso_plants,
                                                  validate)
 
 __all__ = ["LoggedSetup", "setup_for", "next_input", "learn", "find_sets", "validate_set", "validate_folder",
-           "SetValidation"]
+           "SetValidation", "check_inputs", "check_desired", "UPDATE_RTOL", "DESIRED_ATOL_RAD"]
 
 FloatArray = NDArray[np.float64]
+
+#: Largest deviation of a logged input from the law's update of the previous trial, relative to the input's peak
+#: per joint: ``run`` and ``learn`` reproduce it exactly (the CSV holds repr'd doubles), a controller logging
+#: float32 is within 6e-8; a tampered trial (an input x3, zeroed, trials swapped) is off by O(1).
+UPDATE_RTOL = 1e-6
+#: Largest difference of q_d between the trials of a set and its companions (rad): far below an encoder count
+#: (2 pi / 2^24 = 3.7e-7 rad); another trajectory differs by far more.
+DESIRED_ATOL_RAD = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,6 +71,7 @@ class LoggedSetup:
     laws: tuple[LearningLaw, ...]
     coupling: FloatArray
     coupling_source: str
+    as_law: bool = False
 
     @property
     def advance(self) -> int:
@@ -74,51 +84,145 @@ class LoggedSetup:
         return [t.v[:n] for t in self.trials.trials]
 
 
-def _settings(ts: TrialSet, config: str | Path | None, overrides: Sequence[str]) -> RunSettings:
+def _settings(ts: TrialSet, config: str | Path | None, overrides: Sequence[str], robot: str | None,
+              as_law: bool) -> RunSettings:
+    from ctilc_runtime.experiment.arm_config import load_arm_config, requested_model
+
     path = config if config is not None else ts.config
-    settings = run_settings(load_runtime_config(path, overrides))
+    recorded_model = ts.recorded().get("robot.model")
+    if not as_law and recorded_model is not None:          # before loading: another arm's keys would fail first
+        model = requested_model(path, overrides, robot)
+        if model != recorded_model:
+            raise InvalidParameter(f"robot.model: expected {recorded_model!r} as {ts.meta_path} records (the trials "
+                                   f"ran on it), got {model!r} from "
+                                   f"{'--robot' if robot is not None else '--config/--set'}; pass --as-law to ask "
+                                   f"what the configured law would have done")
+    settings = run_settings(load_arm_config(path, overrides, robot=robot))
     if not math.isclose(settings.dt_s, ts.dt_s, rel_tol=1e-12):
         raise InvalidParameter(f"sampling.T_s: expected the logs' dt_s = {ts.dt_s!r} s of {ts.path / 'meta.toml'}, "
                                f"got {settings.dt_s!r} s in the configuration")
     if len(settings.controller.gains) != ts.n_joints:
         raise InvalidParameter(f"pd.kp: expected {ts.n_joints} joints as in {ts.path / 'meta.toml'}, got "
                                f"{len(settings.controller.gains)} in the configuration")
+    if as_law:
+        return settings
+    if ts.version >= 2:
+        _check_record(ts, settings, given=config is not None or bool(overrides) or robot is not None,
+                      own_config=config is None)
+        return settings
     info = ts.meta.get("ilc", {})
     for key, have in (("learning", settings.ilc_learning), ("robust_order", settings.ilc_robust_order),
                       ("robust_cutoff_hz", list(settings.ilc_robust_cutoff_hz))):
         if key in info and info[key] != have:
             raise InvalidParameter(f"ilc.{key}: expected {info[key]!r} as the logs' meta records, got {have!r} "
-                                   f"in the configuration")
+                                   f"in the configuration; pass --as-law to ask what the configured law would have done")
     return settings
 
 
-def setup_for(ts: TrialSet, *, config: str | Path | None = None, overrides: Sequence[str] = ()) -> LoggedSetup:
-    """Settings, laws and the model's coupling for a trial set (module docstring)."""
+def _check_record(ts: TrialSet, settings: RunSettings, *, given: bool, own_config: bool) -> None:
+    """A v2 set: the configuration must rebuild the recorded law, controller and robot (trial_record)."""
+    recorded = ts.recorded()
+    source = "--config/--set/--robot" if given else f"the set's ilc.config ({ts.config})"
+    check_agreement(recorded, settings, ts.kind, meta_path=ts.meta_path, source=source)
+    if own_config and ts.config is not None and "config_sha256" in recorded:
+        have = sha256_of(ts.config.read_bytes())
+        if have != recorded["config_sha256"]:
+            raise InvalidParameter(f"ilc.config: expected the file the trials ran with (SHA-256 "
+                                   f"{str(recorded['config_sha256'])[:16]}... as {ts.meta_path} records), got "
+                                   f"{str(ts.config)!r} with SHA-256 {have[:16]}... (changed since the run)")
+
+
+def setup_for(ts: TrialSet, *, config: str | Path | None = None, overrides: Sequence[str] = (),
+              robot: str | None = None, as_law: bool = False) -> LoggedSetup:
+    """Settings, laws and the model's coupling for a trial set (module docstring).
+
+    A v2 set's recorded law, controller and robot must agree with the configuration (``--config``, else the
+    set's ``ilc.config``, plus ``--set`` and ``--robot``); ``as_law`` skips that check: what would the
+    configured law have done with these trials.
+    """
     if ts.kind not in ("control", "command"):
         raise InvalidParameter(f"{ts.path / 'meta.toml'}: key 'ilc.kind': expected 'control' or 'command' for "
                                f"learning or validation, got {ts.kind!r}")
-    settings = _settings(ts, config, overrides)
+    settings = _settings(ts, config, overrides, robot, as_law)
     laws = learning_laws(settings, ts.kind)
     if ts.coupling is not None:
         coupling, source = ts.coupling, f"plant.coupling_M_inv_M0 of {ts.path / 'meta.toml'}"
     else:
         alpha = np.asarray(settings.config.get("plant.inertia_ratio"), dtype=np.float64)
         coupling, source = np.diag(1.0 / alpha), "diag(1 / plant.inertia_ratio) of the configuration"
-    return LoggedSetup(ts, settings, laws, coupling, source)
+    return LoggedSetup(ts, settings, laws, coupling, source, as_law)
+
+
+def _update(laws: Sequence[Any], v: FloatArray, e: FloatArray) -> FloatArray:
+    return np.column_stack([law.update(v[:, i], e[:, i]) for i, law in enumerate(laws)])
 
 
 def next_input(setup: LoggedSetup, trial: int = -1) -> FloatArray:
     """v^{k+1} = law.update(v^k, e^k) per joint from logged trial ``trial`` (n - advance samples)."""
     tr = setup.trials.trials[trial]
     v = setup.inputs()[trial]
-    e = tr.error_rad
-    out = np.column_stack([law.update(v[:, i], e[:, i]) for i, law in enumerate(setup.laws)])
+    out = _update(setup.laws, v, tr.error_rad)
     bad = ~np.isfinite(out)
     if bad.any():                          # e.g. an unstable learning filter: no input file of NaN (review)
         k, j = np.argwhere(bad)[0]
         raise ILCDiverged("the learning law's next input is not finite", joint=int(j) + 1,
                           iteration=int(trial % len(setup.trials.trials)) + 1, time_s=float(tr.t_s[k]))
     return out
+
+
+def check_inputs(setup: LoggedSetup, ts: TrialSet | None = None) -> None:
+    """Raise unless every trial's input is the law's update of the previous trial (to :data:`UPDATE_RTOL`).
+
+    Trial k + 1 of a set ``ctilc run`` (or a controller applying ``ctilc learn``) logged carries
+    v^{k+1} = update(v^k, e^k) on its first n - advance samples and 0 after them; an input scaled, zeroed or
+    taken from another trial (issue 27: ``validate`` gave the same verdicts on such logs) is refused naming
+    the trial, the joint and the row.
+    """
+    ts = setup.trials if ts is None else ts
+    n_in = ts.trials[0].t_s.size - setup.advance
+    name = setup.settings.config["ilc"].get("law", "inversion")
+    for prev, cur in zip(ts.trials, ts.trials[1:]):
+        want = _update(setup.laws, prev.v[:n_in], prev.error_rad)
+        got = cur.v
+        for j, joint in enumerate(ts.joints):
+            dev = np.abs(got[:n_in, j] - want[:, j])
+            scale = max(float(np.max(np.abs(want[:, j]))), float(np.max(np.abs(got[:n_in, j]))))
+            k = int(np.argmax(dev))
+            tail = np.flatnonzero(got[n_in:, j])
+            if dev[k] > UPDATE_RTOL * scale or not np.isfinite(dev[k]) or tail.size:
+                row = k + 1 if not tail.size else n_in + int(tail[0]) + 1
+                got_text = (f"{got[n_in + int(tail[0]), j]!r} in the last {setup.advance} rows, which no recorded error "
+                            f"reaches" if tail.size else f"a deviation of {dev[k]:.3g} {ts.v_unit} (input peak "
+                            f"{scale:.3g})")
+                raise InvalidParameter(
+                    f"{cur.path}: column 'v.{joint}', row {row}: expected trial {cur.index}'s input to be the "
+                    f"law's update of trial {prev.index} (ilc.law = {name!r}, to {UPDATE_RTOL:g} relative), got "
+                    f"{got_text}; the logs were altered or ran another law (--as-law judges them anyway)")
+
+
+def check_desired(reference: TrialSet, others: Sequence[TrialSet]) -> None:
+    """Raise unless every trial of ``reference`` and of its companions tracks trial 0's q_d (to 1e-9 rad)."""
+    q0 = reference.trials[0].q_d_rad
+    for ts in (reference, *others):
+        for tr in ts.trials:
+            if tr is reference.trials[0]:
+                continue
+            dev = np.abs(tr.q_d_rad - q0)
+            if np.max(dev) > DESIRED_ATOL_RAD:
+                k, j = (int(x) for x in np.unravel_index(int(np.argmax(dev)), dev.shape))
+                raise InvalidParameter(f"{tr.path}: column 'q_d.{ts.joints[j]}', row {k + 1}: expected the desired "
+                                       f"trajectory of {reference.trials[0].path} (one q_d for every trial and "
+                                       f"companion set, to {DESIRED_ATOL_RAD:g} rad), got a difference of "
+                                       f"{dev[k, j]:.3g} rad (trial {tr.index}, joint {ts.joints[j]})")
+
+
+def _check_errors(ts: TrialSet) -> None:
+    """A joint whose error is 0 in every row of every trial (q = q_d) has no contraction to measure: bad input."""
+    zero = np.all([np.all(e == 0.0, axis=0) for e in ts.errors_rad()], axis=0)
+    if zero.any():
+        j = int(np.argmax(zero))
+        raise InvalidParameter(f"{ts.path}: columns 'q.{ts.joints[j]}' and 'q_d.{ts.joints[j]}': expected a measured "
+                               f"tracking error, got q = q_d in every row of every trial (nothing to validate)")
 
 
 def learn(setup: LoggedSetup, *, trial: int = -1) -> dict[str, Any]:
@@ -142,7 +246,8 @@ def learn(setup: LoggedSetup, *, trial: int = -1) -> dict[str, Any]:
                       "model": "coupled sampled loop (PD + DOB + delay), W = M^-1 M0"},
             "verdicts": verdicts, "holds": all(v["sampled"]["holds"] for v in verdicts),
             "last_rms_deg": np.degrees(rms(e_k)).tolist(),
-            "predicted_next_rms_deg": np.degrees(rms(e_pred)).tolist()}
+            "predicted_next_rms_deg": np.degrees(rms(e_pred)).tolist(),
+            "as_law": setup.as_law, "format_version": ts.version, "notes": list(ts.notes)}
 
 
 def find_sets(folder: str | Path) -> list[Path]:
@@ -168,6 +273,7 @@ class SetValidation:
     frf: tuple[FrfEstimate, ...]
     identified: tuple[Any, ...]
     model_frf: tuple[NDArray[np.complex128], ...]
+    notes: tuple[str, ...] = ()
 
     @property
     def passed(self) -> bool:
@@ -190,18 +296,29 @@ class SetValidation:
                 "n_trials": len(ts.trials), "definition": self.definition, "reference": self.reference,
                 "plant": {"coupling_source": self.setup.coupling_source,
                           "inertia_ratio": inertia_ratio(self.setup.coupling).tolist()},
-                "validation": self.validation.to_dict(), "identified": ident, "passed": self.passed}
+                "validation": self.validation.to_dict(), "identified": ident, "passed": self.passed,
+                "as_law": self.setup.as_law, "format_version": ts.version, "notes": list(self.notes)}
 
 
 def _companion(ts: TrialSet, key: str, *, kind: str, noise: bool, min_trials: int) -> TrialSet | None:
-    path = ts.related.get(key)
-    if path is None or not is_trial_set(path):
+    """The companion set ``related.<key>`` names (None when the meta names none; a named but missing folder is
+    refused: issue 27, it silently switched to the noisy definition)."""
+    if key not in ts.meta.get("related", {}):
         return None
+    path = ts.related[key]
+    if not is_trial_set(path):
+        raise InvalidParameter(f"{ts.meta_path}: key 'related.{key}': expected a trial-log folder with meta.toml, "
+                               f"got {str(path)!r} ({'no meta.toml' if path.is_dir() else 'missing'})")
     other = read_trial_set(path, min_trials=min_trials)
     if other.kind != kind or other.noise != noise or other.joints != ts.joints or \
-            other.trials[0].t_s.size != ts.trials[0].t_s.size:
-        raise InvalidParameter(f"{ts.path / 'meta.toml'}: key 'related.{key}': expected a set of kind {kind!r}, "
-                               f"noise = {str(noise).lower()}, the same joints and trial length, got {other.path}")
+            other.trials[0].t_s.size != ts.trials[0].t_s.size or other.dt_s != ts.dt_s:
+        raise InvalidParameter(f"{ts.meta_path}: key 'related.{key}': expected a set of kind {kind!r}, "
+                               f"noise = {str(noise).lower()}, the same joints, dt_s and trial length, got {other.path}")
+    mine, theirs = ts.recorded(), other.recorded()
+    for k in sorted(set(mine) & set(theirs) - {"config_sha256"}):
+        if mine[k] != theirs[k]:
+            raise InvalidParameter(f"{other.meta_path}: key {k!r}: expected {mine[k]!r} as the set it accompanies "
+                                   f"records ({ts.meta_path}), got {theirs[k]!r}"[:400])
     return other
 
 
@@ -213,20 +330,40 @@ def _check_trial0(setup: LoggedSetup) -> None:
                                f"0 without ILC input (all zeros) for validate, got max |v| = {np.max(np.abs(v0)):.3g}")
 
 
-def validate_set(path: str | Path, *, config: str | Path | None = None, overrides: Sequence[str] = (),
-                 fir_samples: int | None = None, confidence: float = 0.95, pairs: str = "first") -> SetValidation:
-    """Validate one logged ILC trial set against the analysis and identify its plant (module docstring)."""
-    if pairs not in ("first", "all"):
-        raise InvalidParameter(f"--pairs: expected 'first' or 'all', got {pairs!r}")
+def _checked_sets(path: str | Path, *, config: str | Path | None, overrides: Sequence[str], robot: str | None,
+                  as_law: bool) -> tuple[LoggedSetup, TrialSet | None, TrialSet | None]:
+    """The set, its noise-free and reference companions, every consistency check done (bad input: exit 2)."""
     ts = read_trial_set(path, min_trials=2)
     nf = _companion(ts, "noise_free", kind=ts.kind, noise=False, min_trials=3)
     if nf is None and len(ts.trials) < 3:      # the set itself then gives the contraction's e^0, e^1, e^2
         raise InvalidParameter(f"--trials: expected at least 3 trial files trial_000.csv ... in {str(path)!r} "
                                f"(or 2 with a noise-free companion set of 3), got {len(ts.trials)}")
-    setup = setup_for(ts, config=config, overrides=overrides)
+    setup = setup_for(ts, config=config, overrides=overrides, robot=robot, as_law=as_law)
     _check_trial0(setup)
-    s = setup.settings
     ref = _companion(ts, "reference", kind="none", noise=ts.noise, min_trials=len(ts.trials))
+    check_desired(ts, [s for s in (nf, ref) if s is not None])
+    if not as_law:                  # under another law the logged inputs are, by design, not its updates
+        check_inputs(setup)
+        if nf is not None:
+            check_inputs(setup, nf)
+    _check_errors(ts)
+    return setup, nf, ref
+
+
+def validate_set(path: str | Path, *, config: str | Path | None = None, overrides: Sequence[str] = (),
+                 fir_samples: int | None = None, confidence: float = 0.95, pairs: str = "first",
+                 robot: str | None = None, as_law: bool = False) -> SetValidation:
+    """Validate one logged ILC trial set against the analysis and identify its plant (module docstring).
+
+    Before anything is judged, the set must be consistent (bad input otherwise): a v2 set's recorded law and
+    controller agree with the configuration (unless ``as_law``), trial 0 has no input, every trial's input is
+    the law's update of the previous one (unless ``as_law``), one q_d across trials and companions, and a
+    non-zero measured error.
+    """
+    if pairs not in ("first", "all"):
+        raise InvalidParameter(f"--pairs: expected 'first' or 'all', got {pairs!r}")
+    setup, nf, ref = _checked_sets(path, config=config, overrides=overrides, robot=robot, as_law=as_law)
+    ts, s = setup.trials, setup.settings
     contraction_set = LoggedSetup(nf, s, setup.laws, setup.coupling, setup.coupling_source) if nf else setup
     errors = ts.errors_rad()
     references = ref.errors_rad()[:len(errors)] if ref else [errors[0]] * len(errors)
@@ -247,9 +384,10 @@ def validate_set(path: str | Path, *, config: str | Path | None = None, override
         frfs.append(est)
         conds.append(condition_on_identified(law, est, model=siso[i], below_hz=s.ilc_robust_cutoff_hz[i]))
         models.append(siso[i].freqresp(2 * np.pi * est.f_hz))
+    notes = tuple(dict.fromkeys(ts.notes + (nf.notes if nf else ()) + (ref.notes if ref else ())))
     return SetValidation(setup, "noise_free" if nf else "noisy",
                          "related.reference" if ref else "d^j = e^0 (repetitive assumption)", val,
-                         tuple(frfs), tuple(conds), tuple(models))
+                         tuple(frfs), tuple(conds), tuple(models), notes)
 
 
 def validate_folder(folder: str | Path, **options: Any) -> list[SetValidation]:

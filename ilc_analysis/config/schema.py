@@ -278,6 +278,34 @@ def parse_override(text: str) -> tuple[str, str, Any]:
 MAX_FILE_BYTES = 1_000_000
 
 
+def _read_regular(p: Path, flag: str) -> bytes:
+    """At most MAX_FILE_BYTES + 1 bytes of a regular file (a FIFO would block ``open``, a device never end)."""
+    import errno
+    import os
+    import stat
+
+    try:
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except FileNotFoundError:
+        raise ConfigError(f"{flag}: expected an existing TOML file, got {str(p)!r}") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{flag}: expected a TOML file, got the directory {str(p)!r}") from None
+    except OSError as exc:
+        what = "a FIFO" if exc.errno == errno.ENXIO else exc.strerror
+        raise ConfigError(f"{flag}: expected a readable TOML file, got {str(p)!r} ({what})") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if stat.S_ISDIR(mode):
+            raise ConfigError(f"{flag}: expected a TOML file, got the directory {str(p)!r}")
+        if not stat.S_ISREG(mode):
+            raise ConfigError(f"{flag}: expected a regular TOML file, got a "
+                              f"{'FIFO' if stat.S_ISFIFO(mode) else 'device or special file'} {str(p)!r}")
+        with os.fdopen(os.dup(fd), "rb") as fh:
+            return fh.read(MAX_FILE_BYTES + 1)
+    finally:
+        os.close(fd)
+
+
 def read_toml(path: str | Path, *, flag: str) -> dict[str, Any]:
     """Parse the TOML file ``path`` given by ``flag``, refusing anything but a small UTF-8 TOML text.
 
@@ -290,13 +318,7 @@ def read_toml(path: str | Path, *, flag: str) -> dict[str, Any]:
     p = Path(path)
     if str(path) == "":
         raise ConfigError(f"{flag}: expected a TOML file, got the empty path ''")
-    try:
-        with open(p, "rb") as fh:
-            raw = fh.read(MAX_FILE_BYTES + 1)
-    except FileNotFoundError:
-        raise ConfigError(f"{flag}: expected an existing TOML file, got {str(p)!r}") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{flag}: expected a TOML file, got the directory {str(p)!r}") from None
+    raw = _read_regular(p, flag)
     if len(raw) > MAX_FILE_BYTES:
         raise ConfigError(f"{flag}: expected a TOML file of at most {MAX_FILE_BYTES} bytes, got a larger one "
                           f"{str(p)!r}")
@@ -304,6 +326,7 @@ def read_toml(path: str | Path, *, flag: str) -> dict[str, Any]:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise ConfigError(f"{flag}: expected a UTF-8 text file, got undecodable bytes in {str(p)!r}") from None
+    text = text.removeprefix("\ufeff")              # a UTF-8 byte-order mark (editors on Windows) is not TOML
     if "\x00" in text:
         raise ConfigError(f"{flag}: expected a text file, got NUL bytes in {str(p)!r}")
     try:
