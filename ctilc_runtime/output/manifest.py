@@ -156,22 +156,27 @@ def _sort(root: Path) -> None:
     tmp = path.with_name(MANIFEST_NAME + ".sorting")
     writer = _writer(root)
     head = _HEADER + (f"{_COMMAND} {writer}\n" if writer else "")
-    tmp.write_text(head + "".join(rel + "\n" for rel in sorted(listed(root))), encoding="utf-8")
+    tmp.write_text(head + "".join(rel + "\n" for rel in sorted(_written(root))), encoding="utf-8")
     os.replace(tmp, path)
+
+
+def _written(root: Path) -> list[str]:
+    """Listed files that exist (a command may remove what it wrote when it fails half-way: import-bag)."""
+    return [rel for rel in listed(root) if (root / rel).exists() or (root / rel).is_symlink()]
 
 
 def release() -> None:
     """End the command: drop the previous run's files (or restore them if nothing was written); forget the claims."""
     for root, (moved, created) in _CLAIMED.items():
         previous = root / PREVIOUS_NAME
-        if created and not listed(root):          # nothing written into a folder we created: remove it again
+        if created and not _written(root):        # nothing written into a folder we created: remove it again
             (root / MANIFEST_NAME).unlink(missing_ok=True)
             try:
                 root.rmdir()
             except OSError:
                 pass
             continue
-        if not listed(root) and moved:            # nothing written (refused input): put the old run back
+        if not _written(root) and moved:          # nothing written (refused input): put the old run back
             for rel in moved:
                 (root / rel).parent.mkdir(parents=True, exist_ok=True)
                 os.replace(previous / rel, root / rel)
