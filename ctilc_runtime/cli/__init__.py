@@ -36,6 +36,8 @@ __all__ = ["main", "COMMANDS"]
 
 #: Commands that draw their own progress (the others get an elapsed-time indicator on a TTY).
 _OWN_PROGRESS = frozenset({"reproduce", "run"})
+#: Commands that resume from what their --out holds: its files stay in place (manifest.claim(keep=True)).
+_RESUMABLE = frozenset({"campaign"})
 
 #: Subcommand modules, in the order ``ctilc --help`` lists them.
 COMMANDS: tuple[str, ...] = ("lemma", "check", "region", "dob", "audit", "analyze", "reproduce", "sweep", "run",
@@ -193,7 +195,8 @@ def _call(args: argparse.Namespace, argv: Sequence[str], out: IO[str],
     cmd = f"ctilc {args.command}"
     try:
         if getattr(args, "out", None) is not None:
-            manifest.claim(args.out, command=args.command)   # clears what it wrote there before, refuses others'
+            manifest.claim(args.out, command=args.command,    # clears what it wrote there before, refuses others'
+                           keep=args.command in _RESUMABLE)
         if args.command in _OWN_PROGRESS:
             return int(args.func(args, out)), ""
         with Activity(sys.stderr, cmd, forced=_common.progress_choice(args)):

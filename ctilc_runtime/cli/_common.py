@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import signal
+import sys
 import threading
 from pathlib import Path
 from typing import Any
@@ -63,26 +64,48 @@ def config_from_args(args: argparse.Namespace) -> Config:
 
 class _Interrupted:
     """SIGTERM handled like SIGINT: the first signal raises KeyboardInterrupt, later ones are ignored so the
-    partial report can still be written."""
+    partial report can still be written.
+
+    A KeyboardInterrupt raised while Python runs a finalizer (``__del__``, a weakref callback) cannot
+    propagate: Python prints "Exception ignored in ..." and the interrupt is lost (issue 27, seen on
+    SIGTERM of ``reproduce``).  While the command runs, ``sys.unraisablehook`` catches that case quietly
+    and delivers the interrupt again, to the code the finalizer interrupted.
+    """
 
     def __init__(self) -> None:
         self.signum: int | None = None
         self._previous: dict[int, Any] = {}
+        self._redeliver = False
+        self._hook: Any = None
 
     def _handler(self, signum: int, _frame: Any) -> None:
         if self.signum is None:
             self.signum = signum
             raise KeyboardInterrupt
+        if self._redeliver:
+            self._redeliver = False
+            raise KeyboardInterrupt
+
+    def _unraisable(self, unraisable: Any) -> None:
+        if self.signum is not None and unraisable.exc_type is not None and \
+                issubclass(unraisable.exc_type, KeyboardInterrupt):
+            self._redeliver = True
+            signal.raise_signal(self.signum)           # handled again at the next check, outside the finalizer
+            return
+        self._hook(unraisable)
 
     def __enter__(self) -> "_Interrupted":
         if threading.current_thread() is threading.main_thread():
             for sig in (signal.SIGTERM, signal.SIGINT):
                 self._previous[sig] = signal.signal(sig, self._handler)
+            self._hook, sys.unraisablehook = sys.unraisablehook, self._unraisable
         return self
 
     def __exit__(self, *_exc: Any) -> None:
         for sig, handler in self._previous.items():
             signal.signal(sig, handler)
+        if self._hook is not None:
+            sys.unraisablehook = self._hook
 
     @property
     def exit_code(self) -> int:

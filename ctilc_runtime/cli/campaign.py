@@ -10,7 +10,10 @@ per joint: predicted and measured contraction, converged RMS vs floor and
 the validated/refuted/inconclusive verdict.
 
 Records stream to DIR/points/part-*.parquet as points finish; rerunning
-the same spec with the same --out resumes (finished points are kept).
+the same spec with the same --out resumes (the part files are read in
+place; a damaged one is named, kept and its points run again).  DIR is
+locked while the campaign runs (a second campaign on it is refused; a
+killed one leaves no stale lock).
 DIR/summary.json (the --json object), contraction_error.png and
 verdict_fractions.png are written at the end.  --max-new-points N stops
 after N new points (resumable); 0 summarizes the finished points of an
@@ -62,6 +65,9 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     files = write_campaign_figures(result, args.out)
     summary = result.summary()
     out.write(dumps_json(summary) if args.json else _text(summary, files))
+    for d in summary["damaged_parts"]:
+        sys.stderr.write(f"ctilc campaign: note: {args.out / d['file']} cannot be read ({d['reason']}); kept as it "
+                         f"is, its points were run again\n")
     return 0 if result.all_validated else 1
 
 

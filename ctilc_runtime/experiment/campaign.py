@@ -34,11 +34,18 @@ Executors and streaming
 Points are evaluated by :func:`ctilc_runtime.experiment.sweep._mapper`
 (local ProcessPool or dask, as for sweeps) in chunks of ``2 * workers``
 points; after each chunk its records are written to
-``DIR/points/part-NNNNN.parquet``.  A crash or Ctrl-C keeps every finished
-chunk.  Rerunning the same spec with the same ``--out`` resumes: records
-whose ``spec_hash`` and knobs match are kept (the CLI's manifest claim moves
-the previous run's files aside; they are read from there and written back as
-one part) and only the missing points run.
+``DIR/points/part-NNNNN.parquet`` (atomically: a temporary file fsynced and
+renamed, numbered after the highest part present).  A crash, a kill or
+Ctrl-C at any instant keeps every finished chunk.  Rerunning the same spec
+with the same ``--out`` resumes: the part files are read in place (never
+moved aside: issue 27, a resume killed during its spec check lost them
+all), records whose ``spec_hash`` and knobs match are kept and only the
+missing points run.  A part file that cannot be read is named in
+``damaged_parts`` (and a note), kept as it is, and its points are run
+again; one holding another spec's records makes the folder refused (use
+another ``--out``).  The CLI locks ``--out`` for the run
+(:mod:`ctilc_runtime.output.folder_lock`), so two campaigns never append to
+one folder.
 
 Summary and shrinking
 ---------------------
@@ -59,6 +66,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import re
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -73,8 +81,8 @@ from ctilc_runtime.output.manifest import PREVIOUS_NAME
 from ctilc_runtime.experiment.campaign_spec import CampaignSpec, Knob
 from ctilc_runtime.experiment.sweep import _mapper, _sig_digits
 
-__all__ = ["KINDS", "VERDICTS", "CampaignResult", "evaluate_point", "run_point", "run_campaign",
-           "read_records", "shrink_failure", "signature", "knob_defaults", "summarize"]
+__all__ = ["KINDS", "VERDICTS", "CampaignResult", "PartScan", "evaluate_point", "run_point", "run_campaign",
+           "read_records", "scan_parts", "shrink_failure", "signature", "knob_defaults", "summarize"]
 
 KINDS = ("control", "command")
 VERDICTS = ("validated", "refuted", "inconclusive")
@@ -255,35 +263,118 @@ def _to_parquet(records: Sequence[Mapping[str, Any]]) -> bytes:
     return buf.getvalue()
 
 
+_PART = re.compile(r"part-(\d{5,})\.parquet")
+
+
 def _parts(folder: Path) -> list[Path]:
-    return sorted((folder / "points").glob("part-*.parquet"))
+    """``folder/points/part-*.parquet`` in part order."""
+    points = folder / "points"
+    if not points.is_dir():
+        return []
+    found = [p for p in points.iterdir() if _PART.fullmatch(p.name)]
+    return sorted(found, key=lambda p: int(_PART.fullmatch(p.name).group(1)))
+
+
+@dataclass(frozen=True)
+class PartScan:
+    """What a campaign folder holds for a spec.
+
+    Attributes
+    ----------
+    records : dict
+        Finished records of the spec by point index.
+    damaged : tuple of (str, str)
+        (part file, why it cannot be read): kept in place, its points run again.
+    foreign : tuple of (str, str)
+        (part file, spec_hash) of records of another spec.
+    legacy : bool
+        Records came from ``.ctilc-previous`` (where an earlier version moved the parts aside).
+    next_part : int
+        Number of the next part file (after the highest present, damaged ones included).
+    """
+
+    records: dict[int, dict[str, Any]]
+    damaged: tuple[tuple[str, str], ...]
+    foreign: tuple[tuple[str, str], ...]
+    legacy: bool
+    next_part: int
+
+
+def _read_part(path: Path) -> list[dict[str, Any]]:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from ctilc_runtime.output.files import read_regular
+
+    raw = read_regular(path, what="--out", max_bytes=1 << 30)
+    rows = pq.read_table(pa.BufferReader(raw)).to_pylist()
+    if any(not isinstance(r.get("index"), int) or not isinstance(r.get("spec_hash"), str) for r in rows):
+        raise ValueError("a row without an integer index or a spec_hash")
+    return rows
+
+
+def scan_parts(folder: str | Path, spec: CampaignSpec) -> PartScan:
+    """Read every part file of ``folder`` in place (and those an earlier version moved to ``.ctilc-previous``)."""
+    folder = Path(folder)
+    points, h = spec.points(), spec.spec_hash()
+    out: dict[int, dict[str, Any]] = {}
+    damaged, foreign, legacy = [], [], False
+    parts = _parts(folder)
+    numbers = [int(_PART.fullmatch(p.name).group(1)) for p in parts]
+    for source, files in ((False, parts), (True, _parts(folder / PREVIOUS_NAME))):
+        for p in files:
+            rel = p.relative_to(folder).as_posix()
+            try:
+                rows = _read_part(p)
+            except Exception as exc:             # noqa: BLE001 - torn, foreign or not parquet at all: named, kept
+                damaged.append((rel, f"{type(exc).__name__}: {' '.join(str(exc).split())[:120]}"))
+                continue
+            for r in rows:
+                i = r["index"]
+                if r["spec_hash"] != h:
+                    foreign.append((rel, r["spec_hash"]))
+                    break
+                if 0 <= i < len(points) and all(r.get(f"knob.{k}") == v for k, v in points[i].items()):
+                    legacy |= source and i not in out
+                    out.setdefault(i, r)
+    return PartScan(out, tuple(damaged), tuple(dict.fromkeys(foreign)), legacy, max(numbers, default=-1) + 1)
 
 
 def read_records(folder: str | Path, spec: CampaignSpec) -> tuple[dict[int, dict[str, Any]], bool]:
-    """Finished records of ``spec`` under ``folder`` (its parts, else those the manifest claim moved aside).
+    """Finished records of ``spec`` under ``folder`` (:func:`scan_parts`), and whether some came from the
+    ``.ctilc-previous`` folder of an earlier version."""
+    scan = scan_parts(folder, spec)
+    return scan.records, scan.legacy
 
-    Returns ``(records by index, from_previous)``; records of another spec
-    (``spec_hash``) or whose knobs differ from the spec's point are ignored.
-    """
-    import pyarrow.parquet as pq
 
-    folder = Path(folder)
-    parts, previous = _parts(folder), False
-    if not parts:
-        parts, previous = _parts(folder / PREVIOUS_NAME), True
-    points, h = spec.points(), spec.spec_hash()
-    out: dict[int, dict[str, Any]] = {}
-    for p in parts:
-        try:
-            rows = pq.read_table(p).to_pylist()
-        except Exception:                        # a torn or foreign file: its points run again
-            continue
-        for r in rows:
-            i = r.get("index")
-            if (r.get("spec_hash") == h and isinstance(i, int) and 0 <= i < len(points)
-                    and all(r.get(f"knob.{k}") == v for k, v in points[i].items())):
-                out[i] = r
-    return out, previous
+def _remove_stale_temporaries(folder: Path) -> None:
+    """Temporary part files of a write that was killed before its rename (``.part-*.tmp``; the folder is locked)."""
+    points = folder / "points"
+    if points.is_dir():
+        for p in points.glob(".part-*.tmp"):
+            p.unlink(missing_ok=True)
+
+
+def _resume(folder: Path | None, spec: CampaignSpec) -> tuple[dict[int, dict[str, Any]], PartScan | None]:
+    """The finished records of ``folder``; legacy records are written back into ``points/`` before their folder goes."""
+    if folder is None:
+        return {}, None
+    _remove_stale_temporaries(folder)
+    scan = scan_parts(folder, spec)
+    if scan.foreign:
+        rel, other = scan.foreign[0]
+        raise InvalidParameter(f"--out: expected a new folder or one holding this spec's campaign (spec_hash "
+                               f"{spec.spec_hash()}), got {str(folder)!r} with the records of another spec "
+                               f"(spec_hash {other} in {rel}); use another --out")
+    done = dict(scan.records)
+    if scan.legacy:
+        write_bytes(folder / "points" / f"part-{scan.next_part:05d}.parquet",
+                    _to_parquet([done[i] for i in sorted(done)]))
+        import shutil
+
+        shutil.rmtree(folder / PREVIOUS_NAME)
+        scan = scan_parts(folder, spec)
+    return done, scan
 
 
 # ------------------------------------------------------------------ summary
@@ -359,6 +450,9 @@ class CampaignResult:
     executor : str
     workers : int or None
     wall_s : float
+    files : tuple of str
+    damaged : tuple of (str, str)
+        Part files that could not be read (relative path, reason): kept, their points run again.
     """
 
     spec: CampaignSpec
@@ -369,6 +463,7 @@ class CampaignResult:
     workers: int | None
     wall_s: float
     files: tuple[str, ...] = field(default=())
+    damaged: tuple[tuple[str, str], ...] = field(default=())
 
     @property
     def complete(self) -> bool:
@@ -385,6 +480,7 @@ class CampaignResult:
         out = summarize(self.spec, self.records, self.failures)
         out["run"] = {"computed": self.computed, "resumed": len(self.records) - self.computed,
                       "executor": self.executor, "workers": self.workers, "wall_s": self.wall_s}
+        out["damaged_parts"] = [{"file": f, "reason": why} for f, why in self.damaged]
         return out
 
 
@@ -414,11 +510,8 @@ def run_campaign(spec: CampaignSpec, *, out: str | Path | None = None, executor:
     t0 = time.perf_counter()
     n_workers = (os.cpu_count() or 1) if workers is None else workers
     folder = None if out is None else Path(out)
-    done, previous = read_records(folder, spec) if folder is not None else ({}, False)
-    part = len(_parts(folder)) if folder is not None and not previous else 0
-    if folder is not None and previous and done:
-        write_bytes(folder / "points" / f"part-{part:05d}.parquet", _to_parquet([done[i] for i in sorted(done)]))
-        part += 1
+    done, scan = _resume(folder, spec)
+    part = scan.next_part if scan is not None else 0
     points = spec.points()
     todo = [i for i in range(len(points)) if i not in done][:max_new_points]
     say(f"{len(done)} of {len(points)} points finished before; running {len(todo)}")
@@ -436,8 +529,7 @@ def run_campaign(spec: CampaignSpec, *, out: str | Path | None = None, executor:
         finished = len(records) == len(points)
         failures = _shrink_all(spec, records, pmap, shrink=spec.shrink and (finished or max_new_points == 0))
     result = CampaignResult(spec, records, tuple(failures), len(todo), executor, None if scheduler else n_workers,
-                            time.perf_counter() - t0)
+                            time.perf_counter() - t0, damaged=scan.damaged if scan is not None else ())
     if folder is not None:
         write_json(folder / "summary.json", result.summary())
     return result
-

@@ -206,13 +206,30 @@ def _check_points(spec: CampaignSpec) -> None:
         raise ConfigError(f"{what}: expected at most {MAX_CAMPAIGN_POINTS} points, got {n}")
 
 
+def _settings(spec: CampaignSpec, knobs: Mapping[str, Any]) -> None:
+    """The arm's configuration at ``knobs`` loaded *and* turned into run settings (the cross-key checks a run
+    makes: trial length against the ramp and T_s, frequencies below Nyquist, the physics step)."""
+    from ctilc_runtime.experiment.budget import check_budget
+    from ctilc_runtime.experiment.runtime_config import run_settings
+
+    check_budget(run_settings(spec.load(knobs)))
+
+
 def _check_values(spec: CampaignSpec) -> None:
     """Load the arm's configuration at every knob's extreme values: bad values are refused naming the knob."""
-    spec.load({})
+    try:
+        _settings(spec, {})
+    except ConfigError as exc:
+        text = str(exc)
+        for key, name in (("experiment.duration_s", "duration_s"), ("experiment.iterations", "iterations")):
+            if text.startswith(key):
+                raise ConfigError(f"campaign.{name}: value {getattr(spec, name)!r} refused by the configuration: "
+                                  f"{text}") from None
+        raise ConfigError(f"campaign: the base configuration (robot, config, set) is refused: {text}") from None
     for k in spec.knobs:
         for v in k.extremes:
             try:
-                spec.load({k.key: v})
+                _settings(spec, {k.key: v})
             except ConfigError as exc:
                 raise ConfigError(f"campaign.knobs.{k.key}: value {v!r} refused by the configuration: {exc}") from None
 

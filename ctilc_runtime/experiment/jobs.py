@@ -32,6 +32,7 @@ import dataclasses
 import functools
 import json
 import multiprocessing
+import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -407,6 +408,9 @@ def run_jobs(settings: RunSettings, jobs: Sequence[Job], *, out: str | Path | No
     if workers <= 1 or len(jobs) <= 1:
         return [run_job(settings, job, out) for job in jobs]
     order = sorted(range(len(jobs)), key=lambda i: -jobs[i].n_trials)
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=_pool_context()) as pool:
+    from ilc_analysis.compute.parent_death import die_with_parent
+
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=_pool_context(),
+                             initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
         futures = {i: pool.submit(run_job, settings, jobs[i], out) for i in order}
         return [futures[i].result() for i in range(len(jobs))]

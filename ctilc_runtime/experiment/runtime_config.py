@@ -17,6 +17,7 @@ instead (:mod:`ctilc_runtime.experiment.validation`).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -303,6 +304,23 @@ def _drive(cfg: Config) -> tuple[tuple[float, ...] | None, DriveOverrides]:
     return gears, drive
 
 
+#: Argument names of the runtime's constructors -> the configuration keys they come from (issue 27: a campaign's
+#: duration_s = 0.001 failed naming ``duration_s``, an internal name).
+_ARG_KEYS = {"duration_s": "experiment.duration_s", "ramp_s": "trajectory.ramp_s", "q0_deg": "trajectory.q0_deg",
+             "frequencies_hz": "trajectory.frequencies_hz", "amplitudes_deg": "trajectory.amplitude_scale",
+             "dt_s": "sampling.T_s"}
+
+
+def _config_message(message: str) -> str:
+    """A constructor's message with its argument names replaced by configuration keys."""
+    name, sep, rest = message.partition(":")
+    if not sep or name not in _ARG_KEYS:
+        return f"configuration: {message}"
+    for arg, key in _ARG_KEYS.items():
+        rest = re.sub(rf"(?<![\w.]){arg}\b", key, rest)
+    return f"{_ARG_KEYS[name]}:{rest}"
+
+
 def run_settings(cfg: Config) -> RunSettings:
     """Validate the cross-key conditions and freeze the settings of a run.
 
@@ -325,8 +343,8 @@ def run_settings(cfg: Config) -> RunSettings:
             repetitive_phases_rad=default_phases_rad(cfg.n_joints))
     except ConfigError:
         raise
-    except ValueError as exc:                       # InvalidParameter from a constructor: name the section
-        raise ConfigError(f"configuration: {exc}") from None
+    except ValueError as exc:                       # InvalidParameter from a constructor: name the key
+        raise ConfigError(_config_message(str(exc))) from None
     try:
         substeps_for(cfg.get("sampling.T_s"), cfg.get("robot.timestep_s"))
     except InvalidParameter as exc:

@@ -99,8 +99,11 @@ def _local(workers: int) -> Iterator[Mapper]:
     if workers == 0:
         yield lambda fn, *its: [fn(*args) for args in zip(*its)]
         return
+    from ilc_analysis.compute.parent_death import die_with_parent
+
     with _environment(_SINGLE_THREAD_ENV), ProcessPoolExecutor(
-            max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            max_workers=workers, mp_context=multiprocessing.get_context("spawn"), initializer=die_with_parent,
+            initargs=(os.getpid(),)) as pool:
         yield lambda fn, *its: list(pool.map(fn, *its))
 
 

@@ -12,7 +12,16 @@ anything is computed:
   :func:`release` deletes them when the command wrote anything, and puts
   them back when it wrote nothing (bad input refused before any output);
 * a non-empty folder without a manifest is refused (ctilc did not write
-  it, and deleting a user's files is not ours to do).
+  it, and deleting a user's files is not ours to do);
+* with ``keep=True`` (a resumable command: ``campaign``) nothing is moved:
+  the folder's files stay where they are and are read in place, and the
+  manifest keeps listing them (a resume killed at any instant loses no
+  finished record: issue 27).
+
+The folder is locked for the command (:mod:`ctilc_runtime.output.folder_lock`:
+a second command on the same ``--out`` is refused while the first runs; a
+killed run leaves no stale lock) before anything in it is looked at, and
+unlocked by :func:`release` after everything else.
 
 While a folder is claimed, :func:`record` (called by
 :func:`ctilc_runtime.output.atomic.write_bytes` before the rename) appends
@@ -30,6 +39,8 @@ from pathlib import Path
 
 from ilc_analysis.exceptions import InvalidParameter
 
+from ctilc_runtime.output import folder_lock
+
 __all__ = ["MANIFEST_NAME", "PREVIOUS_NAME", "claim", "record", "release", "listed", "writer_of"]
 
 MANIFEST_NAME = ".ctilc-manifest"
@@ -38,8 +49,9 @@ PREVIOUS_NAME = ".ctilc-previous"
 _HEADER = "# files written by ctilc into this folder (one per line); the next ctilc run here deletes them\n"
 #: The manifest line naming the subcommand that wrote the folder.
 _COMMAND = "# command:"
-#: Claimed folder -> (relative paths of the previous run moved aside, folder created by the claim).
-_CLAIMED: dict[Path, tuple[list[str], bool]] = {}
+#: Claimed folder -> (relative paths of the previous run moved aside, folder created by the claim, kept in place,
+#: the folder's lock).
+_CLAIMED: dict[Path, tuple[list[str], bool, bool, folder_lock.FolderLock]] = {}
 _SEEN: set[Path] = set()
 
 
@@ -87,41 +99,64 @@ def _writer(folder: Path) -> str | None:
     return next((ln[len(_COMMAND):].strip() for ln in lines[:3] if ln.startswith(_COMMAND)), None)
 
 
-def claim(folder: str | os.PathLike[str], *, flag: str = "--out", command: str | None = None) -> Path:
-    """Take ``folder`` for this command: create it, or clear what ctilc wrote there before.
+def _check_folder(path: Path, *, flag: str, command: str | None) -> bool:
+    """Raise unless ``path`` (a locked folder) may be claimed; True when it has a manifest."""
+    if (path / MANIFEST_NAME).is_file():
+        other = _writer(path)
+        if command is not None and other is not None and other != command:
+            raise InvalidParameter(f"{flag}: expected a new folder or one `ctilc {command}` wrote, got "
+                                   f"{str(path)!r}, written by `ctilc {other}` (its files would be replaced)")
+        return True
+    stray = sorted(e.name for e in path.iterdir() if e.name != folder_lock.LOCK_NAME)
+    if stray:
+        raise InvalidParameter(f"{flag}: expected an empty folder or one ctilc wrote (with {MANIFEST_NAME}), "
+                               f"got {str(path)!r} holding {stray[0]!r} and {len(stray) - 1} other entries")
+    return False
+
+
+def claim(folder: str | os.PathLike[str], *, flag: str = "--out", command: str | None = None,
+          keep: bool = False) -> Path:
+    """Take ``folder`` for this command: create and lock it, then clear what ctilc wrote there before.
 
     ``command`` (the subcommand) is recorded in the manifest; a folder another subcommand wrote is
     refused rather than cleared (``dob --out`` into a ``run`` folder deleted its trials: review finding).
+    ``keep`` leaves the previous files in place (a resumable command reads them there).
 
     Raises
     ------
     InvalidParameter
-        ``folder`` is a file, a non-empty folder without a manifest, or one another subcommand wrote.
+        ``folder`` is a file, a non-empty folder without a manifest, one another subcommand wrote, or one
+        another ctilc process is writing (locked).
     """
     path = Path(folder)
-    created = not path.exists()
     if str(folder).strip() == "":
         raise InvalidParameter(f"{flag}: expected a folder path, got the empty string {str(folder)!r}")
-    if path.exists() and not path.is_dir():
+    if (path.exists() or path.is_symlink()) and not path.is_dir():
         raise InvalidParameter(f"{flag}: expected a usable path (a folder), got the existing file {str(path)!r}")
-    if path.is_dir():
-        if (path / MANIFEST_NAME).is_file():
-            other = _writer(path)
-            if command is not None and other is not None and other != command:
-                raise InvalidParameter(f"{flag}: expected a new folder or one `ctilc {command}` wrote, got "
-                                       f"{str(path)!r}, written by `ctilc {other}` (its files would be replaced)")
-            moved = _move_aside(path)
-        else:
-            moved = []
-            stray = sorted(e.name for e in path.iterdir())
-            if stray:
-                raise InvalidParameter(f"{flag}: expected an empty folder or one ctilc wrote (with {MANIFEST_NAME}), "
-                                       f"got {str(path)!r} holding {stray[0]!r} and {len(stray) - 1} other entries")
-    else:
-        moved = []
+    created = not path.exists()
     path.mkdir(parents=True, exist_ok=True)
-    (path / MANIFEST_NAME).write_text(_HEADER + (f"{_COMMAND} {command}\n" if command else ""), encoding="utf-8")
-    _CLAIMED[path.resolve()] = (moved, created)
+    lock = None
+    try:
+        lock = folder_lock.acquire(path, flag=flag, command=command)
+        has_manifest = _check_folder(path, flag=flag, command=command)
+        moved = _move_aside(path) if has_manifest and not keep else []
+        if keep and has_manifest:
+            if _writer(path) is None and command:        # an earlier version's manifest: name the command now
+                _sort_with(path, command)
+        else:
+            (path / MANIFEST_NAME).write_text(_HEADER + (f"{_COMMAND} {command}\n" if command else ""),
+                                              encoding="utf-8")
+    except BaseException:
+        if lock is not None:
+            folder_lock.release(lock)
+        if created:
+            (path / MANIFEST_NAME).unlink(missing_ok=True)
+            try:
+                path.rmdir()
+            except OSError:
+                pass
+        raise
+    _CLAIMED[path.resolve()] = (moved, created, keep, lock)
     return path
 
 
@@ -147,17 +182,19 @@ def record(target: str | os.PathLike[str]) -> None:
             return
 
 
-def _sort(root: Path) -> None:
-    """Rewrite the manifest sorted: parallel writers append in any order, and a tracked manifest (the
-    reference report's) must be byte-identical when the same files were written."""
+def _sort_with(root: Path, writer: str | None) -> None:
     path = root / MANIFEST_NAME
-    if not path.is_file():
-        return
     tmp = path.with_name(MANIFEST_NAME + ".sorting")
-    writer = _writer(root)
     head = _HEADER + (f"{_COMMAND} {writer}\n" if writer else "")
     tmp.write_text(head + "".join(rel + "\n" for rel in sorted(_written(root))), encoding="utf-8")
     os.replace(tmp, path)
+
+
+def _sort(root: Path) -> None:
+    """Rewrite the manifest sorted: parallel writers append in any order, and a tracked manifest (the
+    reference report's) must be byte-identical when the same files were written."""
+    if (root / MANIFEST_NAME).is_file():
+        _sort_with(root, _writer(root))
 
 
 def _written(root: Path) -> list[str]:
@@ -166,24 +203,37 @@ def _written(root: Path) -> list[str]:
 
 
 def release() -> None:
-    """End the command: drop the previous run's files (or restore them if nothing was written); forget the claims."""
-    for root, (moved, created) in _CLAIMED.items():
-        previous = root / PREVIOUS_NAME
-        if created and not _written(root):        # nothing written into a folder we created: remove it again
-            (root / MANIFEST_NAME).unlink(missing_ok=True)
-            try:
-                root.rmdir()
-            except OSError:
-                pass
-            continue
-        if not _written(root) and moved:          # nothing written (refused input): put the old run back
-            for rel in moved:
-                (root / rel).parent.mkdir(parents=True, exist_ok=True)
-                os.replace(previous / rel, root / rel)
-            with open(root / MANIFEST_NAME, "a", encoding="utf-8") as fh:
-                fh.write("".join(rel + "\n" for rel in moved))
-        if previous.exists():
-            shutil.rmtree(previous)
-        _sort(root)
+    """End the command: drop the previous run's files (or restore them if nothing was written); forget the claims.
+
+    The folder's lock is released last, after every file operation."""
+    for root, (moved, created, keep, lock) in _CLAIMED.items():
+        try:
+            _finish(root, moved, created, keep)
+        finally:
+            folder_lock.release(lock, remove=(root / folder_lock.LOCK_NAME).exists())
+            if created and not any(root.iterdir()):
+                try:
+                    root.rmdir()
+                except OSError:
+                    pass
     _CLAIMED.clear()
     _SEEN.clear()
+
+
+def _finish(root: Path, moved: list[str], created: bool, keep: bool) -> None:
+    previous = root / PREVIOUS_NAME
+    if created and not _written(root):            # nothing written into a folder we created: remove it again
+        (root / MANIFEST_NAME).unlink(missing_ok=True)
+        return
+    if keep:                                      # resumable: never delete what the folder held
+        _sort(root)
+        return
+    if not _written(root) and moved:              # nothing written (refused input): put the old run back
+        for rel in moved:
+            (root / rel).parent.mkdir(parents=True, exist_ok=True)
+            os.replace(previous / rel, root / rel)
+        with open(root / MANIFEST_NAME, "a", encoding="utf-8") as fh:
+            fh.write("".join(rel + "\n" for rel in moved))
+    if previous.exists():
+        shutil.rmtree(previous)
+    _sort(root)

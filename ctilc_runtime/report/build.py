@@ -375,7 +375,10 @@ def _pool(workers: int):
 
     # fork: the workers start with this process's imports and configuration (spawn elsewhere).
     method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method))
+    from ilc_analysis.compute.parent_death import die_with_parent
+
+    return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method), initializer=die_with_parent,
+                               initargs=(os.getpid(),))
 
 
 def _stop_pool(pool) -> None:

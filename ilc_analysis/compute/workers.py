@@ -76,7 +76,10 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[tuple[Any, ...]], *, worke
     if n <= 1:
         return [fn(*t) for t in tasks]
     try:
-        with ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork")) as pool:
+        from ilc_analysis.compute.parent_death import die_with_parent
+
+        with ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context("fork"),
+                                 initializer=die_with_parent, initargs=(os.getpid(),)) as pool:
             futures = [pool.submit(fn, *t) for t in tasks]
             return [f.result() for f in futures]
     except BrokenProcessPool:
