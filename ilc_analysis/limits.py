@@ -26,7 +26,7 @@ from __future__ import annotations
 __all__ = ["T_S", "KP", "KD", "MIN_CUTOFF_T", "FILTER_ORDER", "INERTIA_RATIO", "DURATION_S", "SETTLE_S",
            "TIMESTEP_S", "MAX_SUBSTEPS", "ENCODER_BITS", "ITERATIONS", "WORKERS", "MAX_PHYSICS_STEPS",
            "GRID_POINTS", "MAX_SWEEP_POINTS", "ILC_GAIN", "ILC_ADVANCE", "TRIAL_SAMPLES", "TRIAL_SET_SAMPLES",
-           "TRIAL_FILES", "TRIAL_VALUE_ABS", "SUBNORMAL"]
+           "TRIAL_FILES", "TRIAL_VALUE_ABS", "SUBNORMAL", "DESIGN_DELAY_SAMPLES"]
 
 #: Sampling period (s).
 T_S = (1e-6, 1.0)
@@ -80,3 +80,10 @@ TRIAL_FILES = 10_000
 TRIAL_VALUE_ABS = 1e6
 #: Smallest normal double: non-zero magnitudes below it (subnormals) are refused everywhere.
 SUBNORMAL = 2.2250738585072014e-308
+#: Delay (samples) a gain design (``ctilc design``, the default gains of another arm) accepts: its exact
+#: robust-stability test in the inertia ratio solves ~40 generalized eigenproblems of 2 n^2 states per joint,
+#: n = 5 + delay loop states, a cost of O((5 + delay)^6): 0.04 s each at delay 10, 1 s at 20, ~2 min at 50
+#: (measured; issue 27: delay 20 took 274 s, 50 ran past 300 s inside one uninterruptible LAPACK call).  At 12
+#: the RA605's design takes ~30 s.  Larger delays need the gains given (pd.kp, pd.kd, dob.cutoff_hz,
+#: ilc.robust_cutoff_hz); ``analyze`` and ``run`` accept the full [0, 50].
+DESIGN_DELAY_SAMPLES = (0, 12)

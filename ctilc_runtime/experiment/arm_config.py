@@ -36,6 +36,7 @@ from typing import Any, Sequence
 import numpy as np
 import pinocchio as pin
 
+from ilc_analysis import limits
 from ilc_analysis.config.schema import Config, default_toml, load_config, parse_override, read_toml
 from ilc_analysis.design.gains import RULE, JointDesign, design_joint
 from ilc_analysis.exceptions import ConfigError, InvalidParameter
@@ -169,6 +170,11 @@ def arm_design(config: Config) -> ArmDesign:
     """Design the joints of ``config``'s arm (its plant set, sampling period and delay)."""
     from ctilc_runtime.experiment.arm_plants import arm_plant_set
 
+    delay = config.get("plant.delay_samples")
+    if delay > limits.DESIGN_DELAY_SAMPLES[1]:          # refused before any work (issue 27: 274 s at 20)
+        raise ConfigError(f"plant.delay_samples: expected at most {limits.DESIGN_DELAY_SAMPLES[1]} to design the gains "
+                          f"of {config.get('robot.model')} (the design's exact stability test costs O((5 + delay)^6)), "
+                          f"got {delay}; give pd.kp, pd.kd, dob.cutoff_hz and ilc.robust_cutoff_hz instead")
     ps = arm_plant_set(config)
     ranges = tuple((float(lo), float(hi)) for lo, hi in zip(ps.alpha_min, ps.alpha_max))
     dt, delay = config.get("sampling.T_s"), config.get("plant.delay_samples")

@@ -122,7 +122,8 @@ def default_fir_samples(n_samples: int, dt_s: float) -> int:
     return m
 
 
-#: Largest stacked regression matrix (entries): 3e7 float64 = 240 MB; beyond it the first pairs that fit are used.
+#: Largest stacked regression matrix (entries): 3e7 float64 = 240 MB; beyond it the first pairs (and of a trial
+#: longer than MAX_ENTRIES / m samples, its first samples) that fit are used.
 MAX_ENTRIES = 30_000_000
 
 
@@ -158,9 +159,13 @@ def identify_frf(dv: Sequence[FloatArray], de: Sequence[FloatArray], *, dt_s: fl
     m = default_fir_samples(n, dt_s) if fir_samples is None else int(fir_samples)
     if not 16 <= m <= n // 2:
         raise InvalidParameter(f"fir_samples: expected an integer in [16, {n // 2}] (half the trial), got {fir_samples!r}")
-    pairs = max(1, min(len(dv), MAX_ENTRIES // (n * m)))
-    a = np.vstack([_toeplitz_rows(np.asarray(x, dtype=np.float64), m) for x in dv[:pairs]])
-    y = np.concatenate([np.asarray(x, dtype=np.float64) for x in de[:pairs]])
+    # A prefix of a lifted convolution is exact (Delta e[:k] depends on Delta v[:k] only), so a long trial is fit
+    # on its first MAX_ENTRIES / m samples: the regression stays within MAX_ENTRIES (issue 27: 1e6 samples
+    # reached 5.1 GB).
+    rows = min(n, MAX_ENTRIES // m)
+    pairs = max(1, min(len(dv), MAX_ENTRIES // (rows * m)))
+    a = np.vstack([_toeplitz_rows(np.asarray(x, dtype=np.float64)[:rows], m) for x in dv[:pairs]])
+    y = np.concatenate([np.asarray(x, dtype=np.float64)[:rows] for x in de[:pairs]])
     scale = float(np.max(np.abs(a))) or 1.0                             # column scaling only (exact)
     # SVD, not the normal equations: A^T A squares the condition number, and its rounding turns the weakly
     # excited directions into eigenvalues of either sign; the singular values keep them small and positive,

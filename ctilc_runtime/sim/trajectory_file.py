@@ -35,9 +35,11 @@ t = 0 and t = T.  Outside the ramps q_d is the spline itself.
 from __future__ import annotations
 
 import csv
+import io
+import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import numpy as np
 import scipy.interpolate as si
@@ -46,6 +48,7 @@ from numpy.typing import NDArray
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.arguments import positive_float
 
+from ctilc_runtime.output.files import check_regular, read_regular
 from ctilc_runtime.sim.trajectory import Trajectory
 
 if TYPE_CHECKING:
@@ -57,6 +60,10 @@ __all__ = ["FileTrajectoryConfig", "read_trajectory_file", "file_trajectory", "c
 
 #: Largest number of rows read from a trajectory file.
 MAX_SAMPLES = 2_000_000
+#: Largest number of joint columns (the arms' bound, ``ctilc_runtime.sim.robot.model.MAX_JOINTS``).
+MAX_JOINT_COLUMNS = 12
+#: Largest trajectory file, and largest uncompressed .npz member (bytes): MAX_SAMPLES rows of 13 doubles.
+MAX_FILE_BYTES = MAX_SAMPLES * (MAX_JOINT_COLUMNS + 1) * 8 + 4096
 FloatArray = NDArray[np.float64]
 
 
@@ -93,32 +100,31 @@ def _fail(path: Path, what: str) -> InvalidParameter:
 
 
 def _read_csv(path: Path, joint_names: Sequence[str] | None) -> tuple[FloatArray, FloatArray]:
-    with path.open(newline="", encoding="utf-8") as f:
-        reader = csv.reader(f)
+    raw = read_regular(path, what="trajectory.path", max_bytes=MAX_FILE_BYTES)
+    try:
+        text = raw.decode("utf-8").removeprefix("\ufeff")          # a byte-order mark is skipped
+    except UnicodeDecodeError as exc:
+        raise _fail(path, f"expected UTF-8 text, got undecodable bytes at byte {exc.start}") from None
+    if text.count("\n") > MAX_SAMPLES + 1:
+        raise _fail(path, f"expected at most {MAX_SAMPLES} rows")
+    reader = csv.reader(io.StringIO(text))
+    try:
+        header = [h.strip() for h in next(reader)]
+    except StopIteration:
+        raise _fail(path, "expected a header line t_s,<joints...>, got an empty file") from None
+    if not header or header[0] != "t_s" or len(header) < 2:
+        raise _fail(path, f"expected the header to start with t_s and name the joints, got {header[:4]}")
+    names = header[1:]
+    order = _column_order(path, names, joint_names)
+    rows = []
+    for i, row in enumerate(reader, start=2):
+        if len(row) != len(header):
+            raise _fail(path, f"row {i}: expected {len(header)} columns, got {len(row)}")
         try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise _fail(path, "expected a header line t_s,<joints...>, got an empty file") from None
-        except UnicodeDecodeError as exc:
-            raise _fail(path, f"expected UTF-8 text, got undecodable bytes at byte {exc.start}") from None
-        if not header or header[0] != "t_s" or len(header) < 2:
-            raise _fail(path, f"expected the header to start with t_s and name the joints, got {header[:4]}")
-        names = header[1:]
-        order = _column_order(path, names, joint_names)
-        rows = []
-        try:
-            for i, row in enumerate(reader, start=2):
-                if len(rows) >= MAX_SAMPLES:
-                    raise _fail(path, f"expected at most {MAX_SAMPLES} rows")
-                if len(row) != len(header):
-                    raise _fail(path, f"row {i}: expected {len(header)} columns, got {len(row)}")
-                try:
-                    rows.append([float(x) for x in row])
-                except ValueError:
-                    bad = next(j for j, x in enumerate(row) if not _is_float(x))
-                    raise _fail(path, f"row {i}, column {header[bad]}: expected a number, got {row[bad]!r}") from None
-        except UnicodeDecodeError as exc:
-            raise _fail(path, f"expected UTF-8 text, got undecodable bytes at byte {exc.start}") from None
+            rows.append([float(x) for x in row])
+        except ValueError:
+            bad = next(j for j, x in enumerate(row) if not _is_float(x))
+            raise _fail(path, f"row {i}, column {header[bad]}: expected a number, got {row[bad]!r}") from None
     if len(rows) < 2:
         raise _fail(path, f"expected at least 2 rows of samples, got {len(rows)}")
     data = np.asarray(rows)
@@ -148,19 +154,62 @@ def _column_order(path: Path, names: list[str], joint_names: Sequence[str] | Non
     return [names.index(j) for j in joint_names]
 
 
+def _npy_header(fh: Any, path: Path, name: str) -> tuple[tuple[int, ...], np.dtype]:
+    """Shape and dtype of a .npy stream from its header, before any data is read."""
+    try:
+        version = np.lib.format.read_magic(fh)
+        read = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+        shape, _fortran, dtype = read(fh)
+    except (ValueError, OSError, SyntaxError) as exc:
+        raise _fail(path, f"expected a numpy array {name}, got: {' '.join(str(exc).split())[:120]}") from None
+    if dtype.kind not in "fiu" or dtype.hasobject:
+        raise _fail(path, f"expected numbers in {name}, got dtype {dtype}")
+    if math.prod(shape) > MAX_SAMPLES * (MAX_JOINT_COLUMNS + 1):
+        raise _fail(path, f"expected at most {MAX_SAMPLES} rows of at most {MAX_JOINT_COLUMNS} joints in {name}, "
+                          f"got shape {shape}")
+    return shape, dtype
+
+
+def _check_npz_index(path: Path) -> None:
+    """The members' uncompressed sizes from the zip index, before anything is decompressed (issue 27: a small
+    .npz expanded to 4.8 GB before the row count was checked)."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as z:
+            infos = z.infolist()
+            if len(infos) > 16:
+                raise _fail(path, f"expected the arrays t_s and q_rad, got {len(infos)} members")
+            for info in infos:
+                if info.file_size > MAX_FILE_BYTES:
+                    raise _fail(path, f"expected members of at most {MAX_FILE_BYTES} bytes uncompressed, got "
+                                      f"{info.filename!r} of {info.file_size} bytes")
+                if info.filename in ("t_s.npy", "q_rad.npy"):
+                    with z.open(info) as fh:
+                        _npy_header(fh, path, info.filename[:-4])
+    except zipfile.BadZipFile as exc:
+        raise _fail(path, f"expected a numpy .npz file, got: {exc}") from None
+
+
 def _read_numpy(path: Path) -> tuple[FloatArray, FloatArray]:
+    check_regular(path, what="trajectory.path", max_bytes=MAX_FILE_BYTES)
     try:
         if path.suffix == ".npz":
+            _check_npz_index(path)
             with np.load(path, allow_pickle=False) as z:
                 if "t_s" not in z or "q_rad" not in z:
                     raise _fail(path, f"expected arrays t_s and q_rad, got {sorted(z.files)}")
                 t, q = np.asarray(z["t_s"], float), np.asarray(z["q_rad"], float)
         else:
+            with open(path, "rb") as fh:
+                _npy_header(fh, path, "the file")
             a = np.asarray(np.load(path, allow_pickle=False), float)
             if a.ndim != 2 or a.shape[1] < 2:
                 raise _fail(path, f"expected an array of shape (N, n + 1) (t_s, q_1..q_n), got {a.shape}")
             t, q = a[:, 0], a[:, 1:]
     except (ValueError, OSError) as exc:
+        if isinstance(exc, InvalidParameter):
+            raise
         raise _fail(path, f"expected a numpy file, got: {str(exc).splitlines()[0]}") from None
     if t.ndim != 1 or q.ndim != 2 or q.shape[0] != t.size:
         raise _fail(path, f"expected t_s of shape (N,) and q_rad of shape (N, n), got {t.shape} and {q.shape}")
@@ -172,8 +221,9 @@ def _read_numpy(path: Path) -> tuple[FloatArray, FloatArray]:
 def read_trajectory_file(path: str | Path, *, joint_names: Sequence[str] | None) -> tuple[FloatArray, FloatArray]:
     """(t_s, q_rad) of a trajectory file, checked (columns, finite values, strictly increasing time from 0)."""
     p = Path(path)
-    if not p.is_file():
+    if not p.exists() and not p.is_symlink():
         raise InvalidParameter(f"trajectory.path: expected an existing CSV, .npy or .npz file, got {str(p)!r}")
+    check_regular(p, what="trajectory.path", max_bytes=MAX_FILE_BYTES)
     t, q = _read_numpy(p) if p.suffix in (".npy", ".npz") else _read_csv(p, joint_names)
     if joint_names is not None and q.shape[1] != len(joint_names):
         raise _fail(p, f"expected {len(joint_names)} joint columns, got {q.shape[1]}")

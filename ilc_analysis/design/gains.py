@@ -37,6 +37,7 @@ from ilc_analysis.systems.discretize import impulse_invariant
 from ilc_analysis.dob.observer import design_q
 from ilc_analysis.dob.cutoff import max_stable_cutoff
 from ilc_analysis.dob.robust import loop_margins
+from ilc_analysis import limits
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.ilc.convergence import convergence, make_law
 from ilc_analysis.ilc.filters import robust_filter
@@ -137,6 +138,9 @@ def design_joint(*, dt_s: float, alpha_range: tuple[float, float], delay_samples
     """
     t = positive_float("dt_s", dt_s)
     d = nonneg_int("delay_samples", delay_samples)
+    if d > limits.DESIGN_DELAY_SAMPLES[1]:
+        raise InvalidParameter(f"delay_samples: expected at most {limits.DESIGN_DELAY_SAMPLES[1]} for a design (its "
+                               f"exact stability test costs O((5 + delay)^6)), got {d}")
     a_lo, a_hi = (positive_float("alpha_range", a) for a in alpha_range)
     lo, hi = ROBUST_WIDEN[0] * min(a_lo, a_hi), ROBUST_WIDEN[1] * max(a_lo, a_hi)
     wn, pm = None, -math.inf

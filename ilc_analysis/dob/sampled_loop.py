@@ -209,7 +209,7 @@ def pd_discrete(gains: PdGains, *, dt_s: float) -> Lti:
 def delay_line(samples: int, *, dt_s: float) -> Lti:
     """z^-samples as a shift register (a static unit gain for 0 samples)."""
     d = nonneg_int("delay_samples", samples)
-    if d > MAX_DELAY_SAMPLES:
+    if d > MAX_DELAY_SAMPLES + 1:          # + 1: the analysis's "one sample more" perturbed plant at the bound
         raise InvalidParameter(f"delay_samples: expected an integer in [0, {MAX_DELAY_SAMPLES}], got {d}")
     t = positive_float("dt_s", dt_s)
     if d == 0:
