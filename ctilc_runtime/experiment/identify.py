@@ -127,13 +127,33 @@ def default_fir_samples(n_samples: int, dt_s: float) -> int:
 MAX_ENTRIES = 30_000_000
 
 
-def _toeplitz_rows(x: FloatArray, m: int) -> FloatArray:
-    """A with A[t, k] = x[t - k] (zero for t < k): the lifted convolution with the first m taps."""
-    n = x.size
-    a = np.zeros((n, m))
-    for k in range(m):
-        a[k:, k] = x[:n - k]
-    return a
+def _svd_of_regression(xs: Sequence[FloatArray], y: FloatArray, m: int,
+                       scale: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Singular values and right vectors of A / scale (A the stacked lifted matrices of ``xs``) and U^T y.
+
+    SVD, not the normal equations: A^T A squares the condition number, and its rounding turns the weakly
+    excited directions into eigenvalues of either sign; the singular values keep them small and positive,
+    so their (large) variance is what the radius reports.  The SVD is taken of R from a Householder QR of
+    [A / scale, y] done in place (LAPACK dgeqrf): A = Q R has A's singular values and right vectors, and
+    Q^T y is R's last column, so neither U (rows x m) nor a copy of A is ever formed -- one matrix of
+    MAX_ENTRIES doubles at most.
+    """
+    import scipy.linalg as sla
+
+    rows = xs[0].size
+    aug = np.zeros((rows * len(xs), m + 1), order="F")        # Fortran order: factorized in place, no copy
+    for p, x in enumerate(xs):
+        block = aug[p * rows:(p + 1) * rows]
+        for k in range(m):
+            block[k:, k] = x[:rows - k] / scale
+        block[:, m] = y[p * rows:(p + 1) * rows]
+    lwork = int(sla.lapack.dgeqrf_lwork(aug.shape[0], aug.shape[1])[0])      # blocked (the minimum is unblocked)
+    qr, _tau, _work, info = sla.lapack.dgeqrf(aug, lwork=max(lwork, aug.shape[1]), overwrite_a=1)
+    if info != 0:
+        raise InvalidParameter(f"trial pairs: the lifted regression could not be factorized (LAPACK info {info})")
+    r = np.triu(qr[:m + 1])
+    u_r, sv, vt = np.linalg.svd(r[:m, :m])
+    return sv, vt, u_r.T @ r[:m, m]
 
 
 def identify_frf(dv: Sequence[FloatArray], de: Sequence[FloatArray], *, dt_s: float, fir_samples: int | None = None,
@@ -164,16 +184,13 @@ def identify_frf(dv: Sequence[FloatArray], de: Sequence[FloatArray], *, dt_s: fl
     # reached 5.1 GB).
     rows = min(n, MAX_ENTRIES // m)
     pairs = max(1, min(len(dv), MAX_ENTRIES // (rows * m)))
-    a = np.vstack([_toeplitz_rows(np.asarray(x, dtype=np.float64)[:rows], m) for x in dv[:pairs]])
+    xs = [np.asarray(x, dtype=np.float64)[:rows] for x in dv[:pairs]]
     y = np.concatenate([np.asarray(x, dtype=np.float64)[:rows] for x in de[:pairs]])
-    scale = float(np.max(np.abs(a))) or 1.0                             # column scaling only (exact)
-    # SVD, not the normal equations: A^T A squares the condition number, and its rounding turns the weakly
-    # excited directions into eigenvalues of either sign; the singular values keep them small and positive,
-    # so their (large) variance is what the radius reports.
-    u, sv, vt = np.linalg.svd(a / scale, full_matrices=False)
+    scale = max(float(np.max(np.abs(x))) for x in xs) or 1.0          # column scaling only (exact)
+    sv, vt, u_qty = _svd_of_regression(xs, y, m, scale)
     ok = sv > 0.0                                                        # a zero singular value: H undetermined
-    h = vt[ok].T @ ((u[:, ok].T @ y) / sv[ok]) / scale
-    resid = y - a @ h
+    h = vt[ok].T @ (u_qty[ok] / sv[ok]) / scale
+    resid = y - np.concatenate([np.convolve(x, h)[:rows] for x in xs])   # A h: the lifted convolution
     dof = y.size - m
     s2 = float(resid @ resid) / dof
     f_hz = np.arange(1, m // 2 + 1) / (m * dt_s)
