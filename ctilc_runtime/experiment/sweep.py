@@ -114,22 +114,60 @@ def _dask(workers: int, scheduler: str | None) -> Iterator[Mapper]:
     except ImportError:
         raise InvalidParameter("executor: expected dask.distributed for --executor dask "
                                "(pip install 'ctilc[dask]'), got it not installed") from None
-    cluster = None
+    cluster = client = None
     try:
         if scheduler is None:
-            cluster = LocalCluster(n_workers=max(workers, 1), threads_per_worker=1, processes=True,
-                                   host="127.0.0.1", dashboard_address=None)
+            # workers log only what ends them: a cancelled task after an interrupt is no news (issue 27)
+            with _environment({"DASK_LOGGING__DISTRIBUTED": "critical"}):
+                cluster = LocalCluster(n_workers=max(workers, 1), threads_per_worker=1, processes=True,
+                                       host="127.0.0.1", dashboard_address=None)
         client = Client(cluster if cluster is not None else scheduler, timeout=DASK_CONNECT_TIMEOUT_S)
     except (OSError, ValueError) as exc:
         if cluster is not None:
             cluster.close()
         raise InvalidParameter(f"scheduler: expected a reachable dask scheduler, got {scheduler!r} ({exc})") from None
+    except KeyboardInterrupt:           # interrupted while the cluster starts
+        _quiet_dask()
+        _close_quietly(client, cluster)
+        raise
     try:
         yield lambda fn, *its: client.gather(client.map(fn, *its, pure=False))
+    except KeyboardInterrupt:
+        _quiet_dask()                   # the interrupt is the command's one line, not ~24 lines of dask teardown
+        _close_quietly(client, cluster)
+        raise
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _close_quietly(client: Any, cluster: Any) -> None:
+    """Close an interrupted client and cluster (also one half started), swallowing teardown errors, and keep
+    distributed's exit hook from closing them a second time (it printed a traceback at exit)."""
+    try:
+        from distributed.deploy.spec import SpecCluster
+    except ImportError:                 # pragma: no cover - dask is installed when this runs
+        SpecCluster = None               # noqa: N806
+    clusters = [cluster] + (list(SpecCluster._instances) if SpecCluster is not None else [])   # noqa: SLF001
+    for obj in [client] + [c for c in dict.fromkeys(clusters) if c is not None]:
+        if obj is None:
+            continue
+        try:
+            obj.close(timeout=10)
+        except BaseException:           # noqa: BLE001 - the command is ending on the interrupt anyway
+            pass
+        if SpecCluster is not None:
+            SpecCluster._instances.discard(obj)      # noqa: SLF001 - the atexit hook iterates it
+
+
+def _quiet_dask() -> None:
+    """Silence the loggers an interrupted dask client and cluster write to while they are torn down
+    (cancelled tasks, "Task exception was never retrieved"; issue 27)."""
+    import logging
+
+    for name in ("distributed", "asyncio", "tornado", "bokeh"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
 
 
 def _mapper(executor: str, workers: int, scheduler: str | None) -> contextlib.AbstractContextManager[Mapper]:
