@@ -328,13 +328,15 @@ def _write_trial_meta(arm: Arm, job: Job, folder: Path | None) -> None:
     set (the run's configuration, exact)."""
     if folder is None:
         return
-    from ctilc_runtime.experiment.trial_record import settings_record
+    from ctilc_runtime.experiment.trial_record import model_id, settings_record
     from ctilc_runtime.experiment.validation import coupling_matrix
 
     s, spec = arm.settings, SPECS[job.configuration]
     cfg = s.config.to_dict()
     if "plant.inertia_ratio" not in getattr(s.config, "explicit", frozenset()):   # else an override for analyze
         cfg.get("plant", {}).pop("inertia_ratio", None)
+    if "robot" in cfg and "model" in cfg["robot"]:        # a model file by its absolute path: readable from anywhere
+        cfg["robot"]["model"] = model_id(cfg["robot"]["model"])
     text = trial_log.toml_text(cfg)
     write_text(folder / "config.toml", text)
     related = {"noise_free": "../noise_free/trials", "reference": "../../ct_dob/trials"} if (spec.ilc and job.noise) \

@@ -26,7 +26,7 @@ from ilc_analysis.exceptions import InvalidParameter
 from ctilc_runtime.experiment.runtime_config import RunSettings
 
 __all__ = ["LAW_KEYS", "settings_record", "law_record", "robot_file_sha256", "sha256_of", "check_agreement",
-           "config_key"]
+           "config_key", "model_id"]
 
 #: Gains each law records (``ilc.<key>``; per joint unless a whole polynomial), with their defaults.
 LAW_KEYS: dict[str, tuple[tuple[str, Any], ...]] = {
@@ -41,6 +41,15 @@ _NOT_COMPARED = ("config_sha256", "dob.enabled", "robot.file_sha256")
 def sha256_of(data: bytes) -> str:
     """Hex SHA-256 of ``data``."""
     return hashlib.sha256(data).hexdigest()
+
+
+def model_id(model: str) -> str:
+    """``robot.model`` as recorded: a builtin name as it is, a file path absolute (a relative path names another
+    file from another folder)."""
+    from ctilc_runtime.sim.robot.sources import BUILTIN_ROBOTS
+
+    text = str(model)
+    return text if text in BUILTIN_ROBOTS else str(Path(text).expanduser().resolve())
 
 
 @functools.lru_cache(maxsize=16)
@@ -111,7 +120,7 @@ def settings_record(settings: RunSettings, kind: str | None, *, dob: bool = True
         "dob.cutoff_hz": [float(f) for f in cfg.get("dob.cutoff_hz")], "dob.method": str(cfg.get("dob.method")),
         "plant.delay_samples": int(cfg.get("plant.delay_samples")),
         "sensors.velocity_filter_hz": float(cfg.get("sensors.velocity_filter_hz")),
-        "robot.model": str(settings.robot_model), "robot.file_sha256": robot_file_sha256(str(settings.robot_model)),
+        "robot.model": model_id(settings.robot_model), "robot.file_sha256": robot_file_sha256(str(settings.robot_model)),
     }
     if config_bytes is not None:
         rec["config_sha256"] = sha256_of(config_bytes)

@@ -44,7 +44,7 @@ from ctilc_runtime.experiment.identify import (ESTIMATOR, FrfEstimate, condition
                                                trial_differences)
 from ctilc_runtime.experiment.jobs import learning_laws
 from ctilc_runtime.experiment.trial_log import TrialSet, is_trial_set, read_meta, read_trial_set
-from ctilc_runtime.experiment.trial_record import check_agreement, sha256_of
+from ctilc_runtime.experiment.trial_record import check_agreement, model_id, sha256_of
 from ctilc_runtime.experiment.validation import (Validation, coupled_loop, inertia_ratio, rms, siso_plants,
                                                  validate)
 
@@ -91,7 +91,7 @@ def _settings(ts: TrialSet, config: str | Path | None, overrides: Sequence[str],
     path = config if config is not None else ts.config
     recorded_model = ts.recorded().get("robot.model")
     if not as_law and recorded_model is not None:          # before loading: another arm's keys would fail first
-        model = requested_model(path, overrides, robot)
+        model = model_id(requested_model(path, overrides, robot))
         if model != recorded_model:
             raise InvalidParameter(f"robot.model: expected {recorded_model!r} as {ts.meta_path} records (the trials "
                                    f"ran on it), got {model!r} from "

@@ -42,13 +42,19 @@ def kind_of(mode: int) -> str:
     return "a special file"
 
 
-def check_regular(path: str | os.PathLike[str], *, what: str, max_bytes: int | None = None) -> os.stat_result:
-    """``lstat`` of ``path``: raise unless it is a regular file (no link, FIFO, device) of at most ``max_bytes``."""
+def check_regular(path: str | os.PathLike[str], *, what: str, max_bytes: int | None = None,
+                  follow_links: bool = False) -> os.stat_result:
+    """``lstat`` of ``path``: raise unless it is a regular file (no link, FIFO, device) of at most ``max_bytes``.
+
+    ``follow_links``: a symbolic link to a regular file is accepted (model files in a ROS install tree are
+    links); its target must still be a regular file.
+    """
     p = Path(path)
     try:
-        st = os.lstat(p)
+        st = os.stat(p) if follow_links else os.lstat(p)
     except FileNotFoundError:
-        raise InvalidParameter(f"{what}: expected an existing regular file, got {str(p)!r} (missing)") from None
+        dangling = " (a link to a missing file)" if os.path.islink(p) else " (missing)"
+        raise InvalidParameter(f"{what}: expected an existing regular file, got {str(p)!r}{dangling}") from None
     except OSError as exc:
         raise InvalidParameter(f"{what}: expected a readable regular file, got {str(p)!r} ({exc.strerror})") from None
     if not stat.S_ISREG(st.st_mode):
@@ -60,7 +66,7 @@ def check_regular(path: str | os.PathLike[str], *, what: str, max_bytes: int | N
     return st
 
 
-def read_regular(path: str | os.PathLike[str], *, what: str, max_bytes: int) -> bytes:
+def read_regular(path: str | os.PathLike[str], *, what: str, max_bytes: int, follow_links: bool = False) -> bytes:
     """The bytes of a regular file of at most ``max_bytes`` (module docstring); never blocks on a FIFO.
 
     Examples
@@ -73,8 +79,8 @@ def read_regular(path: str | os.PathLike[str], *, what: str, max_bytes: int) -> 
     b'hello'
     """
     p = Path(path)
-    check_regular(p, what=what, max_bytes=max_bytes)
-    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOFOLLOW", 0)
+    check_regular(p, what=what, max_bytes=max_bytes, follow_links=follow_links)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | (0 if follow_links else getattr(os, "O_NOFOLLOW", 0))
     try:
         fd = os.open(p, flags)
     except OSError as exc:

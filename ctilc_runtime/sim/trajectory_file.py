@@ -100,7 +100,7 @@ def _fail(path: Path, what: str) -> InvalidParameter:
 
 
 def _read_csv(path: Path, joint_names: Sequence[str] | None) -> tuple[FloatArray, FloatArray]:
-    raw = read_regular(path, what="trajectory.path", max_bytes=MAX_FILE_BYTES)
+    raw = read_regular(path, what="trajectory.path", max_bytes=MAX_FILE_BYTES, follow_links=True)
     try:
         text = raw.decode("utf-8").removeprefix("\ufeff")          # a byte-order mark is skipped
     except UnicodeDecodeError as exc:
@@ -192,7 +192,7 @@ def _check_npz_index(path: Path) -> None:
 
 
 def _read_numpy(path: Path) -> tuple[FloatArray, FloatArray]:
-    check_regular(path, what="trajectory.path", max_bytes=MAX_FILE_BYTES)
+    check_regular(path, what="trajectory.path", max_bytes=MAX_FILE_BYTES, follow_links=True)
     try:
         if path.suffix == ".npz":
             _check_npz_index(path)
@@ -223,7 +223,7 @@ def read_trajectory_file(path: str | Path, *, joint_names: Sequence[str] | None)
     p = Path(path)
     if not p.exists() and not p.is_symlink():
         raise InvalidParameter(f"trajectory.path: expected an existing CSV, .npy or .npz file, got {str(p)!r}")
-    check_regular(p, what="trajectory.path", max_bytes=MAX_FILE_BYTES)
+    check_regular(p, what="trajectory.path", max_bytes=MAX_FILE_BYTES, follow_links=True)
     t, q = _read_numpy(p) if p.suffix in (".npy", ".npz") else _read_csv(p, joint_names)
     if joint_names is not None and q.shape[1] != len(joint_names):
         raise _fail(p, f"expected {len(joint_names)} joint columns, got {q.shape[1]}")

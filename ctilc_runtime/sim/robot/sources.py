@@ -93,14 +93,15 @@ def example_robot_data_dir() -> Path:
 
 
 def _read(path: Path, key: str) -> str:
-    if not path.is_file():
+    from ctilc_runtime.output.files import read_regular
+
+    if not path.exists():
         raise InvalidParameter(f"{key}: expected an existing MJCF file or URDF file, got {str(path)!r}")
-    size = path.stat().st_size
-    if size > _MAX_FILE_BYTES:
-        raise InvalidParameter(f"{key}: expected a model file of at most {_MAX_FILE_BYTES} bytes, "
-                               f"got {size} bytes in {str(path)!r}")
+    if path.is_dir():
+        raise InvalidParameter(f"{key}: expected an MJCF file or URDF file, got the folder {str(path)!r}")
+    raw = read_regular(path, what=key, max_bytes=_MAX_FILE_BYTES, follow_links=True)   # no FIFO, no device
     try:
-        return path.read_text(encoding="utf-8")
+        return raw.decode("utf-8").removeprefix("\ufeff")
     except UnicodeDecodeError as exc:
         raise InvalidParameter(f"{key}: expected a UTF-8 text file, got undecodable bytes in {str(path)!r} "
                                f"at byte {exc.start}") from None
