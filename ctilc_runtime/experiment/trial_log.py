@@ -293,8 +293,9 @@ def write_input_csv(path: str | Path, *, t_s: FloatArray, joints: Sequence[str],
 
 
 def is_trial_set(folder: str | Path) -> bool:
-    """``folder`` holds a ``meta.toml``."""
-    return (Path(folder) / "meta.toml").is_file()
+    """``folder`` holds a ``meta.toml`` (of any file type: the reader then refuses a FIFO or a link by name)."""
+    meta = Path(folder) / "meta.toml"
+    return meta.exists() or meta.is_symlink()
 
 
 def _get(meta: Mapping[str, Any], key: str, where: str, types: tuple[type, ...], expected: str) -> Any:
