@@ -18,6 +18,31 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
+
+def _quiet_early_signals() -> None:
+    """SIGINT/SIGTERM while the ``ctilc`` process is still importing (before ``main`` installs its handlers)
+    end it quietly: one line, exit 130/143 (issue 27: a KeyboardInterrupt traceback through the imports).
+    Only in the console script or ``python -m ctilc_runtime.cli``, never in a program that imports the CLI."""
+    import signal
+    import sys
+    import threading
+
+    orig = list(getattr(sys, "orig_argv", []))
+    script = bool(sys.argv) and os.path.basename(sys.argv[0]) in ("ctilc", "ctilc.exe")
+    module = any(a == "-m" and b in ("ctilc_runtime.cli", "ctilc_runtime.cli.__main__") for a, b in zip(orig, orig[1:]))
+    if not (script or module) or threading.current_thread() is not threading.main_thread():
+        return
+
+    def _exit(signum: int, _frame: object) -> None:
+        os.write(2, b"ctilc: interrupted\n")
+        os._exit(128 + signum)
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _exit)
+
+
+_quiet_early_signals()
+
 import argparse  # noqa: E402  (after the BLAS thread settings)
 import importlib  # noqa: E402
 import re
