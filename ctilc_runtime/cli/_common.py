@@ -69,7 +69,7 @@ class _Interrupted:
     A KeyboardInterrupt raised while Python runs a finalizer (``__del__``, a weakref callback) cannot
     propagate: Python prints "Exception ignored in ..." and the interrupt is lost (issue 27, seen on
     SIGTERM of ``reproduce``).  While the command runs, ``sys.unraisablehook`` catches that case quietly
-    and delivers the interrupt again, to the code the finalizer interrupted.
+    and delivers the interrupt again (from SIGALRM, 1 ms later) to the code the finalizer interrupted.
     """
 
     def __init__(self) -> None:
@@ -82,6 +82,8 @@ class _Interrupted:
         if self.signum is None:
             self.signum = signum
             raise KeyboardInterrupt
+
+    def _alarm(self, _signum: int, _frame: Any) -> None:
         if self._redeliver:
             self._redeliver = False
             raise KeyboardInterrupt
@@ -89,19 +91,24 @@ class _Interrupted:
     def _unraisable(self, unraisable: Any) -> None:
         if self.signum is not None and unraisable.exc_type is not None and \
                 issubclass(unraisable.exc_type, KeyboardInterrupt):
+            # Deliver it again in 1 ms, from SIGALRM: by then the finalizer has returned (tripping the signal
+            # here would run the handler inside this hook); if it lands in a finalizer again, so does this.
             self._redeliver = True
-            signal.raise_signal(self.signum)           # handled again at the next check, outside the finalizer
+            signal.setitimer(signal.ITIMER_REAL, 1e-3)
             return
         self._hook(unraisable)
 
     def __enter__(self) -> "_Interrupted":
         if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGTERM, signal.SIGINT):
-                self._previous[sig] = signal.signal(sig, self._handler)
+            for sig, handler in ((signal.SIGTERM, self._handler), (signal.SIGINT, self._handler),
+                                 (signal.SIGALRM, self._alarm)):
+                self._previous[sig] = signal.signal(sig, handler)
             self._hook, sys.unraisablehook = sys.unraisablehook, self._unraisable
         return self
 
     def __exit__(self, *_exc: Any) -> None:
+        if self._previous:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
         for sig, handler in self._previous.items():
             signal.signal(sig, handler)
         if self._hook is not None:
