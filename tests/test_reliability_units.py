@@ -124,22 +124,28 @@ def test_the_in_place_fit_equals_least_squares_on_the_lifted_matrix() -> None:
 
 def test_the_record_names_the_key_and_both_values(tmp_path: Path) -> None:
     from ctilc_runtime.experiment.arm_config import load_arm_config
+    from ctilc_runtime.experiment.jobs import learning_laws
     from ctilc_runtime.experiment.runtime_config import run_settings
     from ctilc_runtime.experiment.trial_record import check_agreement, settings_record
 
+    def record(settings, kind):
+        return settings_record(settings, kind, laws=learning_laws(settings, kind))
+
+    def agree(rec, settings, kind):
+        check_agreement(rec, settings, kind, laws=learning_laws(settings, kind), meta_path=tmp_path / "meta.toml",
+                        source="test")
+
     base = run_settings(load_arm_config(None, ["ilc.law=p", "ilc.gain=0.5", "ilc.gain_command=0.7"]))
     for kind, gain in (("control", 0.5), ("command", 0.7)):
-        rec = settings_record(base, kind)
+        rec = record(base, kind)
         assert rec["ilc.law"] == "p" and rec["ilc.gain"] == [gain] * 6 and rec["ilc.advance"] == [1 if kind ==
                                                                                                    "control" else 0] * 6
-        check_agreement(rec, base, kind, meta_path=tmp_path / "meta.toml", source="test")   # itself: agrees
+        agree(rec, base, kind)                                                            # itself: agrees
     other = run_settings(load_arm_config(None, ["ilc.law=p", "ilc.gain=0.5", "ilc.gain_command=0.9"]))
     with pytest.raises(InvalidParameter, match=r"^ilc\.gain_command: expected \[0\.7, .*\] as .*meta\.toml records "
                                                r"\(the trials ran with it\), got \[0\.9, .* from test; pass --as-law"):
-        check_agreement(settings_record(base, "command"), other, "command", meta_path=tmp_path / "meta.toml",
-                        source="test")
-    check_agreement(settings_record(base, "control"), other, "control", meta_path=tmp_path / "meta.toml",
-                    source="test")                      # the control-based law is the same: no disagreement
+        agree(record(base, "command"), other, "command")
+    agree(record(base, "control"), other, "control")     # the control-based law is the same: no disagreement
 
 
 def test_pool_workers_end_with_their_parent() -> None:

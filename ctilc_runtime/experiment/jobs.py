@@ -343,7 +343,8 @@ def _write_trial_meta(arm: Arm, job: Job, folder: Path | None) -> None:
         else None
     trial_log.write_meta(folder, dt_s=s.dt_s, joints=arm.robot.joint_names, kind=spec.ilc or "none", noise=job.noise,
                          name=job.configuration, config="config.toml", related=related,
-                         record=settings_record(s, spec.ilc, dob=spec.dob, config_bytes=text.encode("utf-8")),
+                         record=settings_record(s, spec.ilc, laws=learning_laws(s, spec.ilc) if spec.ilc else (),
+                                                dob=spec.dob, config_bytes=text.encode("utf-8")),
                          coupling=coupling_matrix(arm.robot.mj_model, arm.pin_nominal, arm.trajectory.q_rad[0]),
                          with_tau=True)
 

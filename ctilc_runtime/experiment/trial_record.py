@@ -19,7 +19,7 @@ from __future__ import annotations
 import functools
 import hashlib
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 from ilc_analysis.exceptions import InvalidParameter
 
@@ -79,13 +79,11 @@ def config_key(settings: RunSettings, kind: str, key: str) -> str:
     return key
 
 
-def law_record(settings: RunSettings, kind: str) -> dict[str, Any]:
-    """The law part of the record for ILC type ``kind`` (the laws of :func:`~ctilc_runtime.experiment.jobs.learning_laws`)."""
-    from ctilc_runtime.experiment.jobs import learning_laws
-
+def law_record(settings: RunSettings, kind: str, laws: Sequence[Any]) -> dict[str, Any]:
+    """The law part of the record for ILC type ``kind``; ``laws`` are the joints' laws built from ``settings``
+    (:func:`~ctilc_runtime.experiment.jobs.learning_laws`: their advances are recorded)."""
     ilc = settings.config["ilc"]
     name = str(ilc.get("law", "inversion")).replace("-", "_")
-    laws = learning_laws(settings, kind)
     rec: dict[str, Any] = {"ilc.law": name, "ilc.learning": settings.ilc_learning,
                            "ilc.robust_order": int(settings.ilc_robust_order),
                            "ilc.robust_cutoff_hz": [float(f) for f in settings.ilc_robust_cutoff_hz],
@@ -98,7 +96,7 @@ def law_record(settings: RunSettings, kind: str) -> dict[str, Any]:
     return rec
 
 
-def settings_record(settings: RunSettings, kind: str | None, *, dob: bool = True,
+def settings_record(settings: RunSettings, kind: str | None, *, laws: Sequence[Any] = (), dob: bool = True,
                     config_bytes: bytes | None = None) -> dict[str, Any]:
     """The record of a trial set run with ``settings``: law (for an ILC ``kind``), controller, robot, config hash.
 
@@ -107,6 +105,8 @@ def settings_record(settings: RunSettings, kind: str | None, *, dob: bool = True
     settings : RunSettings
     kind : {"control", "command"} or None
         The set's ILC type (None: reference trials without ILC, no law recorded).
+    laws : sequence of learning laws, keyword-only
+        The joints' laws of ``kind`` (required with an ILC ``kind``).
     dob : bool, keyword-only
         Whether the DOB was in the loop (CT runs without it).
     config_bytes : bytes, keyword-only, optional
@@ -125,7 +125,10 @@ def settings_record(settings: RunSettings, kind: str | None, *, dob: bool = True
     if config_bytes is not None:
         rec["config_sha256"] = sha256_of(config_bytes)
     if kind in ("control", "command"):
-        rec.update(law_record(settings, kind))
+        if len(laws) != len(settings.controller.gains):
+            raise InvalidParameter(f"laws: expected one learning law per joint ({len(settings.controller.gains)}), "
+                                   f"got {len(laws)}")
+        rec.update(law_record(settings, kind, laws))
     return rec
 
 
@@ -143,8 +146,8 @@ def _show(value: Any) -> str:
     return text if len(text) <= 120 else text[:117] + "..."
 
 
-def check_agreement(recorded: Mapping[str, Any], settings: RunSettings, kind: str, *, meta_path: Path,
-                    source: str) -> None:
+def check_agreement(recorded: Mapping[str, Any], settings: RunSettings, kind: str, *, laws: Sequence[Any],
+                    meta_path: Path, source: str) -> None:
     """Raise unless ``settings`` rebuild the ``recorded`` settings of a set (module docstring).
 
     The first disagreement is named: ``ilc.law`` first (the other law keys follow from it), then the keys
@@ -156,7 +159,7 @@ def check_agreement(recorded: Mapping[str, Any], settings: RunSettings, kind: st
     InvalidParameter
         ``<key>: expected <recorded> as <meta.toml> records (the trials ran with it), got <value> from <source>``.
     """
-    configured = settings_record(settings, kind)
+    configured = settings_record(settings, kind, laws=laws)
     tail = "; pass --as-law to ask what the configured law would have done"
     keys = [k for k in ("ilc.law",) if k in recorded] + [k for k in recorded if k not in _NOT_COMPARED + ("ilc.law",)]
     for key in keys:

@@ -123,7 +123,8 @@ def _check_record(ts: TrialSet, settings: RunSettings, *, given: bool, own_confi
     """A v2 set: the configuration must rebuild the recorded law, controller and robot (trial_record)."""
     recorded = ts.recorded()
     source = "--config/--set/--robot" if given else f"the set's ilc.config ({ts.config})"
-    check_agreement(recorded, settings, ts.kind, meta_path=ts.meta_path, source=source)
+    check_agreement(recorded, settings, ts.kind, laws=learning_laws(settings, ts.kind), meta_path=ts.meta_path,
+                    source=source)
     if own_config and ts.config is not None and "config_sha256" in recorded:
         have = sha256_of(ts.config.read_bytes())
         if have != recorded["config_sha256"]:
