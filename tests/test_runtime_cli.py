@@ -99,7 +99,7 @@ def test_printed_law_diverges_exit_1_naming_joint_and_iteration(capsys, tmp_path
     (["--iterations", "1"], "iterations: expected an integer >= 2"),
     (["--iterations", "many"], "iterations: expected an integer"),
     (["--duration-s", "0"], "--duration-s: expected a finite number > 0"),
-    (["--duration-s", "0.0005"], "duration_s: expected >= 2 ramp_s = 1 s"),
+    (["--duration-s", "0.0005"], "experiment.duration_s: expected >= 2 trajectory.ramp_s = 1 s"),   # issue 27: keys
     (["--set", "pd.kp=-1"], "pd.kp[0]: expected a value in [1e-06, 1e+10], got -1"),
     (["--set", "nosuch.key=1"], "nosuch: unknown section"),
     (["--config", "/nonexistent/run.toml"], "--config: expected an existing TOML file"),
