@@ -47,7 +47,7 @@ def test_overrides_reach_the_settings():
 
 @pytest.mark.parametrize("override,match", [
     ("robot.timestep_s=0.0003", "robot.timestep_s: control_period_s: expected an integer multiple"),
-    ("experiment.duration_s=2.0005", "duration_s: expected an integer multiple of dt_s"),
+    ("experiment.duration_s=2.0005", "^experiment.duration_s: expected an integer multiple of sampling.T_s"),
     ("experiment.iterations=1", r"experiment.iterations: expected an integer in \[2, 200\]"),
     ("experiment.divergence_ratio=1", r"experiment.divergence_ratio: expected a value in \(1, 1e\+06\]"),
     ("mismatch.armature_scale=[1, 1]", "mismatch.armature_scale: expected 6 values"),
