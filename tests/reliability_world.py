@@ -1,4 +1,5 @@
-"""Files for tests/test_reliability_cases.py (issue 27): robot files, a recorded run of a 1-joint arm, bags.
+"""Files and harness of the issue-27 case tables (tests/test_reliability_logs.py, tests/test_reliability_inputs.py):
+robot files, a recorded run of a 1-joint arm, bags; the case record and the checks every case gets.
 
 Everything here is built from first principles by the test (MJCF/URDF text, numpy arrays, rosbags' own
 writer), never by the code under test, except the one ``ctilc run`` whose recorded trial sets the cases
@@ -9,11 +10,19 @@ from __future__ import annotations
 
 import io
 import os
+import resource
 import shutil
+import subprocess
+import sys
+import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
 
 ONE_JOINT = """<mujoco model="one">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
@@ -186,3 +195,143 @@ def _small_sets(root: Path, trial_log) -> None:
             trial_log.write_trial_csv(folder / f"trial_{k:03d}.csv", t_s=t, joints=joints,
                                       q_d_rad=np.zeros((n, 6)), q_rad=1e-3 * rng.standard_normal((n, 6)),
                                       v=np.zeros((n, 6)) if k == 0 else 1e-2 * rng.standard_normal((n, 6)))
+
+
+# =========================================================================== the case table's harness
+@dataclass(frozen=True)
+class Case:
+    """One hostile input: ``build(world, tmp) -> argv``; ``code`` None means "a verdict" (0 or 1)."""
+
+    group: str
+    name: str
+    build: Callable[[World, Path], list[str]]
+    code: int | None = 2
+    needle: str | None = None
+    lines: int = 1
+    process: bool = False
+    timeout_s: float = 30.0
+
+
+class CaseTable:
+    """A list of :class:`Case` filled by the ``@table.case(group, name, ...)`` decorator."""
+
+    def __init__(self) -> None:
+        self.cases: list[Case] = []
+
+    def case(self, group: str, name: str, **kw: Any) -> Callable:
+        def deco(fn: Callable[[World, Path], list[str]]) -> Callable:
+            self.cases.append(Case(group, name, fn, **kw))
+            return fn
+        return deco
+
+    def ids(self) -> list[str]:
+        return [f"{c.group}: {c.name}" for c in self.cases]
+
+
+def rows(path: Path) -> tuple[list[str], list[list[str]]]:
+    """Header and cells of a trial CSV."""
+    lines = path.read_text().splitlines()
+    return lines[0].split(","), [ln.split(",") for ln in lines[1:]]
+
+
+def write_rows(path: Path, head: list[str], body: list[list[str]]) -> None:
+    path.write_text("\n".join([",".join(head)] + [",".join(r) for r in body]) + "\n")
+
+
+def edit(path: Path, column: str, fn: Callable[[int, str], str]) -> None:
+    """Replace every cell of ``column`` by ``fn(row index, text)``."""
+    head, body = rows(path)
+    j = head.index(column)
+    for i, r in enumerate(body):
+        r[j] = fn(i, r[j])
+    write_rows(path, head, body)
+
+
+def cell(path: Path, column: str, row: int, value: str) -> None:
+    """Set one cell (``row`` 1-based, as the reader names it)."""
+    edit(path, column, lambda i, x: value if i == row - 1 else x)
+
+
+def meta_replace(folder: Path, old: str, new: str) -> None:
+    text = (folder / "meta.toml").read_text()
+    assert old in text, old
+    (folder / "meta.toml").write_text(text.replace(old, new, 1))
+
+
+def ilc_set(w: World, tmp: Path) -> Path:
+    """A private copy of the recorded run's control-based ILC set (with its companions)."""
+    return w.copy_run(tmp) / "ct_dob_ctrl_ilc" / "trials"
+
+
+def validate_argv(path: Path, *extra: str) -> list[str]:
+    return ["validate", "--trials", str(path), *extra]
+
+
+def learn_argv(path: Path, out: Path, *extra: str) -> list[str]:
+    return ["learn", "--trials", str(path), "--out", str(out), *extra]
+
+
+def _outs(argv: list[str]) -> list[Path]:
+    return [Path(argv[i + 1]).resolve() for i, a in enumerate(argv[:-1]) if a == "--out"]
+
+
+def _snapshot(roots: list[Path], exclude: list[Path]) -> dict[str, tuple[int, int, int, int]]:
+    """(mode, inode, size, mtime) of every entry below ``roots`` except ``exclude`` and what is below them."""
+    out = {}
+    for root in roots:
+        for dirpath, dirnames, filenames in os.walk(root):
+            for name in dirnames + filenames:
+                p = Path(dirpath, name)
+                if any(p.resolve() == e or e in p.resolve().parents for e in exclude):
+                    continue
+                st = os.lstat(p)
+                out[str(p)] = (st.st_mode, st.st_ino, st.st_size, st.st_mtime_ns)
+    return out
+
+
+def _limit_memory() -> None:
+    resource.setrlimit(resource.RLIMIT_AS, (2 * 1024 ** 3, 2 * 1024 ** 3))
+
+
+def _run(c: Case, argv: list[str], capsys: Any, cwd: Path) -> tuple[int, str]:
+    from ctilc_runtime.cli import main
+
+    if c.process:
+        env = dict(os.environ, PYTHONPATH=str(ROOT), OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+        proc = subprocess.run([sys.executable, "-m", "ctilc_runtime.cli", *argv], cwd=cwd, env=env,
+                              capture_output=True, text=True, timeout=c.timeout_s, preexec_fn=_limit_memory)
+        return proc.returncode, proc.stderr
+    capsys.readouterr()
+    result: list[int] = []
+
+    def call() -> None:
+        try:
+            result.append(main(argv, out=io.StringIO()))
+        except SystemExit as exc:               # argparse errors exit from parse_args
+            result.append(int(exc.code))
+
+    # In a daemon thread with a deadline: a command blocked on a FIFO fails the case instead of hanging the suite.
+    worker = threading.Thread(target=call, daemon=True)
+    worker.start()
+    worker.join(c.timeout_s)
+    assert not worker.is_alive(), f"still running after {c.timeout_s} s: {argv}"
+    return result[0], capsys.readouterr().err
+
+
+def check_case(c: Case, world: World, tmp_path: Path, capsys: Any) -> None:
+    """Run one case and check its contract: exit code, stderr lines and text, no traceback, time, no stray change."""
+    argv = c.build(world, tmp_path)
+    watched = [world.root, tmp_path]
+    before = _snapshot(watched, _outs(argv))
+    t0 = time.perf_counter()
+    code, err = _run(c, argv, capsys, tmp_path)
+    wall_s = time.perf_counter() - t0
+    lines = err.splitlines()
+    assert (code in (0, 1)) if c.code is None else (code == c.code), err
+    assert len(lines) == c.lines or (c.code is None and c.needle is None and len(lines) <= 1 and
+                                     "note:" in err), err
+    assert "Traceback" not in err and "Exception ignored" not in err, err
+    if c.needle is not None:
+        assert c.needle in err, err
+    assert wall_s < c.timeout_s, wall_s
+    assert _snapshot(watched, _outs(argv)) == before          # nothing outside --out changed
