@@ -39,13 +39,25 @@ _NOT_COMPARED = ("config_sha256", "dob.enabled", "robot.file_sha256")
 
 
 def sha256_of(data: bytes) -> str:
-    """Hex SHA-256 of ``data``."""
+    """Hex SHA-256 of ``data``.
+
+    Examples
+    --------
+    >>> sha256_of(b"")[:12]
+    'e3b0c44298fc'
+    """
     return hashlib.sha256(data).hexdigest()
 
 
 def model_id(model: str) -> str:
     """``robot.model`` as recorded: a builtin name as it is, a file path absolute (a relative path names another
-    file from another folder)."""
+    file from another folder).
+
+    Examples
+    --------
+    >>> model_id("ra605")
+    'ra605'
+    """
     from ctilc_runtime.sim.robot.sources import BUILTIN_ROBOTS
 
     text = str(model)
@@ -54,7 +66,13 @@ def model_id(model: str) -> str:
 
 @functools.lru_cache(maxsize=16)
 def robot_file_sha256(model: str) -> str:
-    """SHA-256 of the model file ``robot.model`` names (the packaged RA605's, a builtin URDF's or the user's)."""
+    """SHA-256 (hex) of the model file ``robot.model`` names (the packaged RA605's, a builtin URDF's or the user's).
+
+    Parameters
+    ----------
+    model : str
+        ``ra605``, ``ur5``, ``ur10``, ``panda`` or a URDF/MJCF path.
+    """
     from ctilc_runtime.sim.robot.sources import robot_source
 
     return sha256_of(Path(robot_source(model).path).read_bytes())
@@ -72,7 +90,15 @@ def _plain(value: Any) -> Any:
 
 
 def config_key(settings: RunSettings, kind: str, key: str) -> str:
-    """The configuration key a recorded law gain came from (``ilc.gain_command`` when the command twin is set)."""
+    """The configuration key a recorded law gain came from (``ilc.gain_command`` when the command twin is set).
+
+    Parameters
+    ----------
+    settings : RunSettings
+    kind : {"control", "command"}
+    key : str
+        A recorded key (``ilc.gain``).
+    """
     name = key.removeprefix("ilc.")
     if kind == "command" and name + "_command" in settings.config["ilc"]:
         return f"ilc.{name}_command"
@@ -80,8 +106,22 @@ def config_key(settings: RunSettings, kind: str, key: str) -> str:
 
 
 def law_record(settings: RunSettings, kind: str, laws: Sequence[Any]) -> dict[str, Any]:
-    """The law part of the record for ILC type ``kind``; ``laws`` are the joints' laws built from ``settings``
-    (:func:`~ctilc_runtime.experiment.jobs.learning_laws`: their advances are recorded)."""
+    """The law part of the record for ILC type ``kind``.
+
+    Parameters
+    ----------
+    settings : RunSettings
+    kind : {"control", "command"}
+    laws : sequence of learning laws
+        The joints' laws built from ``settings`` (:func:`~ctilc_runtime.experiment.jobs.learning_laws`: their
+        advances, in samples, are recorded).
+
+    Returns
+    -------
+    dict
+        ``ilc.law``, ``ilc.learning``, ``ilc.robust_order``, ``ilc.robust_cutoff_hz`` (Hz), ``ilc.zero_phase``,
+        ``ilc.advance`` (samples) and the law's gains (:data:`LAW_KEYS`, resolved for ``kind``).
+    """
     ilc = settings.config["ilc"]
     name = str(ilc.get("law", "inversion")).replace("-", "_")
     rec: dict[str, Any] = {"ilc.law": name, "ilc.learning": settings.ilc_learning,
@@ -111,6 +151,12 @@ def settings_record(settings: RunSettings, kind: str | None, *, laws: Sequence[A
         Whether the DOB was in the loop (CT runs without it).
     config_bytes : bytes, keyword-only, optional
         The configuration file written beside the trials (its SHA-256 is recorded).
+
+    Returns
+    -------
+    dict
+        Configuration key -> value (gains in 1/s^2 and 1/s, cutoffs in Hz, delay in samples), the keys of
+        :data:`~ctilc_runtime.experiment.trial_log.RECORD_LAYOUT`.
     """
     cfg = settings.config
     rec: dict[str, Any] = {
@@ -149,6 +195,20 @@ def _show(value: Any) -> str:
 def check_agreement(recorded: Mapping[str, Any], settings: RunSettings, kind: str, *, laws: Sequence[Any],
                     meta_path: Path, source: str) -> None:
     """Raise unless ``settings`` rebuild the ``recorded`` settings of a set (module docstring).
+
+    Parameters
+    ----------
+    recorded : mapping
+        The set's record (:meth:`~ctilc_runtime.experiment.trial_log.TrialSet.recorded`).
+    settings : RunSettings
+        The configuration given to the command.
+    kind : {"control", "command"}
+    laws : sequence of learning laws, keyword-only
+        The laws of ``settings`` for ``kind``.
+    meta_path : Path, keyword-only
+        The set's meta.toml (named in the message).
+    source : str, keyword-only
+        Where ``settings`` came from (named in the message).
 
     The first disagreement is named: ``ilc.law`` first (the other law keys follow from it), then the keys
     in :data:`~ctilc_runtime.experiment.trial_log.RECORD_LAYOUT` order; the robot file's hash only when
