@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from ctilc_runtime.cli import main
-from reliability_world import ROOT, CaseTable, World, build_world, check_case, ilc_set, learn_argv, meta_replace
+from reliability_world import CaseTable, World, build_world, check_case, ilc_set, learn_argv, meta_replace
 
 TABLE = CaseTable()
 
@@ -238,11 +238,13 @@ _HOLDERS: list[subprocess.Popen] = []
 
 
 def _hold_lock(folder: Path) -> None:
-    """Another process holding ``folder``'s lock until the module ends."""
-    code = ("import sys; from ctilc_runtime.output import folder_lock; "
-            f"folder_lock.acquire({str(folder)!r}, command='campaign'); print('locked', flush=True); sys.stdin.read()")
-    proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
-                            env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    """Another process holding ``folder``'s lock (a plain fcntl POSIX record lock) until the module ends."""
+    code = ("import fcntl, os, sys\n"
+            f"fd = os.open({str(folder / '.ctilc-lock')!r}, os.O_RDWR | os.O_CREAT, 0o644)\n"
+            "fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)\n"
+            "os.write(fd, f'pid {os.getpid()} (`ctilc campaign`)'.encode())\n"
+            "print('locked', flush=True); sys.stdin.read()")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     assert proc.stdout.readline().strip() == "locked"
     _HOLDERS.append(proc)
 

@@ -24,10 +24,14 @@ ENV = dict(os.environ, PYTHONPATH=str(ROOT), OPENBLAS_NUM_THREADS="1", OMP_NUM_T
 
 
 def _holder(folder: Path) -> subprocess.Popen:
-    code = ("import sys; from ctilc_runtime.output import folder_lock; "
-            f"folder_lock.acquire({str(folder)!r}, command='run'); print('locked', flush=True); sys.stdin.read()")
-    proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
-                            env=ENV)
+    """Another process holding a POSIX record lock on ``folder/.ctilc-lock`` (plain fcntl: not the code under
+    test, and no heavy imports), as a running ctilc command does."""
+    code = ("import fcntl, os, sys\n"
+            f"fd = os.open({str(folder / '.ctilc-lock')!r}, os.O_RDWR | os.O_CREAT, 0o644)\n"
+            "fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)\n"
+            "os.write(fd, f'pid {os.getpid()} (`ctilc run`)'.encode())\n"
+            "print('locked', flush=True); sys.stdin.read()")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     assert proc.stdout.readline().strip() == "locked"
     return proc
 
@@ -154,7 +158,7 @@ def test_pool_workers_end_with_their_parent() -> None:
             "from concurrent.futures import ProcessPoolExecutor\n"
             "import multiprocessing as mp\n"
             "from ilc_analysis.compute.parent_death import die_with_parent\n"
-            "pool = ProcessPoolExecutor(1, mp_context=mp.get_context('spawn'), initializer=die_with_parent, "
+            "pool = ProcessPoolExecutor(1, mp_context=mp.get_context('fork'), initializer=die_with_parent, "
             "initargs=(os.getpid(),))\n"
             "print(pool.submit(os.getpid).result(), flush=True)\n"
             "time.sleep(60)\n")
