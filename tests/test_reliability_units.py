@@ -202,3 +202,33 @@ def test_an_output_file_is_never_an_input_however_it_is_spelled(tmp_path: Path) 
     with pytest.raises(InvalidParameter, match="--force"):
         check_output_file(tmp_path / "alias.csv", what="--out", force=False, inputs=[])
     check_output_file(tmp_path / "new.csv", what="--out", force=False, inputs=[data])    # a new file: fine
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        return [int(x) for x in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except OSError:
+        return []
+
+
+def test_sigterm_stops_a_search_inside_lapack_at_once() -> None:
+    """`dob --max-cutoff` at delay 50 spends minutes per eigenvalue problem (issue 27: SIGTERM was ignored for
+    over 60 s); computed in a forked child, it ends in one line with 143 within a few seconds of the signal."""
+    if not Path("/proc/self/task").is_dir():
+        pytest.skip("needs /proc to see the computation's child process")
+    proc = subprocess.Popen([sys.executable, "-m", "ctilc_runtime.cli", "dob", "--max-cutoff", "--delay-samples", "50",
+                             "--alpha-min", "0.5", "--alpha-max", "0.6"], env=ENV, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (kids := _children(proc.pid)):
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    time.sleep(0.5)                                        # inside the eigenvalue problems by now
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 143 and err.splitlines() == ["ctilc dob: interrupted"], err
+    assert time.monotonic() - t0 < 5.0                     # the poll is 0.1 s; teardown well below 5 s
+    time.sleep(0.2)
+    for kid in kids:
+        assert not Path(f"/proc/{kid}").exists() or "Z" in Path(f"/proc/{kid}/stat").read_text().split()[2]

@@ -30,8 +30,10 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
     from ctilc_runtime.experiment.arm_config import arm_design
     from ctilc_runtime.output.atomic import dumps_json
 
+    from ilc_analysis.compute.interruptible import run_interruptible
+
     config = config_from_args(args)
-    design = arm_design(config)
+    design = run_interruptible(arm_design, config)     # a signal stops it at once, even inside LAPACK
     data = design.to_dict()
     data["n_joints"] = len(design.joints)
     data["joint_names"] = list(_joint_names(config))

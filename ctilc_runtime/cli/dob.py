@@ -154,6 +154,7 @@ def _run_filters(args: argparse.Namespace, out: IO[str]) -> int:
 
 def _run_max_cutoff(args: argparse.Namespace, out: IO[str]) -> int:
     from ilc_analysis import limits
+    from ilc_analysis.compute.interruptible import run_interruptible
     from ilc_analysis.dob.cutoff import cutoff_report
     from ilc_analysis.dob.sampled_loop import MAX_DELAY_SAMPLES
     from ilc_analysis.arguments import as_float, bounded_float, bounded_int
@@ -173,10 +174,11 @@ def _run_max_cutoff(args: argparse.Namespace, out: IO[str]) -> int:
         from ctilc_runtime.experiment.arm_config import load_arm_config
         cfg = load_arm_config(robot=args.robot)
         arm_gains = [PdGains(kp, kd) for kp, kd in zip(cfg.get("pd.kp"), cfg.get("pd.kd"))]
-        report = cutoff_report(gains=arm_gains, cutoffs_hz=[cutoff] * len(arm_gains) if cutoff
-                               else list(cfg.get("dob.cutoff_hz")), **common)
+        # in a forked child: a signal stops it at once (issue 27: minutes inside one eigenvalue call at delay 50)
+        report = run_interruptible(cutoff_report, gains=arm_gains, cutoffs_hz=[cutoff] * len(arm_gains) if cutoff
+                                   else list(cfg.get("dob.cutoff_hz")), **common)
     else:
-        report = cutoff_report(gains=[gains], cutoffs_hz=[cutoff], **common)
+        report = run_interruptible(cutoff_report, gains=[gains], cutoffs_hz=[cutoff], **common)
     result = report.to_dict()
     if args.out is not None:
         result["figures"] = _write_figures(report, args.out, common)
