@@ -23,3 +23,15 @@ import tempfile as _tempfile  # noqa: E402
 if "CTILC_CACHE_DIR" not in _os.environ:
     _os.environ["CTILC_CACHE_DIR"] = _tempfile.mkdtemp(prefix="ctilc-test-cache-")
     _atexit.register(_shutil.rmtree, _os.environ["CTILC_CACHE_DIR"], True)
+
+
+import pytest as _pytest  # noqa: E402
+
+
+@_pytest.fixture(scope="session")
+def reliability_world(tmp_path_factory):
+    """The files of the issue-27 case tables (tests/reliability_world.py), built once per session (per xdist
+    worker): robot files, a recorded run of a 1-joint arm, small trial sets and ROS bags."""
+    from reliability_world import build_world
+
+    return build_world(tmp_path_factory.mktemp("reliability_world"))

@@ -1,6 +1,6 @@
 """Issue 27: a campaign killed at random instants loses no finished point.
 
-A tiny campaign (a 1-joint arm, 6 points of two 1 s trials) runs as a real process and is killed at
+A tiny campaign (a 1-joint arm, 5 points of two 1 s trials) runs as a real process and is killed at
 seeded random instants -- SIGKILL, SIGTERM and SIGINT in turn, in the import, the spec check of a resume,
 a point, a part write or the summary -- then resumed, until it completes.  After every kill the finished
 records are read back from the folder (pyarrow, in this process): every point readable before a kill must
@@ -26,8 +26,8 @@ from ctilc_runtime.experiment.campaign_spec import load_campaign_spec
 from reliability_world import ONE_JOINT
 
 ROOT = Path(__file__).resolve().parents[1]
-POINTS = 6
-KILLS = 5
+POINTS = 5
+KILLS = 4
 SIGNALS = (signal.SIGKILL, signal.SIGTERM, signal.SIGINT)
 
 

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from ctilc_runtime.cli import main
-from reliability_world import CaseTable, World, build_world, check_case, ilc_set, learn_argv, meta_replace
+from reliability_world import CaseTable, World, check_case, ilc_set, learn_argv, meta_replace
 
 TABLE = CaseTable()
 
@@ -332,9 +332,8 @@ def _(w, tmp):
 
 # --------------------------------------------------------------------------- the test
 @pytest.fixture(scope="module")
-def world(tmp_path_factory: pytest.TempPathFactory) -> World:
-    w = build_world(tmp_path_factory.mktemp("world"))
-    yield w
+def world(reliability_world: World) -> World:
+    yield reliability_world                        # session-scoped (tests/conftest.py): built once per worker
     for proc in _HOLDERS:
         proc.stdin.close()
         proc.wait(timeout=30)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from reliability_world import (CaseTable, World, build_world, cell, check_case, edit, ilc_set, learn_argv,
+from reliability_world import (CaseTable, World, cell, check_case, edit, ilc_set, learn_argv,
                                meta_replace, rows, validate_argv, write_rows)
 
 TABLE = CaseTable()
@@ -339,8 +339,8 @@ def _(w, tmp):
 
 # --------------------------------------------------------------------------- the test
 @pytest.fixture(scope="module")
-def world(tmp_path_factory: pytest.TempPathFactory) -> World:
-    return build_world(tmp_path_factory.mktemp("world"))
+def world(reliability_world: World) -> World:
+    return reliability_world                       # session-scoped (tests/conftest.py): built once per worker
 
 
 @pytest.mark.parametrize("c", TABLE.cases, ids=TABLE.ids())

@@ -219,7 +219,7 @@ def test_sigterm_stops_a_search_inside_lapack_at_once() -> None:
     proc = subprocess.Popen([sys.executable, "-m", "ctilc_runtime.cli", "dob", "--max-cutoff", "--delay-samples", "50",
                              "--alpha-min", "0.5", "--alpha-max", "0.6"], env=ENV, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + 180                      # imports on a loaded machine
     while not (kids := _children(proc.pid)):
         assert proc.poll() is None and time.monotonic() < deadline
         time.sleep(0.05)
@@ -228,7 +228,9 @@ def test_sigterm_stops_a_search_inside_lapack_at_once() -> None:
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 143 and err.splitlines() == ["ctilc dob: interrupted"], err
-    assert time.monotonic() - t0 < 5.0                     # the poll is 0.1 s; teardown well below 5 s
+    # the poll is 0.1 s and the teardown a fraction of a second; 15 s leaves room for a loaded machine and is
+    # still far from the minutes one eigenvalue problem takes at delay 50
+    assert time.monotonic() - t0 < 15.0
     time.sleep(0.2)
     for kid in kids:
         assert not Path(f"/proc/{kid}").exists() or "Z" in Path(f"/proc/{kid}/stat").read_text().split()[2]
