@@ -1,4 +1,5 @@
-"""``ctilc validate --trials D [--config FILE] [--set K=V ...] [--pairs first|all] [--json] [--out DIR]``
+"""``ctilc validate --trials D [--config FILE] [--set K=V ...] [--robot M] [--pairs first|all] [--as-law] [--json]
+[--out DIR]``
 
 Logged ILC trials (trial-log format v2 or v1, or a ``ctilc run --out`` folder holding them) against the
 analysis: measured contraction and converged error with run's definitions and JSON keys
