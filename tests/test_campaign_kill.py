@@ -1,8 +1,10 @@
 """Issue 27: a campaign killed at random instants loses no finished point.
 
 A tiny campaign (a 1-joint arm, 5 points of two 1 s trials) runs as a real process and is killed at
-seeded random instants -- SIGKILL, SIGTERM and SIGINT in turn, in the import, the spec check of a resume,
-a point, a part write or the summary -- then resumed, until it completes.  After every kill the finished
+seeded random instants -- SIGKILL, SIGTERM and SIGINT in turn; every other run at an instant from its start
+(the imports, the spec check of a resume: issue 27 lost every record there), the others at an instant
+after the run's first new part (inside a point, a part write) -- then resumed, until it completes.  At
+least one kill must find finished points to lose.  After every kill the finished
 records are read back from the folder (pyarrow, in this process): every point readable before a kill must
 be readable after it with the same record (``wall_s.*`` excepted), no part may be damaged, and the next
 resume must not find the folder locked (a killed run leaves no stale lock).  SIGTERM and SIGINT must end
@@ -56,31 +58,56 @@ def test_kills_at_random_instants_lose_no_finished_point(tmp_path: Path) -> None
     out = tmp_path / "campaign"
     rng = np.random.default_rng(27)                     # seeded: the same instants on every run
     seen: dict[int, dict] = {}
-    lost, kills, history = 0, 0, []
+    lost, kills, history, finished_at_kill = 0, 0, [], []
     for k in range(KILLS + 20):
+        before = len(list((out / "points").glob("part-*.parquet"))) if (out / "points").is_dir() else 0
         proc = _start(spec_path, out, workers=k % 2)
         sig = SIGNALS[kills % len(SIGNALS)]
-        delay_s = float(rng.uniform(0.5, 5.0)) if kills < KILLS else None
-        try:
-            proc.wait(timeout=delay_s if delay_s is not None else 300)
-        except subprocess.TimeoutExpired:
-            proc.send_signal(sig)
-            kills += 1
+        if kills < KILLS:
+            # even runs: an instant from the start (imports, the spec check of a resume); odd runs: an instant
+            # after this run's first new part (inside a point, a part write, the next chunk)
+            if k % 2 == 1:
+                _wait_for_part(out, before, proc)
+            if _wait(proc, float(rng.uniform(0.5, 4.0) if k % 2 == 0 else rng.uniform(0.0, 1.5))):
+                finished_at_kill.append(len(_records(out, spec)))
+                proc.send_signal(sig)
+                kills += 1
+        else:
+            proc.wait(timeout=300)
         _, err = proc.communicate(timeout=120)
-        if delay_s is None or proc.returncode in (0, 1):
-            assert proc.returncode in (0, 1) and "locked" not in err, err
+        if proc.returncode in (0, 1):
+            assert "locked" not in err, err
         if sig != signal.SIGKILL:
             assert "Traceback" not in err and len(err.splitlines()) <= 1, err
             assert proc.returncode in (0, 1, 130, 143, -signal.SIGTERM, -signal.SIGINT), (proc.returncode, err)
         now = _records(out, spec)
         lost += sum(1 for i, r in seen.items() if now.get(i) != r)
         seen.update(now)
-        history.append((kills, len(now), proc.returncode))
+        history.append((len(now), proc.returncode))
         if proc.returncode in (0, 1) and len(now) == POINTS:
             break
-    print(f"\ncampaign kill test: {kills} kills at random instants, points finished after each run "
-          f"{[n for _, n, _ in history]}, return codes {[c for _, _, c in history]}, points lost: {lost}")
-    assert kills >= 3 and lost == 0
+    print(f"\ncampaign kill test: {kills} kills at random instants (points finished when killed "
+          f"{finished_at_kill}), points finished after each run {[n for n, _ in history]}, return codes "
+          f"{[c for _, c in history]}, points lost: {lost}")
+    assert kills >= 3 and max(finished_at_kill) >= 1 and lost == 0     # some kill had finished points to lose
     assert sorted(seen) == list(range(POINTS))
     assert all(seen[i][f"knob.{k}"] == v for i, p in enumerate(spec.points()) for k, v in p.items())
     assert not (out / ".ctilc-previous").exists()
+
+
+def _wait(proc: subprocess.Popen, delay_s: float) -> bool:
+    """Wait ``delay_s``; True when the process is still running (then it is killed)."""
+    try:
+        proc.wait(timeout=delay_s)
+    except subprocess.TimeoutExpired:
+        return True
+    return False
+
+
+def _wait_for_part(out: Path, before: int, proc: subprocess.Popen, timeout_s: float = 180.0) -> None:
+    """Until the run has written a part file more than the ``before`` the folder held (or it ended)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and proc.poll() is None:
+        if (out / "points").is_dir() and len(list((out / "points").glob("part-*.parquet"))) > before:
+            return
+        time.sleep(0.02)
