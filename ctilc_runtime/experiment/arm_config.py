@@ -36,6 +36,7 @@ from typing import Any, Sequence
 import numpy as np
 import pinocchio as pin
 
+from ilc_analysis import limits
 from ilc_analysis.config.schema import Config, default_toml, load_config, parse_override, read_toml
 from ilc_analysis.design.gains import RULE, JointDesign, design_joint
 from ilc_analysis.exceptions import ConfigError, InvalidParameter
@@ -102,7 +103,7 @@ def rest_pose(robot: RobotModel, *, max_condition: float = 100.0) -> np.ndarray:
 
     base = check_pose(robot)
     lo, hi = robot.position_limits_rad[:, 0], robot.position_limits_rad[:, 1]
-    span = np.where(hi > lo, hi - lo, np.inf)
+    span = np.where(np.isfinite(lo) & np.isfinite(hi) & (hi > lo), hi - lo, np.inf)   # unlimited hinge: inf
     cands = [[c for c in (b, b + np.pi / 2, b - np.pi / 2) if not np.isfinite(s) or
               lo_ + 0.1 * s <= c <= hi_ - 0.1 * s] for b, lo_, hi_, s in zip(base, lo, hi, span)]
     model, data = robot.pin_model, robot.pin_model.createData()
@@ -114,7 +115,8 @@ def rest_pose(robot: RobotModel, *, max_condition: float = 100.0) -> np.ndarray:
         load = float(np.max(np.abs(pin.computeGeneralizedGravity(model, data, q)) / scale))
         if load >= best:
             continue
-        jac = pin.computeFrameJacobian(model, data, q, robot.tool_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        jac = np.asarray(pin.computeFrameJacobian(model, data, q, robot.tool_frame_id,
+                                                  pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)).reshape(6, -1)   # 1 joint: (6,)
         s = np.linalg.svd(jac, compute_uv=False)
         if s[-1] > 0 and s[0] / s[min(len(s), jac.shape[1]) - 1] < max_condition:
             best, best_q = load, q
@@ -168,6 +170,11 @@ def arm_design(config: Config) -> ArmDesign:
     """Design the joints of ``config``'s arm (its plant set, sampling period and delay)."""
     from ctilc_runtime.experiment.arm_plants import arm_plant_set
 
+    delay = config.get("plant.delay_samples")
+    if delay > limits.DESIGN_DELAY_SAMPLES[1]:          # refused before any work (issue 27: 274 s at 20)
+        raise ConfigError(f"plant.delay_samples: expected at most {limits.DESIGN_DELAY_SAMPLES[1]} to design the gains "
+                          f"of {config.get('robot.model')} (the design's exact stability test costs O((5 + delay)^6)), "
+                          f"got {delay}; give pd.kp, pd.kd, dob.cutoff_hz and ilc.robust_cutoff_hz instead")
     ps = arm_plant_set(config)
     ranges = tuple((float(lo), float(hi)) for lo, hi in zip(ps.alpha_min, ps.alpha_max))
     dt, delay = config.get("sampling.T_s"), config.get("plant.delay_samples")
