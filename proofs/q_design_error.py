@@ -15,25 +15,25 @@ v+ = Q (v + s K e) (:mod:`ilc_analysis.ilc.convergence`, s = -1 for the derived 
 the map is G = -P, L = s K.
 
 Derived here (complex symbols written as x + i y with real x, y; every
-identity is an exact sympy equality):
+identity is an exact sympy equality)::
 
-R1  the fixed point of the noise-free recursion, v* = Q (v* + L (e0 - G v*)),
-    is v* = (1 - Q + Q L G)^{-1} Q L e0, and the converged residual
-    e_inf = e0 - G v* = [1 - G (1 - Q + Q L G)^{-1} Q L] e0 = (1 - Q)/(1 - Q + Q L G) e0.
-R2  in the code's convention (G = -P, L = s K) the same residual is
-    (1 - Q)/(1 - Q (1 + s K P)) e0 = (1 - Q)/(1 - E) e0 with E the code's error operator.
-N1  the deviation w_j = v_j - v* obeys w_{j+1} = A w_j + Q L n_j with
-    A = Q (1 - L G), and e_j - e_inf = n_j - G w_j.
-N2  |A w + B n|^2 = |A|^2 |w|^2 + |B|^2 |n|^2 + 2 Re(A w conj(B n)) (B = Q L); w_j depends
-    on n_0 .. n_{j-1} only, so the cross term has zero mean and the trial-to-trial
-    variance obeys S_w,j+1 = |A|^2 S_w,j + |Q L|^2 S_n.  Its fixed point (reached
-    geometrically iff |A| < 1: the series sum_k |A|^(2k) converges to 1/(1 - |A|^2))
-    is S_w = |Q L|^2 S_n / (1 - |A|^2).
-N3  likewise E|n_j - G w_j|^2 = S_n + |G|^2 S_w, so the trial-stationary error spectrum is
-    S_e = e_inf spectrum + S_n (1 + |G Q L|^2 / (1 - |Q (1 - L G)|^2)).
-N4  Q = 1: the amplification is 1 + |G L|^2 / (1 - |1 - L G|^2).
-N5  for |A| < 1 the amplification is >= 1 (the added term is a ratio of a square
-    and a positive number); for |A| >= 1 the variance recursion has no finite fixed point.
+    R1  the fixed point of the noise-free recursion, v* = Q (v* + L (e0 - G v*)),
+        is v* = (1 - Q + Q L G)^{-1} Q L e0, and the converged residual
+        e_inf = e0 - G v* = [1 - G (1 - Q + Q L G)^{-1} Q L] e0 = (1 - Q)/(1 - Q + Q L G) e0.
+    R2  in the code's convention (G = -P, L = s K) the same residual is
+        (1 - Q)/(1 - Q (1 + s K P)) e0 = (1 - Q)/(1 - E) e0 with E the code's error operator.
+    N1  the deviation w_j = v_j - v* obeys w_{j+1} = A w_j + Q L n_j with
+        A = Q (1 - L G), and e_j - e_inf = n_j - G w_j.
+    N2  |A w + B n|^2 = |A|^2 |w|^2 + |B|^2 |n|^2 + 2 Re(A w conj(B n)) (B = Q L); w_j depends
+        on n_0 .. n_{j-1} only, so the cross term has zero mean and the trial-to-trial
+        variance obeys S_w,j+1 = |A|^2 S_w,j + |Q L|^2 S_n.  Its fixed point (reached
+        geometrically iff |A| < 1: the series sum_k |A|^(2k) converges to 1/(1 - |A|^2))
+        is S_w = |Q L|^2 S_n / (1 - |A|^2).
+    N3  likewise E|n_j - G w_j|^2 = S_n + |G|^2 S_w, so the trial-stationary error spectrum is
+        S_e = e_inf spectrum + S_n (1 + |G Q L|^2 / (1 - |Q (1 - L G)|^2)).
+    N4  Q = 1: the amplification is 1 + |G L|^2 / (1 - |1 - L G|^2).
+    N5  for |A| < 1 the amplification is >= 1 (the added term is a ratio of a square
+        and a positive number); for |A| >= 1 the variance recursion has no finite fixed point.
 
 These are the formulas :mod:`ilc_analysis.design.q_cutoff` evaluates on the sampled loop.
 

@@ -11,20 +11,20 @@ at every frequency the trial-to-trial factor is
 * norm-optimal,  H dv = w_e P_nom^* e - w_v v:    E = (a + w_dv - a U)/(a + c), a = w_e |P_nom|^2 > 0,
                                                    c = w_dv + w_v.
 
-Derived here, with U = x + i y and every parameter a positive real symbol:
+Derived here, with U = x + i y and every parameter a positive real symbol::
 
-G1  |1 - a U|^2 - 1 = a^2 (|U - 1/a|^2 - 1/a^2): monotone iff U lies in the
-    open disc of centre 1/a and radius 1/a (exact, frequency-wise).
-G2  nominal (U = 1): |1 - a| < 1 iff 0 < a < 2, i.e. beta |P_nom|^2 < 2.
-G3  if a <= 1 and |U - 1| < 1, then |U - 1/a| <= |U - 1| + (1/a - 1) < 1/a:
-    beta ||P_nom||_inf^2 <= 1 and a relative model error |1 - P/P_nom| < 1
-    suffice for robust monotone convergence.
-N1  |a + w_dv - a U|^2 - (a + c)^2 = a^2 (|U - (1 + w_dv/a)|^2 - (1 + c/a)^2):
-    monotone iff U lies in the open disc of centre 1 + w_dv/a, radius 1 + c/a.
-N2  nominal (U = 1): |E| = w_dv/(a + c) < 1 for every a > 0 (any weights).
-N3  |U - 1| < 1 implies |U - 1 - w_dv/a| < 1 + w_dv/a <= 1 + c/a: a relative
-    model error below 1 suffices for every choice of weights.
-Q   a robust filter with |Q| <= 1 keeps each condition sufficient (|Q E| <= |E|).
+    G1  |1 - a U|^2 - 1 = a^2 (|U - 1/a|^2 - 1/a^2): monotone iff U lies in the
+        open disc of centre 1/a and radius 1/a (exact, frequency-wise).
+    G2  nominal (U = 1): |1 - a| < 1 iff 0 < a < 2, i.e. beta |P_nom|^2 < 2.
+    G3  if a <= 1 and |U - 1| < 1, then |U - 1/a| <= |U - 1| + (1/a - 1) < 1/a:
+        beta ||P_nom||_inf^2 <= 1 and a relative model error |1 - P/P_nom| < 1
+        suffice for robust monotone convergence.
+    N1  |a + w_dv - a U|^2 - (a + c)^2 = a^2 (|U - (1 + w_dv/a)|^2 - (1 + c/a)^2):
+        monotone iff U lies in the open disc of centre 1 + w_dv/a, radius 1 + c/a.
+    N2  nominal (U = 1): |E| = w_dv/(a + c) < 1 for every a > 0 (any weights).
+    N3  |U - 1| < 1 implies |U - 1 - w_dv/a| < 1 + w_dv/a <= 1 + c/a: a relative
+        model error below 1 suffices for every choice of weights.
+    Q   a robust filter with |Q| <= 1 keeps each condition sufficient (|Q E| <= |E|).
 
 These are the conditions ``ilc_analysis.verdicts.law_convergence`` evaluates numerically
 (certified) on each plant of the plant set; the lifted, finite-trial bounds

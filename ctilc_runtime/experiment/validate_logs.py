@@ -21,6 +21,7 @@ Which contraction definition applies (``definition`` in the JSON)
                     what the law learned from it, so it exceeds the noise-free contraction by the noise
                     (run's ``noisy_contraction`` shows 0.25-0.5 against 0.04-0.23 on the simulated arm);
                     the prediction is then also the noise-free one, and a ``refuted`` may be the noise.
+
     The converged-error prediction is driven by the set's reference trials (``related.reference``: the
     same loop without ILC, as run's CT+DOB) when present, else by d^j = e^0 for every trial (trial 0
     has no ILC input: the repetitive assumption, noise of trial 0 repeated).

@@ -20,6 +20,7 @@ the certified ||Q (1 - z L P)||_inf of the analysis are reported beside it.
 Contraction (noise-free trials 0, 1, 2: the repetitive disturbance only)
     measured  c = ||e^2 - e^1|| / ||e^1 - e^0||          (RMS over the trial)
     predicted c = ||P M v^1|| / ||P v^1||
+
 with M v = Q (v - K P v) the trial-to-trial operator of the laws and
 v^1 = law.update(0, e^0) the input the arm really received in trial 1.
 Without noise the linear model says e^1 - e^0 = P v^1 and
@@ -78,19 +79,23 @@ Tolerances (why)
   (seeded by the trial index) as the arm.
 
 Verdicts (per joint, ILC type and model; :func:`verdict_of`)
-    ``refuted``      the converged RMS lies outside its band, or (with the
-                     one-step error within the limit) the measured
-                     contraction outside the band: the prediction is wrong;
-    ``inconclusive`` the one-step model error exceeds :data:`MODEL_ERROR_LIMIT`
-                     (or a figure is not finite): no band is derived there;
-    ``validated``    both agree and the model describes the trial response.
+
+* ``refuted``: the converged RMS lies outside its band, or (with the
+  one-step error within the limit) the measured contraction outside the
+  band: the prediction is wrong;
+* ``inconclusive``: the one-step model error exceeds :data:`MODEL_ERROR_LIMIT`
+  (or a figure is not finite): no band is derived there;
+* ``validated``: both agree and the model describes the trial response.
+
 Only ``validated`` passes (fail closed).
 
 Alternatives the measurement must tell apart (:func:`alternatives`)
-    ``siso``          the per-joint sampled loops at the arm's alpha_i, no coupling;
-    ``alpha_1``       the analysis's sampled loop at inertia ratio 1 (no mismatch);
-    ``one_iteration`` the nominal claim "convergence in one iteration", c = 0;
-    ``lti``           today's coupled model, when the default is another one.
+
+* ``siso``: the per-joint sampled loops at the arm's alpha_i, no coupling;
+* ``alpha_1``: the analysis's sampled loop at inertia ratio 1 (no mismatch);
+* ``one_iteration``: the nominal claim "convergence in one iteration", c = 0;
+* ``lti``: today's coupled model, when the default is another one.
+
 Each is ``rejected`` on a joint when the measured contraction lies outside
 the band around that alternative's prediction.
 """

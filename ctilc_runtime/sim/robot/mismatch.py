@@ -64,8 +64,10 @@ def _principal_inertia(name: str, value: Sequence[float]) -> tuple[float, float,
 class Mismatch:
     """Knobs of the plant/model mismatch; defaults make CT, CT+DOB and ILC differ.
 
-    Defaults and why
-    ----------------
+    Notes
+    -----
+    The defaults, and why:
+
     * ``payload_mass_kg = 2.0`` (40 % of the 5 kg rating), COM 0.05 m out of
       the flange: unknown to the nominal model, it gives the gravity and
       inertia error that CT alone cannot remove (largest on joints 3-5, where

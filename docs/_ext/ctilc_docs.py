@@ -1,0 +1,179 @@
+"""Sphinx directives that generate reference pages from the code, so they cannot drift from it.
+
+``ctilc-config-keys``
+    One table per section of a configuration schema: key, type, whether it is
+    per joint, the default (from the embedded TOML defaults), the bound the
+    loader checks and what the key means.  Argument ``analysis``
+    (:data:`ilc_analysis.config.schema.ANALYSIS_SCHEMA`) or ``runtime`` (the
+    sections :data:`ctilc_runtime.experiment.runtime_config.RUNTIME_SCHEMA`
+    adds).
+``ctilc-api-table``
+    An autosummary table of a package's ``__all__``, each name linked to the
+    module that defines it (where the API pages document it).
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import math
+import re
+import sys
+from typing import Any
+
+from docutils import nodes
+from docutils.statemachine import StringList
+from sphinx.application import Sphinx
+from sphinx.util.docutils import SphinxDirective
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+
+def _schema(which: str) -> tuple[dict[str, dict[str, Any]], dict[str, Any], str]:
+    """(sections, defaults, default file) of one schema."""
+    from ilc_analysis.config.schema import ANALYSIS_SCHEMA, default_toml
+
+    if which == "analysis":
+        return ANALYSIS_SCHEMA, tomllib.loads(default_toml()), "ilc_analysis/data/paper.toml"
+    if which == "runtime":
+        from ctilc_runtime.experiment.runtime_config import RUNTIME_SECTIONS, runtime_toml
+
+        return RUNTIME_SECTIONS, tomllib.loads(runtime_toml()), "ctilc_runtime/data/runtime.toml"
+    raise ValueError(f"ctilc-config-keys: expected 'analysis' or 'runtime', got {which!r}")
+
+
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
+def _value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "`true`" if value else "`false`"
+    if isinstance(value, str):
+        return f'`"{value}"`'
+    if isinstance(value, list):
+        return "`[" + ", ".join(_value(v).strip("`") for v in value) + "]`"
+    return f"`{value!r}`"
+
+
+def _bound(field: Any) -> str:
+    """What the loader accepts, in its own words (a check returns its expectation for a value it refuses)."""
+    parts = []
+    if field.choices:
+        parts.append("one of " + ", ".join(f"`{c}`" for c in field.choices))
+    if field.check is not None:
+        probe = "\x00" if field.kind == "str" else math.nan
+        try:
+            message = field.check(probe)
+        except TypeError:
+            message = None
+        if message:
+            parts.append(message)
+    if field.or_choices:
+        parts.append("or " + ", ".join(f'`"{c}"`' for c in field.or_choices))
+    return "; ".join(parts) or "any"
+
+
+def config_tables(which: str) -> str:
+    """The Markdown tables of one schema (also used by the tests of the docs)."""
+    sections, defaults, source = _schema(which)
+    out: list[str] = []
+    for section, fields in sections.items():
+        out += [f"### `[{section}]`", "", "| key | type | default | accepted | meaning |", "|---|---|---|---|---|"]
+        for key, field in fields.items():
+            kind = field.kind + (" per joint" if field.per_joint else "") + (" list" if field.vector else "")
+            if key in defaults.get(section, {}):
+                default = _value(defaults[section][key])
+            else:
+                default = "absent" if field.optional else "-"
+            out.append(f"| `{section}.{key}` | {kind} | {_cell(default)} | {_cell(_bound(field))} | "
+                       f"{_cell(field.doc)} |")
+        out.append("")
+    out.append(f"Defaults from `{source}`.")
+    return "\n".join(out)
+
+
+class ConfigKeys(SphinxDirective):
+    required_arguments = 1
+
+    def run(self) -> list[nodes.Node]:
+        return self._parse(config_tables(self.arguments[0]))
+
+    def _parse(self, text: str) -> list[nodes.Node]:
+        container = nodes.container()
+        self.state.nested_parse(StringList(text.splitlines(), source=self.get_source_info()[0]),
+                                self.content_offset, container)
+        return container.children
+
+
+def canonical_names(package: str) -> list[str]:
+    """``package.__all__`` as the dotted names of the modules that define them."""
+    mod = importlib.import_module(package)
+    names = []
+    for name in getattr(mod, "__all__", ()):
+        if name.startswith("__"):
+            continue
+        obj = getattr(mod, name)
+        home = getattr(obj, "__module__", None) if (inspect.isclass(obj) or inspect.isfunction(obj)) else None
+        names.append(f"{home}.{name}" if home and home.startswith(package.split(".")[0]) else f"{package}.{name}")
+    return names
+
+
+class ApiTable(ConfigKeys):
+    def run(self) -> list[nodes.Node]:
+        names = canonical_names(self.arguments[0])
+        current = self.env.ref_context.get("py:module")
+        if current:      # autosummary resolves names relative to the current module and warns on its prefix
+            names = [n[len(current) + 1:] if n.startswith(current + ".") else n for n in names]
+        if not names:
+            return []
+        if "myst" in type(self.state).__module__:
+            entries = "\n".join(f"~{n}" for n in names)
+            return self._parse(f"```{{autosummary}}\n:nosignatures:\n\n{entries}\n```")
+        entries = "\n".join(f"   ~{n}" for n in names)
+        return self._parse(f".. autosummary::\n   :nosignatures:\n\n{entries}\n")
+
+
+#: Inline literals and roles, left as they are by :func:`plain_text_math`.
+_LITERAL = re.compile(r"(``.+?``|:[a-z:]+:`[^`]*`|`[^`]*`_?)")
+
+
+def plain_text_math(app: Sphinx, what: str, name: str, obj: Any, options: Any, lines: list[str]) -> None:
+    """Docstrings write maths as plain text (``|Q| < 1``, ``figures/*.png``): escape what reST would read as markup.
+
+    ``|x|`` would be a substitution reference and ``*.png`` the start of an emphasis; inside inline
+    literals and roles nothing is changed.
+    """
+    literal_indent: int | None = None      # inside a literal block (after ``::``) or a doctest block
+    for i, line in enumerate(lines):
+        indent = len(line) - len(line.lstrip())
+        if literal_indent is not None:
+            if not line.strip() or indent > literal_indent:
+                continue
+            literal_indent = None
+        if line.lstrip().startswith(">>>"):
+            literal_indent = indent - 1          # to the next unindented line (doctest blocks end at a blank one)
+            continue
+        if line.rstrip().endswith("::"):
+            literal_indent = indent
+        parts = _LITERAL.split(line)
+        for j in range(0, len(parts), 2):          # the even parts are outside literals
+            text = parts[j].replace("|", "\\|")
+            parts[j] = re.sub(r"(?<=[/\w])\*(?=[\w./])", r"\\*", text)
+        lines[i] = "".join(parts)
+
+
+def _literal_role(name: str, rawtext: str, text: str, lineno: int, inliner: Any, options: Any = None,
+                  content: Any = None) -> tuple[list[nodes.Node], list[Any]]:
+    return [nodes.literal(rawtext, text)], []
+
+
+def setup(app: Sphinx) -> dict[str, Any]:
+    app.connect("autodoc-process-docstring", plain_text_math, priority=400)
+    app.add_role("mpltype", _literal_role)      # matplotlib's own role, in docstrings inherited from it
+    app.add_directive("ctilc-config-keys", ConfigKeys)
+    app.add_directive("ctilc-api-table", ApiTable)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}
