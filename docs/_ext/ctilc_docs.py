@@ -109,6 +109,28 @@ class ConfigKeys(SphinxDirective):
         return container.children
 
 
+def sweep_knob_table() -> str:
+    """The knobs of a sweep spec (:data:`ilc_analysis.config.sweep_spec.KNOBS`) as a Markdown table."""
+    from ilc_analysis.config.sweep_spec import KNOBS
+
+    out = ["| knob | type | accepted | meaning |", "|---|---|---|---|"]
+    for name, knob in KNOBS.items():
+        if knob.choices:
+            accepted = ", ".join(f"`{c}`".replace("`True`", "`true`").replace("`False`", "`false`")
+                                 for c in knob.choices)
+        else:
+            accepted = f"[{knob.low:g}, {knob.high:g}]"
+        out.append(f"| `{name}` | {knob.kind} | {accepted} | {_cell(knob.doc)} |")
+    return "\n".join(out)
+
+
+class SweepKnobs(ConfigKeys):
+    required_arguments = 0
+
+    def run(self) -> list[nodes.Node]:
+        return self._parse(sweep_knob_table())
+
+
 def canonical_names(package: str) -> list[str]:
     """``package.__all__`` as the dotted names of the modules that define them."""
     mod = importlib.import_module(package)
@@ -176,4 +198,5 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.add_role("mpltype", _literal_role)      # matplotlib's own role, in docstrings inherited from it
     app.add_directive("ctilc-config-keys", ConfigKeys)
     app.add_directive("ctilc-api-table", ApiTable)
+    app.add_directive("ctilc-sweep-knobs", SweepKnobs)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
