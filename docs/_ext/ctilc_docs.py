@@ -188,6 +188,37 @@ def plain_text_math(app: Sphinx, what: str, name: str, obj: Any, options: Any, l
         lines[i] = "".join(parts)
 
 
+def _rst_text(text: str | None) -> str | None:
+    """Plain ``--help`` text made safe for reST: ``wn*T``, ``|Q|`` and ``x_`` are not markup there."""
+    if not text:
+        return text
+    text = text.replace("\\", "\\\\").replace("*", "\\*").replace("|", "\\|")
+    return re.sub(r"(?<=\w)_(?!\w)", r"\\_", text)
+
+
+def rst_parser() -> Any:
+    """:func:`ctilc_runtime.cli.build_parser` with its help texts escaped for reST (sphinx-argparse's input)."""
+    import argparse
+
+    from ctilc_runtime.cli import build_parser
+
+    def escape(parser: argparse.ArgumentParser) -> None:
+        parser.description = _rst_text(parser.description)
+        parser.epilog = _rst_text(parser.epilog)
+        for action in parser._actions:                                    # noqa: SLF001
+            if action.help and action.help is not argparse.SUPPRESS:
+                action.help = _rst_text(action.help)
+            if isinstance(action, argparse._SubParsersAction):            # noqa: SLF001
+                for sub in dict.fromkeys(action.choices.values()):
+                    escape(sub)
+                for choice in action._choices_actions:                    # noqa: SLF001
+                    choice.help = _rst_text(choice.help)
+
+    parser = build_parser()
+    escape(parser)
+    return parser
+
+
 def _literal_role(name: str, rawtext: str, text: str, lineno: int, inliner: Any, options: Any = None,
                   content: Any = None) -> tuple[list[nodes.Node], list[Any]]:
     return [nodes.literal(rawtext, text)], []
