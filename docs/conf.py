@@ -39,14 +39,15 @@ extensions = [
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 root_doc = "index"
 exclude_patterns = ["_build", "build", "conftest.py", "README.md"]
-templates_path = ["_templates"]
+templates_path: list[str] = []
 
 # MyST: $...$ maths, ::: fences, definition lists, heading anchors for [text](page.md#anchor) links.
 myst_enable_extensions = ["dollarmath", "colon_fence", "deflist", "fieldlist", "attrs_inline"]
 myst_heading_anchors = 3
 
-# API reference: autosummary writes one page per module (docs/reference/api/, generated, git-ignored).
-autosummary_generate = True
+# API reference: docs/reference/api/ has one page per module (generated at every build, git-ignored);
+# autosummary draws the tables of names.
+autosummary_generate = False     # the module pages are written by ctilc_docs (see there)
 autosummary_imported_members = False
 autodoc_default_options = {"member-order": "bysource"}
 autodoc_typehints = "none"            # the numpydoc Parameters sections carry the types

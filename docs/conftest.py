@@ -53,7 +53,7 @@ DOCS = Path(__file__).resolve().parent
 REPO = DOCS.parent
 
 # Sphinx's configuration, extension and generated pages are not examples (and import Sphinx).
-collect_ignore = ["conf.py", "_ext", "_templates", "reference/api"]
+collect_ignore = ["conf.py", "_ext", "reference/api"]
 
 _MARK = re.compile(r"^<!-- docs-example: (slow|write (\S+)) -->$")
 _FENCE = re.compile(r"^```(\w+)\s*$")

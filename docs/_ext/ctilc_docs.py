@@ -19,6 +19,7 @@ import inspect
 import math
 import re
 import sys
+from pathlib import Path
 from typing import Any
 
 from docutils import nodes
@@ -224,7 +225,64 @@ def _literal_role(name: str, rawtext: str, text: str, lineno: int, inliner: Any,
     return [nodes.literal(rawtext, text)], []
 
 
+#: The packages the API pages document, and the sub-modules they leave out (the CLI's are on the CLI page).
+API_PACKAGES = ("ilc_analysis", "ctilc_runtime", "proofs")
+_SKIP = re.compile(r"(^|\.)_|\.__main__$|^ctilc_runtime\.cli\.")
+
+
+def api_modules() -> dict[str, list[str]]:
+    """{module: its documented sub-modules} of every package in :data:`API_PACKAGES`, in import order."""
+    import pkgutil
+
+    tree: dict[str, list[str]] = {}
+
+    def walk(name: str) -> None:
+        module = importlib.import_module(name)
+        children = []
+        if hasattr(module, "__path__"):
+            for info in pkgutil.iter_modules(module.__path__, prefix=name + "."):
+                if not _SKIP.search(info.name):
+                    children.append(info.name)
+        tree[name] = children
+        for child in children:
+            walk(child)
+
+    for package in API_PACKAGES:
+        walk(package)
+    return tree
+
+
+def _api_page(name: str, children: list[str]) -> str:
+    title = name.replace("_", "\\_")
+    lines = [title, "=" * len(title), "", f".. automodule:: {name}"]
+    if children:           # a package: its docstring, the names it exports (documented where defined), its modules
+        lines += ["", ".. rubric:: Names", "", f".. ctilc-api-table:: {name}", "", ".. rubric:: Modules", "",
+                  ".. toctree::", "   :maxdepth: 1", ""] + [f"   {child}" for child in children]
+    else:
+        lines += ["   :members:", "   :undoc-members:", "   :show-inheritance:"]
+    return "\n".join(lines) + "\n"
+
+
+def write_api_pages(app: Sphinx) -> None:
+    """One page per module under ``docs/reference/api/`` (generated at every build, git-ignored).
+
+    Written here rather than by autosummary's recursive mode, which resolves a module whose package
+    re-exports a function of the same name (``ilc_analysis.dob.sampled_loop``) to the function.
+    """
+    folder = Path(app.srcdir) / "reference" / "api"
+    folder.mkdir(parents=True, exist_ok=True)
+    wanted = {f"{name}.rst": _api_page(name, children) for name, children in api_modules().items()}
+    for stale in folder.glob("*.rst"):
+        if stale.name not in wanted:
+            stale.unlink()
+    for filename, text in wanted.items():
+        path = folder / filename
+        if not path.exists() or path.read_text(encoding="utf-8") != text:    # unchanged pages stay cached
+            path.write_text(text, encoding="utf-8")
+
+
 def setup(app: Sphinx) -> dict[str, Any]:
+    app.connect("builder-inited", write_api_pages)
     app.connect("autodoc-process-docstring", plain_text_math, priority=400)
     app.add_role("mpltype", _literal_role)      # matplotlib's own role, in docstrings inherited from it
     app.add_directive("ctilc-config-keys", ConfigKeys)
