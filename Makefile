@@ -3,15 +3,19 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+# Exact versions (with hashes) of every dependency, the test and docs extras and the build tools,
+# for Python 3.11 on Linux x86_64; `make lock` recomputes it.
+LOCK   := requirements/lock.txt
 
-.PHONY: test test-browser reproduce bench mutation clean
+.PHONY: test test-browser reproduce docs docs-examples lock bench mutation clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 
-$(STAMP): $(BIN)/python pyproject.toml
-	$(BIN)/python -m pip install --upgrade --quiet pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+# The locked versions first, then ctilc itself without resolving anything (built with the locked setuptools).
+$(STAMP): $(BIN)/python pyproject.toml $(LOCK)
+	$(BIN)/python -m pip install --quiet --require-hashes -r $(LOCK)
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e .
 	touch $(STAMP)
 
 # One BLAS thread per test process (the matrices are small; threads only contend), one process per core.
@@ -39,6 +43,26 @@ reproduce: $(STAMP)
 	$(BIN)/ctilc reproduce --out reports/ra605_paper; status=$$?; \
 	if [ $$status -gt 1 ]; then exit $$status; fi
 
+# The documentation site (docs/, Sphinx + MyST) into build/docs/html: a full rebuild (-E), every
+# warning an error.  Its examples run in `make test` (docs/conftest.py); docs-examples adds the slow ones.
+DOCS_OUT ?= build/docs/html
+docs: $(STAMP)
+	$(TEST_ENV) $(BIN)/python -m sphinx -b html -E -q -W --keep-going docs $(DOCS_OUT)
+	@echo "docs: $(DOCS_OUT)/index.html"
+
+docs-examples: $(STAMP)
+	CTILC_DOCS_SLOW=1 $(TEST_ENV) $(BIN)/python -m pytest -q -p no:cacheprovider docs
+
+# Recompute the lock file from pyproject.toml and requirements/build.in (needs the package index);
+# versions already in it are kept unless a requirement changed (pip-compile --upgrade moves them all).
+LOCK_VENV := build/lock-venv
+lock:
+	$(PYTHON) -m venv $(LOCK_VENV)
+	$(LOCK_VENV)/bin/python -m pip install --quiet pip-tools==7.6.2
+	CUSTOM_COMPILE_COMMAND="make lock" $(LOCK_VENV)/bin/pip-compile --quiet --extra test --extra docs \
+	  --generate-hashes --allow-unsafe --strip-extras --no-emit-index-url --no-emit-find-links \
+	  -o $(LOCK) pyproject.toml requirements/build.in
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py
 
@@ -46,4 +70,4 @@ mutation: $(STAMP)
 	$(BIN)/python tools/mutation.py
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis
+	rm -rf $(VENV) build *.egg-info .pytest_cache .hypothesis docs/reference/api
