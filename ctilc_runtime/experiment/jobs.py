@@ -198,7 +198,7 @@ def _cached_laws(kind: str, variant: str, dt: float, gains: tuple[Any, ...], cut
                  order: int, zero_phase: bool, ilc_json: str) -> tuple[LearningLaw, ...]:
     """:func:`learning_laws` keyed by everything it depends on, built once per process: a run needs
     the same laws in every ILC job and in each validation (the laws are frozen, so sharing them is
-    safe; issue 17: 48 constructions in the report's laws section, 1.2 s)."""
+    safe: the report's laws section needed 48 constructions, 1.2 s)."""
     return _build_laws(kind, variant, dt, gains, cutoffs_hz, order, zero_phase, json.loads(ilc_json))
 
 

@@ -25,7 +25,10 @@ from typing import Any
 from docutils import nodes
 from docutils.statemachine import StringList
 from sphinx.application import Sphinx
+from sphinx.util import logging
 from sphinx.util.docutils import SphinxDirective
+
+logger = logging.getLogger(__name__)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -164,6 +167,22 @@ class ApiTable(ConfigKeys):
 _LITERAL = re.compile(r"(``.+?``|:[a-z:]+:`[^`]*`|`[^`]*`_?)")
 
 
+#: Internal issue numbers ("issue 17") stay out of public text: removed from docstrings, refused in pages.
+_ISSUE = re.compile(r"\bissue \d+", re.IGNORECASE)
+
+
+def _drop_issue_numbers(line: str) -> str:
+    line = re.sub(r"(?:, |\()issue \d+(?:\.\d+)?\)", lambda m: ")" if m.group(0).startswith(",") else "", line,
+                  flags=re.IGNORECASE)
+    return re.sub(r"\(issue \d+(?:\.\d+)?[,;:] ?", "(", line, flags=re.IGNORECASE)
+
+
+def no_issue_numbers_in_pages(app: Sphinx, docname: str, source: list[str]) -> None:
+    for number, line in enumerate(source[0].splitlines(), 1):
+        if _ISSUE.search(line):
+            logger.warning("an internal issue number in public text: %r", line.strip(), location=(docname, number))
+
+
 def plain_text_math(app: Sphinx, what: str, name: str, obj: Any, options: Any, lines: list[str]) -> None:
     """Docstrings write maths as plain text (``|Q| < 1``, ``figures/*.png``): escape what reST would read as markup.
 
@@ -172,6 +191,9 @@ def plain_text_math(app: Sphinx, what: str, name: str, obj: Any, options: Any, l
     """
     literal_indent: int | None = None      # inside a literal block (after ``::``) or a doctest block
     for i, line in enumerate(lines):
+        line = lines[i] = _drop_issue_numbers(line)
+        if _ISSUE.search(line):
+            logger.warning("an internal issue number in the docstring of %s: %r", name, line.strip())
         indent = len(line) - len(line.lstrip())
         if literal_indent is not None:
             if not line.strip() or indent > literal_indent:
@@ -283,6 +305,7 @@ def write_api_pages(app: Sphinx) -> None:
 
 def setup(app: Sphinx) -> dict[str, Any]:
     app.connect("builder-inited", write_api_pages)
+    app.connect("source-read", no_issue_numbers_in_pages)
     app.connect("autodoc-process-docstring", plain_text_math, priority=400)
     app.add_role("mpltype", _literal_role)      # matplotlib's own role, in docstrings inherited from it
     app.add_directive("ctilc-config-keys", ConfigKeys)

@@ -8,7 +8,7 @@ on the 2-core development machine at load ~5, ``ctilc analyze`` computed in
 (the CPU time, 12-54 s against 1.4 s, is the threads spinning).  The CLI
 sets the environment before NumPy loads; a user of the Python API has NumPy
 loaded already, so the functions that do the small-matrix work pin the
-threads themselves (issue 26):
+threads themselves:
 
 * :func:`single_threaded_blas` sets every BLAS library loaded in the process
   (numpy's, scipy's, slycot's: each wheel bundles its own OpenBLAS) to one

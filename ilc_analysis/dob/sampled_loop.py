@@ -429,7 +429,7 @@ def sampled_loop_ss(gains: PdGains, dob: Any, *, dt_s: float, alpha: float = 1.0
 
 def sampled_loop(gains: PdGains, dob: Any, *, dt_s: float, alpha: float = 1.0, delay_samples: int = 0,
                  input: str = "u_ilc") -> Lti:  # noqa: A002 - the contract's name
-    """The discrete :class:`Lti` from ``input`` to q~ at the samples (issue 4 and the runtime use it).
+    """The discrete :class:`Lti` from ``input`` to q~ at the samples (the analysis and the runtime use it).
 
     Examples
     --------

@@ -23,7 +23,7 @@ norm is an interval ``[lower, upper]``:
   frequencies the final pencil points at), and sigma_max + bound must stay
   below ``upper`` on the check grid (:func:`_hidden`).  ``roundoff`` is the
   largest bound over the check frequencies (the slack of the cross-checks).
-  On the paper's order-11 loop of issue 26 (cond(A - e^{j theta} I) ~ 3e14)
+  On an order-11 loop of the paper's arm (cond(A - e^{j theta} I) ~ 3e14)
   the level test alone, bisected to a 1e-12 gap, verified a gamma 3.6e-12
   (relative) *below* a 40-digit evaluation of the given matrices, with a
   normwise roundoff figure of 8.5e-9 reported beside it; now 2.3e-9 is added
@@ -65,7 +65,7 @@ form and Gaussian elimination), is reported beside the interval: the grid
 can only miss a peak, so it must not exceed ``upper``; AB13DD must lie in
 the interval; otherwise the result fails closed (:attr:`NormResult.disagreement`).
 
-Speed (issue 26, benchmarks/hinf_speed.py): the previous iteration refined
+Speed (benchmarks/hinf_speed.py): the previous iteration refined
 every window the level test pointed at by a bounded Brent maximization
 (~40 % of its time) and bisected gamma to a 1e-12 gap; the level-set steps
 above need no scalar optimizer.  On the 132 paper loops ``linf_norm`` (grid

@@ -10,7 +10,7 @@
   refinements of the evaluated lower end).
 
 Every function here computes the numbers of the code it replaced bit for bit
-(issue 7, sweep throughput; tests/test_sweep_fast_paths.py): they remove
+(for sweep throughput; tests/test_sweep_fast_paths.py): they remove
 Python and wrapper overhead only.
 """
 

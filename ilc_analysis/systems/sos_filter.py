@@ -3,7 +3,7 @@
 ``scipy.signal.sosfilt(sos, x, axis=-1)`` spends most of a call on a trial-length record (a few
 thousand samples) in its argument handling (array-API dispatch, ``moveaxis``, ``_validate_sos``):
 about 50 us of 65 us per call, and the ILC updates, the validation recursions and the lifted
-operators call it tens of thousands of times per report (issue 17).  :func:`sosfilt_last` calls the
+operators call it tens of thousands of times per report.  :func:`sosfilt_last` calls the
 same compiled recursion (``scipy.signal._sosfilt._sosfilt``) on the same C-contiguous float64 copy
 with the same zero initial state, so its result is bit-for-bit ``sosfilt``'s (tests/test_sections.py);
 the sections are validated once, when a filter is built (:func:`checked_sos`).  Where scipy's private

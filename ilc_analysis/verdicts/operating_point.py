@@ -41,8 +41,8 @@ BLAS makes these small problems several times slower): about two thirds
 in the two certified norms (level tests, scalar refinements, AB13DD, the
 grid cross-check), a fifth in building the law (robust filter, plant
 inversion), a tenth in the sampled loop.  On a grid where laws and loops
-repeat, about 3.3 ms.  Issue 7 took the random point from ~11 ms to ~8.4 ms
-with fast paths that compute the same numbers bit for bit
+repeat, about 3.3 ms.  Fast paths took the random point from ~11 ms to ~8.4 ms
+and compute the same numbers bit for bit
 (tests/test_sweep_fast_paths.py): the sweep tables before and after are
 identical.
 """
