@@ -78,7 +78,9 @@ def _bound(field: Any) -> str:
             parts.append(message)
     if field.or_choices:
         parts.append("or " + ", ".join(f'`"{c}"`' for c in field.or_choices))
-    return "; ".join(parts) or "any"
+    if not parts:
+        return {"bool": "`true` or `false`", "str": "a string"}.get(field.kind, "any number")
+    return "; ".join(parts)
 
 
 def config_tables(which: str) -> str:
