@@ -2,8 +2,8 @@
 
 ``lti``
     The six sampled PD + DOB loops coupled by W = M^-1 M0 at q_d(0)
-    (:func:`ctilc_runtime.experiment.validation.coupled_loop`, the model of
-    every run before issue 24).
+    (:func:`ctilc_runtime.experiment.validation.coupled_loop`, the only model
+    before the other two were added).
 ``lti_friction``
     The same loops with the true arm's viscous joint damping on the
     deviation, ``q~'' = -W v_a - M^-1 B q~'`` (:mod:`ilc_analysis.prediction.friction`:
