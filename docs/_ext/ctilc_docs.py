@@ -176,7 +176,9 @@ _ISSUE = re.compile(r"\bissue \d+", re.IGNORECASE)
 def _drop_issue_numbers(line: str) -> str:
     line = re.sub(r"(?:, |\()issue \d+(?:\.\d+)?\)", lambda m: ")" if m.group(0).startswith(",") else "", line,
                   flags=re.IGNORECASE)
-    return re.sub(r"\(issue \d+(?:\.\d+)?[,;:] ?", "(", line, flags=re.IGNORECASE)
+    line = re.sub(r"\(issue \d+(?:\.\d+)?[,;:] ?", "(", line, flags=re.IGNORECASE)
+    line = re.sub(r"[:;] issue \d+(?:\.\d+)?(?=\))", "", line, flags=re.IGNORECASE)     # "record: issue 27)"
+    return re.sub(r"\bissue \d+(?:\.\d+)?[,:] ", "", line, flags=re.IGNORECASE)         # "aside: issue 27, a ..."
 
 
 def no_issue_numbers_in_pages(app: Sphinx, docname: str, source: list[str]) -> None:
