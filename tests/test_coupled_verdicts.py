@@ -48,9 +48,9 @@ def _straddling_scale(laws, factors) -> tuple[float, tuple[float, float, float]]
     for _ in range(80):
         s = 0.5 * (lo_s + hi_s)
         iv = mimo_interval(coupled_error_operator(laws, factors, s * W0))
-        if iv[0] > 1.0:
+        if iv[0] >= 1.0:
             lo_s = s
-        elif iv[1] < 1.0:
+        elif iv[1] <= 1.0:
             hi_s = s
         else:
             return s, iv
@@ -61,7 +61,7 @@ def _straddling_scale(laws, factors) -> tuple[float, tuple[float, float, float]]
 def test_coupled_verdict_is_decided_on_the_verified_upper_end(two_joints, kind):
     _, laws, factors = two_joints
     s, (lo, hi, _) = _straddling_scale(laws[kind], factors)
-    assert lo <= 1.0 < hi and (hi - lo) <= 1e-6 * hi            # a certified interval of width <= 1e-6 across 1
+    assert lo < 1.0 < hi and (hi - lo) <= 1e-6 * hi            # a certified interval of width <= 1e-6 across 1
     cond = coupled_condition(laws[kind], factors, [s * W0], [0.0])
     assert cond.hinf_lower == lo and cond.hinf_upper == hi and cond.reason == ""
     assert cond.holds is False                                    # 1 may lie inside: not certified below 1
