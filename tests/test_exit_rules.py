@@ -9,11 +9,15 @@
   plant; the command exits 0 only when every set passes (``validate_folder`` replaced by a table);
 * ``campaign``: a false hold is a type the analysis says holds where the run diverged or missed the
   predicted converged error on ANY joint; a point counts once when either type holds falsely; a point's
-  analysis holds only with the coupled condition converging; exit 0 needs every point finished.
+  analysis holds only with the coupled condition converging; exit 0 needs every point finished;
+* ``analyze``: every joint holds and the coupled arm of BOTH types converges (``--require monotone``: is
+  monotone), a coupled condition not evaluated does not fail; ``reproduce``: complete and every section
+  passes.
 
 Mutations these tests kill (tools/mutations.toml): M33 (the time check absolute), M34 (learn's holds from
 any joint), M35 (validate ignoring the identified plants), M36 (validate's exit from any set), M37, M38
-(the false-hold count), M39 (holds ignoring the coupled condition), M40 (exit 0 without every point).
+(the false-hold count), M39 (holds ignoring the coupled condition), M40 (exit 0 without every point),
+M66-M69 (analyze's every/any and --require), M70, M71 (reproduce's complete / every section).
 """
 
 from __future__ import annotations
@@ -202,3 +206,46 @@ def test_campaign_passes_only_with_every_point_finished_and_validated(n_records,
     records = tuple(_rec(i, verdict=verdict if i == 0 else "validated") for i in range(n_records))
     res = C.CampaignResult(_spec(), records, (), n_records, "local", 1, 0.0)
     assert res.complete is (n_records == 3) and res.all_validated is ok
+
+
+# ------------------------------------------------------------------ analyze and reproduce
+def _analysis(joints, coupled_holds, converges, require="converges"):
+    """An Analysis of joints holding as given; coupled: per type (holds, converges), or None (not evaluated)."""
+    from ilc_analysis.analysis import Analysis
+
+    js = [SimpleNamespace(holds=h) for h in joints]
+    if coupled_holds is None:
+        return Analysis(js, require=require)
+    coupled = {k: SimpleNamespace(holds=h) for k, h in zip(C.KINDS, coupled_holds)}
+    transient = {k: SimpleNamespace(converges=c) for k, c in zip(C.KINDS, converges)}
+    return Analysis(js, coupled=coupled, transient=transient, require=require)
+
+
+# joints, coupled holds (control, command), converges, require -> holds (the exit status is 0 iff it holds)
+ANALYZE = [
+    ([True] * 6, (False, False), (True, True), "converges", True),     # the paper's setup: converges, not monotone
+    ([True] * 6, (False, False), (True, True), "monotone", False),
+    ([True] * 6, (True, True), (True, True), "monotone", True),
+    ([True] * 6, (True, False), (True, True), "monotone", False),       # one type not monotone
+    ([True] * 6, (False, False), (True, False), "converges", False),    # one type not converging
+    ([True] * 5 + [False], (True, True), (True, True), "converges", False),   # one joint fails
+    ([True] * 6, None, None, "converges", True),                        # no coupled condition (configured ratio)
+    ([False] + [True] * 5, None, None, "monotone", False),
+]
+
+
+@pytest.mark.parametrize("joints,coupled_holds,converges,require,holds", ANALYZE)
+def test_analyze_exit_rule(joints, coupled_holds, converges, require, holds):
+    a = _analysis(joints, coupled_holds, converges, require)
+    assert a.holds is holds
+    if coupled_holds is not None:
+        assert a.coupled_holds is all(coupled_holds) and a.coupled_converges is all(converges)
+
+
+@pytest.mark.parametrize("passed,missing,ok", [((True, True), (), True), ((True, False), (), False),
+                                               ((False, False), (), False), ((True, True), ("runs",), False)])
+def test_reproduce_exit_rule(passed, missing, ok):
+    from ctilc_runtime.report.build import Report, Section
+
+    sections = {f"s{i}": Section(f"s{i}", {}, "", passed=p) for i, p in enumerate(passed)}
+    assert Report(sections, {}, missing).passed is ok
