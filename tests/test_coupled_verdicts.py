@@ -99,5 +99,6 @@ def test_mimo_interval_fails_closed_when_ab13dd_disagrees(two_joints, monkeypatc
     real = control.linfnorm
     monkeypatch.setattr(control, "linfnorm", lambda s, tol=1e-10: (0.5 * real(s, tol=tol)[0], real(s, tol=tol)[1]))
     lo_b, hi_b, _ = mimo_interval(e)
+    # the lower end is still an evaluation (the level tests may stop elsewhere within the 1e-6 target gap)
     assert lo_b == pytest.approx(lo, rel=1e-6) and np.isinf(hi_b)
     assert coupled_condition(laws["control"], factors, [0.6 * W0], [0.0]).holds is False

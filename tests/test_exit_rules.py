@@ -89,7 +89,7 @@ def test_learn_holds_on_every_joint_or_exits_1(tmp_path: Path, alpha, holds):
     code = main(["learn", "--trials", str(folder), "--out", str(tmp_path / "next.csv"), "--json"], out=out)
     data = json.loads(out.getvalue())
     assert [v["sampled"]["holds"] for v in data["verdicts"]] == holds
-    assert [v["alpha"] for v in data["verdicts"]] == pytest.approx(alpha, rel=1e-12)
+    assert [v["alpha"] for v in data["verdicts"]] == pytest.approx(alpha, rel=1e-12)   # 1 / (1 / alpha): roundoff
     assert data["holds"] is all(holds) and code == (0 if all(holds) else 1)
 
 

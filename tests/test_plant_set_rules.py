@@ -54,7 +54,7 @@ def test_stability_is_the_least_stable_ratio(config):
     j = A.analyze_joint(config, 0, plant_set=_set(0.02, 1.0))
     assert j.plant["inertia_ratios_evaluated"] == list(ratios)
     assert not j.sampled_stable.holds and not j.holds
-    assert j.sampled_spectral_radius == pytest.approx(rho[0], rel=1e-12)
+    assert j.sampled_spectral_radius == pytest.approx(rho[0], rel=1e-12)         # the same loop's eigenvalues
 
 
 def test_the_ilc_verdict_is_the_largest_norm_of_the_set(config):

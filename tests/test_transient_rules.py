@@ -72,7 +72,7 @@ def test_the_worst_sample_decides_every_power(monkeypatch):
     """Sample 0 (0.5 I, every power < 1) first, then the growing one: the worst is sample 1 at every j."""
     tr = _transient(monkeypatch, [0.5 * np.eye(2), GROWTH])
     assert tr.monotone_from_trial == 7 and tr.worst_time_s == (1.0,) * 7
-    assert tr.transient[0] == pytest.approx(_sigma(0.8, 0.5, 1), rel=1e-6)
+    assert tr.transient[0] == pytest.approx(_sigma(0.8, 0.5, 1), rel=1e-6)        # the certified gap
     assert all(lo <= hi for lo, hi in zip(tr.transient_lower, tr.transient))
 
 
@@ -99,7 +99,8 @@ def test_monotone_is_decided_on_the_verified_upper_end(monkeypatch):
     tr = _transient(monkeypatch, [np.array([[0.5, q], [0.0, 0.5]])])
     assert tr.transient_lower[0] < 1.0 < tr.transient[0]
     assert tr.monotone_from_trial == 2 and not tr.monotone and tr.converges
-    assert tr.peak_growth == tr.transient[0] and tr.transient[1] == pytest.approx(_sigma(0.5, q, 2), rel=1e-6)
+    assert tr.peak_growth == tr.transient[0]
+    assert tr.transient[1] == pytest.approx(_sigma(0.5, q, 2), rel=1e-6)                 # the certified gap
 
 
 def test_a_spectral_radius_above_one_stops_at_the_first_power(monkeypatch):
@@ -108,7 +109,8 @@ def test_a_spectral_radius_above_one_stops_at_the_first_power(monkeypatch):
     assert not tr.converges and tr.monotone_from_trial is None and len(tr.transient) == 1
     assert tr.reason.startswith("diverges: spectral radius of E = 1.2 > 1 at 0 Hz")
     rho, f_hz = T.spectral_radius_peak(_e([[1.2, 0.3], [0.0, 0.5]]))
-    assert rho == pytest.approx(1.2, rel=1e-12) and f_hz == 0.0                  # max |eig| at w = 0: 1.2 |h(1)|
+    # max |eig| at w = 0: 1.2 |h(1)| = 1.2, from one 2 x 2 eigenvalue solve (roundoff ~1e-16)
+    assert rho == pytest.approx(1.2, rel=1e-12) and f_hz == 0.0
 
 
 def test_a_condition_that_failed_closed_is_reused(monkeypatch):

@@ -43,6 +43,7 @@ CONVERGED = [(1.0, True), (1.05, True), (0.95, True), (1.15, False), (0.85, Fals
 def test_converged_band_is_relative_to_what_the_ilc_learned(rms_meas, ok):
     fig = _figures(0.1, 0.02, first_deg=1.5, last_deg=1.0)
     e = model_entry(fig, 0, c_meas=0.1, rms_meas=rms_meas, band=0.05, converged_tol=0.2)
+    # constant records: the RMS and the degree conversion round at ~1e-16
     assert e["learned_rms_deg"] == pytest.approx(0.5, rel=1e-12)
     assert e["converged_rms_predicted_deg"] == pytest.approx(1.0, rel=1e-12)
     assert e["converged_ok"] is ok and e["contraction_ok"] is True
