@@ -20,7 +20,7 @@ import sympy as sp
 from sympy.parsing.sympy_parser import parse_expr, standard_transformations
 from sympy.printing.mathml import MathMLPresentationPrinter
 
-__all__ = ["Formula", "formula", "frac", "raw", "to_mathml", "parse_expression", "math_map"]
+__all__ = ["OVERBAR", "Formula", "formula", "frac", "raw", "to_mathml", "parse_expression", "math_map"]
 
 
 @dataclass(frozen=True)
@@ -38,8 +38,12 @@ _OPS = {"=": ("=", "<mo>=</mo>"), "<": ("<", "<mo>&lt;</mo>"), ">": (">", "<mo>&
         "+": ("+", "<mo>+</mo>"), "-": ("-", "<mo>-</mo>"), ",": (",", "<mo>,</mo>"),
         r",\quad": (r",\quad", "<mo>,</mo><mspace width='1em'/>")}
 
+#: The overbar of G_bar: U+2015 HORIZONTAL BAR.  Chromium draws U+203E OVERLINE and U+00AF MACRON in an
+#: accent ``<mo>`` almost invisibly without a math font (a bar of 0-1 px), U+2015 as a full-width bar
+#: (measured in headless Chromium; tests/browser/check_report.py checks it by pixel).
+OVERBAR = "&#x2015;"
 #: Symbol-name suffixes printed as accents (sympy's LaTeX printer does the same).
-_ACCENTS = {"tilde": "~", "bar": "&#x203E;", "hat": "^", "ddot": "&#xA8;", "dot": "&#x2D9;"}
+_ACCENTS = {"tilde": "~", "bar": OVERBAR, "hat": "^", "ddot": "&#xA8;", "dot": "&#x2D9;"}
 
 
 def _accented(match: re.Match[str]) -> str:
