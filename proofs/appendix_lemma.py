@@ -23,7 +23,7 @@ from ilc_analysis.systems.symbolic import finite_zeros, impulse_invariant_symbol
 from proofs._cli import proof_main
 from proofs.cache import cached_proof
 from proofs.recheck import recheck_lemma
-from proofs.mathml import OVERBAR, Formula, formula, frac, math_map, raw
+from proofs.mathml import Formula, formula, frac, math_map, overbar, raw
 
 __all__ = ["LemmaItem", "SystemClaim", "LemmaProof", "prove", "main"]
 
@@ -112,8 +112,8 @@ def _fn(name_latex: str, name_mathml: str, arg: str) -> Formula:
 
 _G = "<mi>G</mi>"
 _GR = "<msub><mi>G</mi><mi>r</mi></msub>"
-_BAR = f"<mover accent='true'><mi>G</mi><mo>{OVERBAR}</mo></mover>"
-_BAR_R = f"<msub><mover accent='true'><mi>G</mi><mo>{OVERBAR}</mo></mover><mi>r</mi></msub>"
+_BAR = overbar("<mi>G</mi>")
+_BAR_R = f"<msub>{overbar('<mi>G</mi>')}<mi>r</mi></msub>"
 _Z0 = raw("z_0", "<msub><mi>z</mi><mn>0</mn></msub>")
 
 

@@ -20,7 +20,7 @@ import sympy as sp
 from sympy.parsing.sympy_parser import parse_expr, standard_transformations
 from sympy.printing.mathml import MathMLPresentationPrinter
 
-__all__ = ["OVERBAR", "Formula", "formula", "frac", "raw", "to_mathml", "parse_expression", "math_map"]
+__all__ = ["OVERBAR", "overbar", "Formula", "formula", "frac", "raw", "to_mathml", "parse_expression", "math_map"]
 
 
 @dataclass(frozen=True)
@@ -38,16 +38,24 @@ _OPS = {"=": ("=", "<mo>=</mo>"), "<": ("<", "<mo>&lt;</mo>"), ">": (">", "<mo>&
         "+": ("+", "<mo>+</mo>"), "-": ("-", "<mo>-</mo>"), ",": (",", "<mo>,</mo>"),
         r",\quad": (r",\quad", "<mo>,</mo><mspace width='1em'/>")}
 
-#: The overbar of G_bar: U+2015 HORIZONTAL BAR.  Chromium draws U+203E OVERLINE and U+00AF MACRON in an
-#: accent ``<mo>`` almost invisibly without a math font (a bar of 0-1 px), U+2015 as a full-width bar
+#: The overbar of G_bar: U+2015 HORIZONTAL BAR as a plain overscript (``<mover>`` without ``accent``).
+#: Chromium without a math font draws U+203E OVERLINE and U+00AF MACRON as a bar of a few faint pixels, and
+#: an accent U+2015 touching the letter; U+2015 as an overscript is a full-width bar just above it
 #: (measured in headless Chromium; tests/browser/check_report.py checks it by pixel).
 OVERBAR = "&#x2015;"
+
+
+def overbar(base: str) -> str:
+    """``base`` (MathML) with the bar of G_bar over it (:data:`OVERBAR`)."""
+    return f"<mover>{base}<mo>{OVERBAR}</mo></mover>"
 #: Symbol-name suffixes printed as accents (sympy's LaTeX printer does the same).
 _ACCENTS = {"tilde": "~", "bar": OVERBAR, "hat": "^", "ddot": "&#xA8;", "dot": "&#x2D9;"}
 
 
 def _accented(match: re.Match[str]) -> str:
     base, accent = match.group(1), match.group(2)
+    if accent == "bar":
+        return overbar(f"<mi>{base}</mi>")
     return f"<mover accent='true'><mi>{base}</mi><mo>{_ACCENTS[accent]}</mo></mover>"
 
 

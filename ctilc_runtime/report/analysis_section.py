@@ -14,7 +14,7 @@ from ilc_analysis.verdicts.plant_set import PlantSet
 
 from ctilc_runtime.output.atomic import write_json, write_text
 
-__all__ = ["analysis_markdown", "write_analysis", "analysis_figures", "plant_markdown"]
+__all__ = ["analysis_markdown", "write_analysis", "analysis_figures", "engineering_figures", "plant_markdown"]
 
 
 def _fmt(x: Any) -> str:
@@ -104,14 +104,48 @@ def lifted_markdown(result: Analysis) -> list[str]:
     return lines
 
 
-def analysis_figures(config: Config, *, plant_set: PlantSet | None = None) -> dict[str, bytes]:
-    """PNG bytes of the analysis figures by file name (the ILC condition drawn over the plant set)."""
+def analysis_figures(config: Config, *, plant_set: PlantSet | None = None,
+                     result: Analysis | None = None) -> dict[str, bytes]:
+    """PNG bytes of the analysis figures by file name.
+
+    The ILC condition over the plant set, the robust filters and the pole-zero maps; with the analysis
+    ``result`` also the engineering views of its verdicts (:mod:`ilc_analysis.responses`): the Bode
+    diagram of each joint's loop with its margins, zLP against the convergence disc, and (with a plant
+    set) sigma_max of the coupled operator over frequency.
+    """
     from ctilc_runtime.report.figures import png_bytes
     from ctilc_runtime.report.plots_analysis import ilc_condition_figure, pole_zero_figure, robust_filter_figure
 
-    return {"ilc_condition.png": png_bytes(ilc_condition_figure(config, plant_set=plant_set)),
-            "robust_filters.png": png_bytes(robust_filter_figure(config)),
-            "pole_zero.png": png_bytes(pole_zero_figure(config))}
+    out = {"ilc_condition.png": png_bytes(ilc_condition_figure(config, plant_set=plant_set)),
+           "robust_filters.png": png_bytes(robust_filter_figure(config)),
+           "pole_zero.png": png_bytes(pole_zero_figure(config))}
+    if result is not None:
+        out.update(engineering_figures(config, result, plant_set=plant_set))
+    return out
+
+
+def engineering_figures(config: Config, result: Analysis, *, plant_set: PlantSet | None = None) -> dict[str, bytes]:
+    """loop_bode.png, zlp_disc.png and (with a plant set and a coupled condition) coupled_sigma.png."""
+    from ilc_analysis.responses import coupled_responses, learning_loci, loop_bodes
+
+    from ctilc_runtime.report.figures import png_bytes
+    from ctilc_runtime.report.plots_bode import loop_bode_figure
+    from ctilc_runtime.report.plots_coupled import coupled_sigma_figure
+    from ctilc_runtime.report.plots_locus import learning_locus_figure
+
+    if not config.get("dob.enabled") or not all(j.dob_proper for j in result.joints):
+        return {}                                        # no sampled PD + DOB loop to draw
+    out = {"loop_bode.png": png_bytes(loop_bode_figure(loop_bodes(config, plant_set=plant_set)))}
+    loci = learning_loci(config, result)
+    alphas = [{k: j.ilc[k].worst_inertia_ratio for k in per} for j, per in zip(result.joints, loci)]
+    if any(loci):
+        out["zlp_disc.png"] = png_bytes(learning_locus_figure(loci, alphas=alphas))
+    if plant_set is not None and result.coupled:
+        responses = coupled_responses(config, plant_set)
+        if responses:
+            out["coupled_sigma.png"] = png_bytes(coupled_sigma_figure(
+                responses, conditions=result.coupled, transients=result.transient or {}))
+    return out
 
 
 def write_analysis(result: Analysis, config: Config, out_dir: str | Path, *,
@@ -121,6 +155,6 @@ def write_analysis(result: Analysis, config: Config, out_dir: str | Path, *,
 
     out = Path(out_dir)
     paths = [write_json(out / "analysis.json", result.to_dict()), write_text(out / "analysis.md", analysis_markdown(result))]
-    for name, data in analysis_figures(config, plant_set=plant_set).items():
+    for name, data in analysis_figures(config, plant_set=plant_set, result=result).items():
         paths.append(write_bytes(out / "figures" / name, data))
     return paths

@@ -153,15 +153,16 @@ class Report:
         return {"started_utc": self.started_utc,
                 "sections_wall_s": {n: round(s.wall_s, 3) for n, s in self.sections.items()}}
 
-    def summary(self) -> dict[str, Any]:
-        """The headline: findings first (audit disagreements, margins below threshold, run verdicts),
-        then the verdict per section (:func:`ctilc_runtime.report.summary.summarize`)."""
+    def summary(self, *, markup: bool = False) -> dict[str, Any]:
+        """The verdict box, the findings (audit disagreements, margins below threshold, run verdicts) and the
+        verdict per section (:func:`ctilc_runtime.report.summary.summarize`; ``markup``: texts keep their
+        ``$...$`` LaTeX spans, for the Markdown and HTML writers)."""
         from ctilc_runtime.report.summary import summarize
 
         present = [n for n in SECTION_ORDER if n in self.sections]
         return summarize({n: self.sections[n].data for n in present},
                          {n: self.sections[n].passed for n in present}, self.missing, self.error,
-                         provenance=self.provenance)
+                         provenance=self.provenance, config=self.config, markup=markup)
 
 
 def _lemma(config: Config, _ctx: SectionContext | None = None) -> Section:
@@ -255,7 +256,8 @@ def _analysis(config: Config, _ctx: SectionContext | None = None) -> Section:
 
     plant_set, result = _arm_analysis(config)
     md = analysis_markdown(result).replace("# Stability analysis", "## Stability analysis", 1)
-    return Section("analysis", result.to_dict(), md, analysis_figures(config, plant_set=plant_set), result.holds,
+    return Section("analysis", result.to_dict(), md, analysis_figures(config, plant_set=plant_set, result=result),
+                   result.holds,
                    shared={"arm_analysis": (plant_set, result)})
 
 
@@ -278,10 +280,17 @@ def _runs(config: Config, ctx: SectionContext | None = None) -> Section:
         for conf in data["configurations"].values():
             conf["files"] = [str(Path(f).resolve().relative_to(out_dir.resolve())) for f in conf.get("files", [])]
     confs = {k: v.to_dict() for k, v in result.configurations.items()}
+    from ctilc_runtime.report.plots_contraction import contraction_figure
+
+    validations = {k: confs[name]["validation"] for k, name in (("control", "CT+DOB+Ctrl-ILC"),
+                                                                  ("command", "CT+DOB+Cmd-ILC"))
+                   if name in confs and confs[name].get("validation")}
     figures = {"fig7_rms_vs_iteration.png": png_bytes(rms_vs_iteration_figure(confs)),
                "fig8_error_vs_time.png": png_bytes(error_vs_time_figure(result.time_s, result.errors_rad,
                                                                          iteration=result.table_trial)),
                "table1.png": png_bytes(table1_figure(result.table))}
+    if validations:
+        figures["contraction_prediction.png"] = png_bytes(contraction_figure(validations))
     md = ["## Runs on the simulated arm", "", table1_markdown(result.table), ""]
     return Section("runs", data, "\n".join(md) + "\n", figures, result.passed, shared={"confs": confs})
 
@@ -562,16 +571,10 @@ def _build_parallel(config: Config, ctx: SectionContext, pooled: list[SectionSpe
 
 
 def report_markdown(report: Report) -> str:
-    """The whole report as Markdown."""
-    head = report.summary()["headline"]
-    lines = ["# ctilc reference report", "", "## Findings", "", f"**{head[0]}**", ""]
-    lines += [f"- {line}" for line in head[1:]]
-    lines += ["", "## Provenance", "", "| item | value |", "|---|---|"]
-    lines += [f"| {k} | `{v}` |" for k, v in report.provenance.items()]
-    for name in SECTION_ORDER:
-        if name in report.sections:
-            lines += ["", report.sections[name].markdown]
-    return "\n".join(lines) + "\n"
+    """The whole report as Markdown (:func:`ctilc_runtime.report.markdown_report.report_markdown`)."""
+    from ctilc_runtime.report.markdown_report import report_markdown as markdown
+
+    return markdown(report)
 
 
 def write_report(report: Report, out_dir: str | Path) -> list[Path]:

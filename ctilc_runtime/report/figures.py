@@ -34,6 +34,10 @@ __all__ = ["save_png", "png_bytes", "Margins", "FixedLayoutFigure", "fixed_grid"
 DPI = 110
 #: zlib level of the PNG files (deterministic for a given level; see :func:`png_bytes`).
 PNG_COMPRESS_LEVEL = 3
+#: Colours of the PNG palette: the figures are line plots on white, and a 256-colour palette (median cut, no
+#: dithering) keeps their pixels visibly the same at 37 % of the bytes (the report's 13 figures: 1.79 MB of
+#: RGBA PNG, 0.66 MB with the palette; the HTML report embeds them all).
+PNG_COLORS = 256
 
 
 #: Log axes spanning more than this many decades are drawn without minor ticks: the unlabelled marks
@@ -174,7 +178,18 @@ def png_bytes(fig: Figure, *, dpi: int = DPI) -> bytes:
     fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, bbox_inches=tight,
                 pil_kwargs={"compress_level": PNG_COMPRESS_LEVEL})
     plt.close(fig)
-    return buf.getvalue()
+    return _palette(buf.getvalue())
+
+
+def _palette(png: bytes) -> bytes:
+    """The PNG with :data:`PNG_COLORS` colours (deterministic: median cut, no dithering, no metadata)."""
+    from PIL import Image
+
+    img = Image.open(io.BytesIO(png)).convert("RGB")
+    out = io.BytesIO()
+    img.quantize(PNG_COLORS, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE).save(
+        out, format="PNG", compress_level=6)
+    return out.getvalue()
 
 
 def save_png(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 110) -> bytes:

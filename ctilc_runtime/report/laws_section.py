@@ -191,10 +191,10 @@ def laws_markdown(data: dict[str, Any]) -> str:
           "trial's RMS over the non-repetitive floor; iterations to converge: first trial that made "
           f"{st['reduction_reached']:.0%} of the run's best RMS reduction (worst joint); last / best: the last trial's "
           "RMS over the smallest (worst joint; > 1: the error grew again); verdicts: validated / refuted / "
-          "inconclusive joints; max ||E||_inf: certified, sampled loop at the arm's inertia ratio. This comparison "
+          "inconclusive joints; max $\\Vert E\\Vert_\\infty$: certified, sampled loop at the arm's inertia ratio. This comparison "
           "decides no exit status.", "",
           "| law | type | converged RMS / floor, worst joint | per joint 1..n | iterations to converge | "
-          "last / best | verdicts v/r/i | max ||E||_inf |", "|---|---|---|---|---|---|---|---|"]
+          "last / best | verdicts v/r/i | max $\\Vert E\\Vert_\\infty$ |", "|---|---|---|---|---|---|---|---|"]
     for law, d in data["laws"].items():
         if "failure" in d:
             md.append(f"| {law} | both | failed: {d['failure']} | | | | | |")

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
@@ -11,12 +13,14 @@ from ilc_analysis.systems.discretize import impulse_invariant  # noqa: E402
 from ilc_analysis.ilc.convergence import error_operator, make_law  # noqa: E402
 from ilc_analysis.ilc.filters import robust_filter  # noqa: E402
 from ilc_analysis.systems.pd_loops import loop_G, loop_Gr  # noqa: E402
+from ilc_analysis.verdicts.law_convergence import worst_case  # noqa: E402
 from ilc_analysis.verdicts.plant_set import PlantSet  # noqa: E402
 
 from ctilc_runtime.report.figures import Margins, fixed_grid  # noqa: E402
+from ctilc_runtime.report.plots_law import condition_magnitudes_db  # noqa: E402
 
 
-__all__ = ["ilc_condition_figure", "robust_filter_figure", "pole_zero_figure"]
+__all__ = ["ilc_condition_figure", "robust_filter_figure", "pole_zero_figure", "AXIS_FLOOR_DB", "AXIS_FLOOR"]
 
 
 def _freqs(config: Config) -> np.ndarray:
@@ -32,8 +36,10 @@ def _law(config: Config, joint: int, kind: str, gains):
     return make_law(kind, nominal, q, variant=config.get("ilc.learning")), nominal
 
 
-#: Lower end of the gain axis of the ILC condition figure; curves entirely below it are named, not drawn.
-AXIS_FLOOR = 1e-6
+#: Lower end of the gain axis of the ILC condition figure (dB); curves entirely below it are named, not drawn.
+AXIS_FLOOR_DB = -120.0
+#: The same floor as a gain (the robust-filter figure draws |Q| down to it).
+AXIS_FLOOR = 10.0 ** (AXIS_FLOOR_DB / 20.0)
 
 
 #: Margins (inches) of the per-joint grids: y tick labels + a mathtext y label left of each panel, x label
@@ -54,57 +60,64 @@ def _grid(n: int, *, width: float = 3.6, height: float = 2.45, margins: Margins 
     return fig, list(axes.flat)[:n]
 
 
+def _condition_panel(ax, config: Config, j: int, ends: tuple[float, ...], f: np.ndarray,
+                     handles: dict[str, Any]) -> str:
+    """One joint's |Q(1 - zLP)| in dB; returns the certified worst per type for the title."""
+    # One sampled loop per distinct inertia ratio, shared by both ILC types.
+    loops = {float(a): joint_plants(config, j, alpha=a)[0] for a in ends}
+    worst = []
+    for kind, color in (("control", "C0"), ("command", "C3")):
+        # The law and the nominal model depend on the joint's gains only, not on the inertia ratio: built once.
+        law, nominal = _law(config, j, kind, joint_plants(config, j)[1])
+        inp = "u_ilc" if kind == "control" else "r"
+        plants = [loops[float(a)].lti(inp) for a in ends]
+        wc = worst_case(law, plants, labels=[f"{a:.3g}" for a in ends])
+        worst.append(f"{wc.hinf_upper:.3g}" if np.isfinite(wc.hinf_upper) else "no bound")
+        for k, (alpha, plant) in enumerate(zip(ends, plants)):
+            which = "sampled" if len(ends) == 1 else ("sampled, largest ratio" if k == 0 else "sampled, smallest ratio")
+            db = np.maximum(condition_magnitudes_db(law, plant, f), AXIS_FLOOR_DB - 10.0)
+            (line,) = ax.semilogx(f, db, color=color, ls="-" if k == 0 else "--", label=f"{kind}, {which}")
+            handles.setdefault(line.get_label(), line)
+        nominal_db = condition_magnitudes_db(law, nominal, f)
+        if np.max(nominal_db) >= AXIS_FLOOR_DB:
+            (line,) = ax.semilogx(f, nominal_db, color=color, ls=":", label=f"{kind}, nominal")
+        else:                                # zLP = 1 exactly: marked at the floor, named in the legend
+            (line,) = ax.plot([f[0]], [AXIS_FLOOR_DB], marker="v", color=color, ls="none", clip_on=False,
+                              label=f"{kind}, nominal: below axis floor")
+        handles.setdefault(line.get_label(), line)
+    return " / ".join(worst)
+
+
 def ilc_condition_figure(config: Config, *, plant_set: PlantSet | None = None) -> Figure:
-    """|Q(1 - zLP)| against 1 for both types, nominal and sampled, per joint.
+    """|Q(1 - zLP)| in dB against the 0 dB limit for both types, nominal and sampled, per joint.
 
     With a plant set the sampled curves are drawn at both ends of each
-    joint's inertia-ratio range (solid: largest, dashed: smallest).  A curve
-    entirely below :data:`AXIS_FLOOR` (the nominal plant, where zLP = 1
-    cancels exactly) is not drawn; the legend says "below axis floor" with
-    its largest value.
+    joint's inertia-ratio range (solid: largest, dashed: smallest); the
+    panel title gives the certified worst ||Q(1 - zLP)||_inf over them
+    (:func:`ilc_analysis.verdicts.law_convergence.worst_case`), control /
+    command.  A curve entirely below :data:`AXIS_FLOOR_DB` (the nominal
+    plant, where zLP = 1 cancels exactly) is not drawn; a marker at the
+    floor, "below axis floor" in the legend, stands for it.
     """
-    from matplotlib.lines import Line2D
-
     f = _freqs(config)
-    w = 2 * np.pi * f
     n = len(config.get("pd.kp"))
     fig, axes = _grid(n, sharex=True)
-    handles: dict[str, Line2D] = {}
+    handles: dict[str, Any] = {}
     for j, ax in enumerate(axes):
         base = float(config.joint("plant.inertia_ratio", j))
         ends = (base,) if plant_set is None else (plant_set.alpha_max[j], plant_set.alpha_min[j])
-        # One sampled loop per distinct inertia ratio, shared by both ILC types (a joint whose range is a
-        # single ratio draws its two curves from one response).
-        loops = {float(a): joint_plants(config, j, alpha=a)[0] for a in ends}
-        for kind, color in (("control", "C0"), ("command", "C3")):
-            # The law and the nominal model depend on the joint's gains only, not on the inertia ratio: built once.
-            law, nominal = _law(config, j, kind, joint_plants(config, j)[1])
-            mags = {a: np.abs(error_operator(law, loop.lti("u_ilc" if kind == "control" else "r")).freqresp(w))
-                    for a, loop in loops.items()}
-            for k, alpha in enumerate(ends):
-                which = "sampled" if len(ends) == 1 else ("sampled, largest ratio" if k == 0 else
-                                                          "sampled, smallest ratio")
-                (line,) = ax.loglog(f, mags[float(alpha)], color=color,
-                                    ls="-" if k == 0 else "--", label=f"{kind}, {which}")
-                handles.setdefault(line.get_label(), line)
-            nominal_mag = np.abs(error_operator(law, nominal).freqresp(w))
-            if np.max(nominal_mag) >= AXIS_FLOOR:
-                (line,) = ax.loglog(f, nominal_mag, color=color, ls=":", label=f"{kind}, nominal")
-                handles.setdefault(line.get_label(), line)
-            else:
-                handles.setdefault(f"{kind}, nominal", Line2D([], [], color=color, ls="none", marker="v",
-                                                               label=f"{kind}, nominal: below axis floor"))
-                ax.plot([f[0]], [AXIS_FLOOR], marker="v", color=color, ls="none", clip_on=False)
-        ax.axhline(1.0, color="k", lw=0.8)
-        ax.set_ylim(AXIS_FLOOR, 3)
-        rng = "" if len(ends) == 1 else f", inertia ratio [{min(ends):.2f}, {max(ends):.2f}]"
-        ax.set_title(f"joint {j + 1}{rng}", fontsize=9)
+        worst = _condition_panel(ax, config, j, tuple(float(a) for a in ends), f, handles)
+        (limit,) = [ax.axhline(0.0, color="k", lw=0.8, label="limit 0 dB")]
+        handles.setdefault("limit 0 dB", limit)
+        ax.set_ylim(AXIS_FLOOR_DB, 15.0)
+        rng = "" if len(ends) == 1 else f", α ∈ [{min(ends):.2f}, {max(ends):.2f}]"
+        ax.set_title(f"joint {j + 1}{rng}: ‖E‖∞ ≤ {worst}", fontsize=8)
         ax.set_xlabel("frequency (Hz)")
-        ax.set_ylabel(r"$|Q(1 - zLP)|$ (gain, -)")
+        ax.set_ylabel(r"$|Q(1 - zLP)|$ (dB)")
+        ax.tick_params(labelbottom=True)            # shared frequency axis, labelled on every panel
         ax.grid(True, which="major", lw=0.3)
-    handles["limit"] = Line2D([], [], color="k", lw=0.8, label="limit |.| = 1")
     fig.legend(handles=list(handles.values()), loc="lower center", bbox_to_anchor=(0.5, 0.005), ncol=4, fontsize=8)
-    fig.suptitle(r"ILC condition $|Q(1 - zLP)|$ per joint (must stay below 1 at every frequency)")
+    fig.suptitle(r"ILC condition $|Q(1 - zLP)|$ per joint (must stay below 0 dB at every frequency)")
     return fig
 
 
@@ -120,7 +133,7 @@ def _joint_list(js: list[int]) -> str:
 
 
 def robust_filter_figure(config: Config) -> Figure:
-    """|Q| and |1 - Q| of the robust filters; joints sharing a cutoff share one curve."""
+    """|Q| and |1 - Q| of the robust filters in dB; joints sharing a cutoff share one curve."""
     f = _freqs(config)
     w = 2 * np.pi * f
     fig, axes = fixed_grid(1, 2, panel_w_in=4.6, panel_h_in=3.2, margins=Margins(
@@ -134,14 +147,16 @@ def robust_filter_figure(config: Config) -> Figure:
                           zero_phase=config.get("ilc.zero_phase"))
         h = q.freqresp(w)
         label = f"{_joint_list(js)} ({q.cutoff_hz:g} Hz)"
-        ax[0].loglog(f, np.maximum(np.abs(h), AXIS_FLOOR), ls=styles[k % 4], label=label)
-        ax[1].loglog(f, np.maximum(np.abs(1 - h), 1e-12), ls=styles[k % 4], label=label)
-    ax[0].set_title(f"robust filter Q (drawn down to {AXIS_FLOOR:g})", fontsize=9)
-    ax[0].set_ylabel(r"$|Q(e^{j\omega T})|$ (gain, -)")
+        ax[0].semilogx(f, 20 * np.log10(np.maximum(np.abs(h), AXIS_FLOOR)), ls=styles[k % 4], label=label)
+        ax[1].semilogx(f, 20 * np.log10(np.maximum(np.abs(1 - h), AXIS_FLOOR)), ls=styles[k % 4], label=label)
+    ax[0].set_title(f"robust filter Q (drawn down to {AXIS_FLOOR_DB:g} dB)", fontsize=9)
+    ax[0].set_ylabel(r"$|Q(e^{j\omega T})|$ (dB)")
     ax[1].set_title("1 - Q: what ILC leaves of a repetitive error", fontsize=9)
-    ax[1].set_ylabel(r"$|1 - Q(e^{j\omega T})|$ (gain, -)")
-    # Fixed legend corners ("best" scans every line vertex): |Q| ~ 1 upper left, |1 - Q| small lower left.
+    ax[1].set_ylabel(r"$|1 - Q(e^{j\omega T})|$ (dB)")
+    # Fixed legend corners ("best" scans every line vertex): |Q| ~ 0 dB upper left, |1 - Q| small lower left.
     for a, corner in zip(ax, ("lower left", "upper left")):
+        a.axhline(0.0, color="k", lw=0.6, label="0 dB")
+        a.set_ylim(AXIS_FLOOR_DB, 20.0)
         a.set_xlabel("frequency (Hz)")
         a.grid(True, which="both", lw=0.3)
         a.legend(fontsize=7, loc=corner)
@@ -162,7 +177,7 @@ def pole_zero_figure(config: Config) -> Figure:
         loop, _ = joint_plants(config, j)
         sys = loop.lti("u_ilc")
         p, zz = sys.poles(), sys.zeros()
-        ax.plot(np.cos(t), np.sin(t), "k", lw=0.6)
+        ax.plot(np.cos(t), np.sin(t), "k", lw=0.6, label="unit circle")
         _pz(ax, p, zz, ms=6)
         ax.set_aspect("equal")
         ax.set_xlim(-1.3, 1.3)

@@ -43,7 +43,7 @@ def _panel(ax, kind: str, validation: Mapping[str, Any]) -> None:
     measured = np.asarray(validation["contraction_measured"], dtype=float)
     joints = np.arange(1, measured.size + 1)
     models = _models(validation)
-    default = validation.get("model")
+    default = validation.get("model")         # the model that decides (named in the title)
     width = 0.7
     offsets = np.linspace(-0.22, 0.22, len(models)) if len(models) > 1 else np.zeros(1)
     xs = np.repeat(joints, 3).astype(float)
@@ -61,8 +61,7 @@ def _panel(ax, kind: str, validation: Mapping[str, Any]) -> None:
         seg_y = np.column_stack([pred - tol, pred + tol, np.full(x.size, np.nan)]).ravel()
         ax.plot(seg_x, seg_y, color=color, lw=1.0, alpha=0.8, label=band_label(name))
         ok = np.array([v == "validated" for v in verdict])
-        name_shown = name + (" (default)" if name == default else "")
-        ax.plot(x[ok], pred[ok], marker, color=color, ms=5, ls="none", label=name_shown)
+        ax.plot(x[ok], pred[ok], marker, color=color, ms=5, ls="none", label=name)
         if np.any(~ok):
             ax.plot(x[~ok], pred[~ok], marker, color=color, mfc="white", ms=5, ls="none", label=f"_{name}_not")
     ax.set_xticks(joints)
@@ -71,7 +70,7 @@ def _panel(ax, kind: str, validation: Mapping[str, Any]) -> None:
     ax.set_title(f"{kind}-based ILC: {sum(v == 'validated' for v in validation.get('verdict', []))} of "
                  f"{measured.size} joints validated ({default or 'lti'} model)", fontsize=9)
     ax.set_xlabel("joint (-)")
-    ax.set_ylabel("contraction c = |e² − e¹| / |e¹ − e⁰| (-)", fontsize=8)
+    ax.set_ylabel("contraction c (-)")
     ax.grid(True, axis="y", lw=0.3)
 
 

@@ -68,7 +68,7 @@ def sensitivity_figure(filters: Sequence[QFilter], *, f_hz: np.ndarray | None = 
         (line,) = ax.semilogx(f, 20 * np.log10(np.abs(q.sensitivity(2 * np.pi * f))), ls=styles[k % 4], label=lab)
         if sampled is not None:
             ax.semilogx(f, 20 * np.log10(sampled[g[0]]), ls="--", color=line.get_color(), lw=0.9)
-    ax.axhline(0.0, color="k", lw=0.6)
+    ax.axhline(0.0, color="k", lw=0.6, label="0 dB")
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel(r"$|1 - Q_{DOB}(j\omega)|$ (dB)")
     ax.set_title("Disturbance sensitivity of the DOB, eq. (6)" + (" (dashed: sampled loop)" if sampled else ""),
@@ -92,9 +92,8 @@ def margin_figure(sweeps: Sequence[MarginSweep], *, bounds: Sequence[CutoffBound
     rows = int(np.ceil(n / cols))
     fig, axes = fixed_grid(rows, cols, panel_w_in=3.6, panel_h_in=2.7, margins=_MARGIN_MARGINS)
     for i, (ax, sw) in enumerate(zip(axes.flat, sweeps)):
-        for values, ls, label in ((sw.phase_margin_deg, "-", r"PM at $\alpha$ = 1"),
-                                  (sw.worst_phase_margin_deg, "--",
-                                   rf"worst PM, $\alpha\in$[{sw.alpha_min:g}, {sw.alpha_max:g}]")):
+        for values, ls, label in ((sw.phase_margin_deg, "-", "PM at α = 1"),
+                                  (sw.worst_phase_margin_deg, "--", f"worst PM, α ∈ [{sw.alpha_min:g}, {sw.alpha_max:g}]")):
             (line,) = ax.semilogx(sw.cutoffs_hz, values, ls, label=label)
             finite = np.flatnonzero(np.isfinite(values))
             if finite.size and finite[-1] < values.size - 1:

@@ -61,7 +61,7 @@ def rms_vs_iteration_figure(configurations: dict[str, Any]) -> Figure:
             pred = [row[j] for row in c["validation"]["predicted_rms_deg"]]
             ax.plot(np.arange(len(pred)) + dx, pred, ls=ls, color=_COLORS[name], lw=0.7, alpha=0.6,
                     marker="+", ms=4, label=f"{short} predicted")
-        for name, ls in (("CT", (0, (1, 1))), ("CT+DOB", (0, (4, 2)))):
+        for name, ls in (("CT", ":"), ("CT+DOB", (0, (4, 2)))):
             ax.axhline(configurations[name]["rms_deg"][0][j], color=_COLORS[name], lw=1.0, ls=ls, label=name)
         floor = configurations["CT+DOB+Ctrl-ILC"]["validation"]["floor_rms_deg"][j]
         ax.axhline(floor, color="k", lw=0.7, ls="-.", label="non-repetitive floor")

@@ -1,4 +1,4 @@
-"""The report's headline: the findings first, then the verdicts.
+"""The report's summary: the verdict box (:mod:`~ctilc_runtime.report.verdict_box`), the findings, the verdicts.
 
 :func:`summarize` reads the sections' JSON data (what the report shows) and
 lists, in this order: how many printed equations disagree with their
@@ -12,13 +12,28 @@ complete, every section passes and there is no finding at all.  The
 stability line says which plant the verdicts refer to (the sampled loop,
 worst case over each joint's inertia-ratio range) and gives the coupled
 multi-joint condition beside them.
+
+Beside these keys (read by other tests and users, kept), ``summarize`` adds
+the first screen of the report: ``title`` (arm and configuration), ``arm``,
+``paper_arm``, ``verdict`` (three lines: per-joint convergence, the coupled
+arm, the runs against prediction), ``blocks`` (``paper``, ``stricter``,
+``simulation``, kept apart) and ``matrix`` (joint x check).  Their texts are
+plain Unicode in report.json; ``markup=True`` keeps the ``$...$`` LaTeX spans
+of :mod:`ctilc_runtime.report.notation` for the Markdown and HTML writers.
 """
 
 from __future__ import annotations
 
 from typing import Any, Mapping, Sequence
 
-__all__ = ["summarize", "headline_lines"]
+from ctilc_runtime.report.notation import markup_to_text
+from ctilc_runtime.report.verdict_box import (check_matrix, paper_block, simulation_block, stricter_block,
+                                              verdict_lines)
+
+__all__ = ["summarize", "headline_lines", "title_of", "PAPER_ARM"]
+
+#: The paper's arm (its report is the reference; another arm's report names the paper only in the audit line).
+PAPER_ARM = "ra605"
 
 
 def _first_sentence(text: str, limit: int = 240) -> str:
@@ -81,30 +96,6 @@ def _stability(data: Mapping[str, Any]) -> dict[str, Any] | None:
     return {"joints": per, "coupled": coupled, "plant_source": data.get("plant_source")}
 
 
-def _stability_lines(st: Mapping[str, Any] | None) -> list[str]:
-    if st is None:
-        return ["Stability: not analysed"]
-    ok = [j["joint"] for j in st["joints"] if j["holds"]]
-    bad = [j["joint"] for j in st["joints"] if not j["holds"]]
-    rng = "; ".join(f"J{j['joint']} [{j['inertia_ratio_range'][0]:.3g}, {j['inertia_ratio_range'][1]:.3g}]"
-                    for j in st["joints"] if j.get("inertia_ratio_range"))
-    line = (f"Stability per joint (sampled PD + DOB loop, worst case over each joint's inertia ratio"
-            + (f": {rng}" if rng else "") + f"): hold on {_joints(ok, len(st['joints'])) if ok else 'no joint'}"
-            + (f"; FAIL on {_joints(bad, len(st['joints']))}" if bad else ""))
-    out = [line]
-    for kind, c in st["coupled"].items():
-        lo, hi = c.get("hinf_lower"), c.get("hinf_upper")
-        figure = "unbounded" if hi is None else f"in [{lo:.4g}, {hi:.4g}]"
-        if c.get("converges") is None:           # a report without the transient (before issue 24)
-            verdict = "holds" if c.get("holds") else "FAILS: monotone convergence of the coupled arm is not certified"
-        else:
-            how = c.get("sentence") or ("converges" if c["converges"] else "convergence not certified")
-            verdict = how if c["converges"] else f"FAILS: {how}"
-        out.append(f"Coupled {kind}-based ILC (all joints, W = M^-1 M0 frozen at {c.get('n_samples')} "
-                   f"trajectory samples): ||Q(I - zLP_W)||_inf {figure}; {verdict}")
-    return out
-
-
 def _coupled_ok(c: Mapping[str, Any]) -> bool:
     """The coupled arm's deciding verdict: ``converges`` when reported, else the monotone condition."""
     return bool(c.get("holds") if c.get("converges") is None else c.get("converges"))
@@ -135,10 +126,53 @@ def _runs(data: Mapping[str, Any]) -> dict[str, dict[str, list[int]]]:
     return out
 
 
+def title_of(config: Mapping[str, Any] | None) -> tuple[str, str, bool]:
+    """(title, arm, is the paper's arm) of a report on ``config`` (its dict form).
+
+    The title names the arm and the configuration: the sampling period, the trial (iterations x
+    duration), the DOB and robust-filter cutoffs, and whether the PD gains are the paper's.
+    """
+    from ilc_analysis import paper
+
+    cfg = config or {}
+    robot = (cfg.get("robot") or {}).get("model", PAPER_ARM)
+    arm = str(robot).rsplit("/", 1)[-1].rsplit(".", 1)[0]
+    is_paper = arm == PAPER_ARM
+    pd = cfg.get("pd") or {}
+    paper_gains = list(pd.get("kp", [])) == list(getattr(paper, "KP", [])) and bool(pd.get("kp"))
+    setup = "paper's setup" if is_paper and paper_gains else ("paper's arm, own gains" if is_paper else "own setup")
+    parts = [setup]
+    t = (cfg.get("sampling") or {}).get("T_s")
+    if t:
+        parts.append(f"T = {1e3 * t:g} ms")
+    exp = cfg.get("experiment") or {}
+    if exp.get("iterations") and exp.get("duration_s"):
+        parts.append(f"{exp['iterations']} trials of {exp['duration_s']:g} s")
+    dob = cfg.get("dob") or {}
+    if dob.get("enabled", True) and dob.get("cutoff_hz"):
+        parts.append("DOB " + "/".join(f"{c:g}" for c in dob["cutoff_hz"]) + " Hz")
+    q = (cfg.get("ilc") or {}).get("robust_cutoff_hz")
+    if q:
+        parts.append("Q " + "/".join(f"{c:g}" for c in (q if isinstance(q, list) else [q])) + " Hz")
+    return f"{arm.upper() if is_paper else arm}: {', '.join(parts)}", arm, is_paper
+
+
+def _plain(obj: Any) -> Any:
+    """``obj`` with every string's ``$...$`` spans as plain Unicode text."""
+    if isinstance(obj, str):
+        return markup_to_text(obj)
+    if isinstance(obj, dict):
+        return {k: _plain(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_plain(v) for v in obj]
+    return obj
+
+
 def summarize(sections: Mapping[str, Mapping[str, Any]], passed: Mapping[str, bool],
               missing: Sequence[str], error: str = "", *,
-              provenance: Mapping[str, str] | None = None) -> dict[str, Any]:
-    """The report's ``summary``: findings first, then the per-section verdicts.
+              provenance: Mapping[str, str] | None = None, config: Mapping[str, Any] | None = None,
+              markup: bool = False) -> dict[str, Any]:
+    """The report's ``summary``: the verdict box, the findings, the per-section verdicts.
 
     Parameters
     ----------
@@ -152,6 +186,10 @@ def summarize(sections: Mapping[str, Mapping[str, Any]], passed: Mapping[str, bo
         Why they did not.
     provenance : mapping, keyword-only, optional
         The report's provenance (:mod:`ctilc_runtime.report.provenance`): its last headline line.
+    config : mapping, keyword-only, optional
+        The configuration (dict form): the title names its arm and setup.
+    markup : bool, keyword-only
+        Keep the ``$...$`` LaTeX spans in the texts (the writers); default plain text (report.json).
     """
     audit = _audit(sections["audit"]) if "audit" in sections else None
     margins = (_lemma_margins(sections.get("lemma", {})) + _dob_margins(sections.get("dob", {}))
@@ -178,19 +216,28 @@ def summarize(sections: Mapping[str, Mapping[str, Any]], passed: Mapping[str, bo
         out["error"] = error
     if provenance:
         out["provenance"] = {k: provenance[k] for k in ("ctilc", "source_commit", "config_sha256") if k in provenance}
+    title, arm, paper_arm = title_of(config)
+    delay = ((config or {}).get("plant") or {}).get("delay_samples", 0)
+    out.update(title=title, arm=arm, paper_arm=paper_arm, verdict=verdict_lines(sections),
+               blocks={"paper": paper_block(sections, paper_arm=paper_arm),
+                       "stricter": stricter_block(sections, delay_samples=delay),
+                       "simulation": simulation_block(sections)},
+               matrix=check_matrix(sections))
     out["headline"] = headline_lines(out)
+    return out if markup else _plain(out)
+
+
+def _block_lines(prefix: str, items: Sequence[Mapping[str, Any]]) -> list[str]:
+    out = []
+    for it in items:
+        out.append(f"{prefix}: {it['text']}")
+        out += [f"{prefix} finding: {sub['text']}" for sub in it.get("items", [])]
     return out
 
 
-def _joints(js: Sequence[int], n_joints: int | None = None) -> str:
-    if n_joints is not None and list(js) == list(range(1, n_joints + 1)):
-        return f"all {n_joints} joints"
-    return "joint" + ("s " if len(js) > 1 else " ") + ", ".join(str(j) for j in js)
-
-
 def headline_lines(s: Mapping[str, Any]) -> list[str]:
-    """The headline as lines of text (Markdown-safe; the first line is the verdict)."""
-    lines = []
+    """The headline as lines of text: the verdict first, then the verdict box's lines and blocks, the
+    margins below threshold (counted; listed in ``margins_below_threshold``), the sections, the provenance."""
     if s["all_verdicts_hold"]:
         first = "Summary: all verdicts hold (complete report, no finding)"
     elif not s["complete"]:
@@ -200,30 +247,20 @@ def headline_lines(s: Mapping[str, Any]) -> list[str]:
         first = f"Summary: verdicts FAIL in {', '.join(failed)}"
     else:
         first = "Summary: the toolkit's verdicts hold, with the findings below"
-    lines.append(first)
-    a = s.get("audit")
-    if a is None:
-        lines.append("Equation audit: not run")
-    elif a["disagree"]:
-        lines.append(f"Equation audit: {a['disagree']} of {a['total']} printed equations disagree with their "
-                     f"derivation ({', '.join(a['ids'])}); the toolkit uses the derived forms")
-        lines += [f"Audit {i}: {a.get('consequences', {}).get(i) or 'see the audit table'}" for i in a["ids"]]
-    else:
-        lines.append(f"Equation audit: all {a['total']} printed equations agree with their derivation")
-    lines += _stability_lines(s.get("stability"))
+    lines = [first]
+    if s.get("title"):
+        lines.append(f"Report: {s['title']}")
+    lines += [v["text"] for v in s.get("verdict", [])]
+    blocks = s.get("blocks") or {}
+    lines += _block_lines("Paper", blocks.get("paper", []))
+    lines += _block_lines("Stricter", blocks.get("stricter", []))
+    lines += _block_lines("Simulation", blocks.get("simulation", []))
     m, unknown = s.get("margins_below_threshold", []), s.get("margins_unknown", [])
     if unknown and not m:
         lines.append(f"Margins below threshold: not known (missing {', '.join(unknown)})")
     else:
-        lines.append(f"Margins below threshold: {len(m)}" + (": " + "; ".join(m) if m else " (none)")
+        lines.append(f"Margins below threshold: {len(m)}" + (" (listed in margins_below_threshold)" if m else " (none)")
                      + (f" (not known for the missing {', '.join(unknown)})" if unknown else ""))
-    if s.get("runs"):
-        for name, per in s["runs"].items():
-            n = sum(len(js) for js in per.values())
-            parts = [f"{verdict} on {_joints(js, n)}" for verdict, js in per.items()]
-            lines.append(f"Runs, {name}: {'; '.join(parts)}")
-    else:
-        lines.append("Runs: not run")
     sections = ", ".join(f"{n} {'pass' if ok else 'FAIL'}" for n, ok in s["sections"].items())
     lines.append(f"Sections: {sections or 'none'}" + (f"; missing: {', '.join(s['missing'])}" if s["missing"] else ""))
     p = s.get("provenance")
