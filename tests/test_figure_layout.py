@@ -74,7 +74,7 @@ def _report_figures(config):
     gains = [PdGains(kp=p, kd=d) for p, d in zip(config.get("pd.kp"), config.get("pd.kd"))]
     sweeps = [margin_sweep(g, np.geomspace(1.0, 250.0, 8), order=2, dt_s=1e-3, alpha_min=0.5, alpha_max=2.0)
               for g in gains]
-    return {"ilc_condition": lambda: ilc_condition_figure(config),
+    return {**_engineering_figures(config), "ilc_condition": lambda: ilc_condition_figure(config),
             "robust_filters": lambda: robust_filter_figure(config),
             "pole_zero": lambda: pole_zero_figure(config),
             "dob_sensitivity": lambda: sensitivity_figure([design_q(2, c) for c in config.get("dob.cutoff_hz")]),
@@ -85,8 +85,41 @@ def _report_figures(config):
             "table1": lambda: table1_figure(table)}
 
 
+def _engineering_figures(config):
+    """The issue-29 figures from cheap inputs: the configured inertia ratio, two coupling samples, the reference
+    report's validation."""
+    import json
+    from pathlib import Path
+
+    from ilc_analysis.analysis import _law_of, joint_plants
+    from ilc_analysis.ilc.learning_locus import learning_locus
+    from ilc_analysis.responses import coupled_responses, frequency_grid_hz, loop_bodes
+    from ilc_analysis.verdicts.plant_set import PlantSet
+    from ctilc_runtime.report.plots_bode import loop_bode_figure
+    from ctilc_runtime.report.plots_contraction import contraction_figure
+    from ctilc_runtime.report.plots_coupled import coupled_sigma_figure
+    from ctilc_runtime.report.plots_locus import learning_locus_figure
+
+    n = len(config.get("pd.kp"))
+    lo = tuple([1.4] * n)
+    ps = PlantSet(lo, tuple([1.5] * n), np.stack([np.eye(n) / 1.45, np.eye(n) / 1.45 + 0.02]), np.array([0.0, 1.0]), 2,
+                  "test")
+    f = frequency_grid_hz(config, 200)
+    loci = [{k: learning_locus(_law_of(config, j, k, joint_plants(config, j)[1])[0],
+                               joint_plants(config, j, alpha=1.45)[0].lti("u_ilc" if k == "control" else "r"), f_hz=f)
+             for k in ("control", "command")} for j in range(n)]
+    runs = json.loads((Path(__file__).resolve().parents[1] / "reports" / "ra605_paper" / "report.json").read_text())
+    confs = runs["runs"]["configurations"]
+    return {"loop_bode": lambda: loop_bode_figure(loop_bodes(config, plant_set=ps)),
+            "zlp_disc": lambda: learning_locus_figure(loci, alphas=[{"control": 1.45, "command": 1.45}] * n),
+            "coupled_sigma": lambda: coupled_sigma_figure(coupled_responses(config, ps, f_hz=f)),
+            "contraction_prediction": lambda: contraction_figure(
+                {"control": confs["CT+DOB+Ctrl-ILC"]["validation"], "command": confs["CT+DOB+Cmd-ILC"]["validation"]})}
+
+
 @pytest.mark.parametrize("name", ["ilc_condition", "robust_filters", "pole_zero", "dob_sensitivity", "dob_margins",
-                                  "fig7", "fig8", "table1"])
+                                  "fig7", "fig8", "table1", "loop_bode", "zlp_disc", "coupled_sigma",
+                                  "contraction_prediction"])
 def test_report_figures_have_unclipped_non_overlapping_labels_and_stable_bytes(config, name):
     make = _report_figures(config)[name]
     fig = make()

@@ -82,14 +82,15 @@ def test_pole_zero_map_has_a_zoom_inset_at_one_per_joint(config):
 
 def test_ilc_condition_names_the_curves_below_the_axis_floor(config):
     from ctilc_runtime.experiment.arm_plants import arm_plant_set
-    from ctilc_runtime.report.plots_analysis import AXIS_FLOOR, ilc_condition_figure
+    from ctilc_runtime.report.plots_analysis import AXIS_FLOOR_DB, ilc_condition_figure
 
     fig = ilc_condition_figure(config, plant_set=arm_plant_set(config))
     _check_axes(fig)
     labels = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
     assert "control, nominal: below axis floor" in labels       # zLP = 1 on the nominal plant: |.| ~ 1e-16
-    for ax in fig.axes:
-        assert ax.get_ylim()[0] == pytest.approx(AXIS_FLOOR)
+    for ax in fig.axes:                                          # dB, as every frequency-response figure
+        assert ax.get_ylim()[0] == pytest.approx(AXIS_FLOOR_DB) and "(dB)" in ax.get_ylabel()
+        assert ax.xaxis.get_tick_params()["labelbottom"]         # shared frequency axis labelled on every panel
     _check_png(png_bytes(fig))
 
 
@@ -101,7 +102,7 @@ def test_dob_figures_group_equal_filters_and_reach_the_stability_limit():
 
     fig = sensitivity_figure([design_q(2, c) for c in (15.0, 15.0, 8.0)])
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
-    assert labels == ["joints 1, 2, 15 Hz", "joint 3, 8 Hz"]
+    assert labels == ["joints 1, 2, 15 Hz", "joint 3, 8 Hz", "0 dB"]
     _check_axes(fig)
     _check_png(png_bytes(fig))
 
@@ -172,5 +173,6 @@ def test_reference_report_pngs_are_not_blank(name):
 
 def test_reference_report_has_every_figure():
     expected = {"dob_margins.png", "dob_sensitivity.png", "fig7_rms_vs_iteration.png", "fig8_error_vs_time.png",
-                "ilc_condition.png", "pole_zero.png", "robust_filters.png", "table1.png"}
+                "ilc_condition.png", "pole_zero.png", "robust_filters.png", "table1.png", "loop_bode.png",
+                "zlp_disc.png", "coupled_sigma.png", "contraction_prediction.png"}
     assert expected <= {p.name for p in REFERENCE.glob("*.png")}

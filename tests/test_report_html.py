@@ -155,16 +155,23 @@ def test_markdown_keeps_latex(page):
     assert "$$ G(s) = \\frac{1}" in md and "$\\frac{d \\left(1 - Q\\right)}{s^{2}}" in md
 
 
-def test_findings_then_provenance_before_the_first_section(page):
+def test_verdict_box_first_then_the_sections_then_the_provenance_folded(page):
     report, text, _ = page
-    f, p, first = text.index("id='findings'"), text.index("id='provenance'"), text.index("<section id='lemma'")
-    assert f < p < first
+    f, first, p = text.index("id='findings'"), text.index("<section id='lemma'"), text.index("<section id='provenance'")
+    assert f < first < p
     s = report.summary()
     assert s["audit"]["disagree"] > 0
-    findings = text[f:p]
-    for item_id in s["audit"]["ids"]:              # one line per disagreeing printed equation
-        assert f"<code>{item_id}</code>: " in findings
+    findings = text[f:first]
+    # Every disagreeing printed equation is named in the paper's block, the control / command twins in one item.
+    ids = re.findall(r"data-ids='([^']*)'", findings)
+    assert sorted(i for group in ids for i in group.split()) == sorted(s["audit"]["ids"])
+    assert len(ids) < len(s["audit"]["ids"])                     # merged: fewer items than ids
+    assert any("ilc_ctrl_update" in g and "ilc_cmd_update" in g for g in ids)
     assert "INCOMPLETE" in findings                 # three sections were not computed here
+    # Proofs and provenance fold into <details>; the provenance's summary line names the commit.
+    for sec in ("lemma", "audit", "provenance"):
+        start = text.index(f"<section id='{sec}'")
+        assert text[start:start + 80].startswith(f"<section id='{sec}'><details><summary>")
 
 
 def test_provenance_block_is_deterministic_and_complete(page):

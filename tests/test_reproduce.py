@@ -47,8 +47,10 @@ def test_report_keys_and_verdicts(two_runs):
     assert s["stability"]["coupled"]["control"]["holds"] is False
     assert s["stability"]["coupled"]["control"]["converges"] is True
     assert all(j["holds"] for j in s["stability"]["joints"])
-    assert any(line.startswith("Coupled control-based ILC") and "converges; the error can grow by up to" in line
-               and "monotone from trial" in line for line in s["headline"])
+    coupled = next(v for v in s["verdict"] if v["topic"] == "coupled arm")
+    assert coupled["text"] in s["headline"] and coupled["holds"] is True and coupled["monotone"] is False
+    assert "not monotonically" in coupled["text"] and "control-based: the error can grow by up to" in coupled["text"]
+    assert "monotone from trial" in coupled["text"] and "‖Q(I − zLP_W)‖∞ ≤" in coupled["text"]
     assert d["lemma"]["proven"] is True
     assert len(d["analysis"]["joints"]) == 6
     assert set(d["runs"]["configurations"]) == {"CT", "CT+DOB", "CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC"}
@@ -148,3 +150,66 @@ def test_workers_default_and_override(monkeypatch):
 
     with pytest.raises(InvalidParameter, match="CTILC_REPORT_WORKERS"):
         build.section_workers(4)
+
+
+@pytest.mark.slow
+def test_verdict_box_three_lines_three_blocks_and_the_matrix(two_runs):
+    _, a, _ = two_runs
+    s = json.loads((a / "report.json").read_text())["summary"]
+    assert s["title"].startswith("RA605: paper's setup") and s["paper_arm"] is True
+    assert [v["topic"] for v in s["verdict"]] == ["per-joint convergence", "coupled arm", "runs against prediction"]
+    per_joint, _, runs = s["verdict"]
+    worst = max((j["ilc"][k]["sampled"]["hinf_upper"], j["joint"]) for j in json.loads(
+        (a / "report.json").read_text())["analysis"]["joints"] for k in ("control", "command"))
+    assert per_joint["worst_joint"] == worst[1] and per_joint["worst_hinf_upper"] == worst[0]
+    assert runs["text"].startswith("Runs against prediction: 12 of 12 validated") and runs["model"] == "ltv"
+    assert set(s["blocks"]) == {"paper", "stricter", "simulation"}
+    audit = next(i for i in s["blocks"]["paper"] if i["text"].startswith("Equation audit"))
+    merged = [i["ids"] for i in audit["items"]]
+    assert sorted(x for ids in merged for x in ids) == sorted(s["audit"]["ids"])        # every id, once
+    assert ["ilc_ctrl_update", "ilc_cmd_update"] in merged                               # twins merged
+    assert {tuple(i["ids"]) for i in audit["items"] if i["ocr_suspect"]} == {("eq3",), ("remark_filters",)}
+    assert not any("Coupled" in i["text"] for i in s["blocks"]["paper"])                # kept apart
+    m = s["matrix"]
+    assert [r["joint"] for r in m["rows"]] == [1, 2, 3, 4, 5, 6]
+    assert all(set(r["cells"]) == {c["id"] for c in m["columns"]} for r in m["rows"])
+    assert all(r["cells"]["run_control"]["value"] == "validated" for r in m["rows"])
+
+
+@pytest.mark.slow
+def test_tables_mathematics_and_figures_of_the_written_report(two_runs):
+    from test_report_rendering import ascii_math_in_prose, ragged_html_tables, ragged_md_tables
+
+    from ctilc_runtime.report.captions import KEY_FIGURES
+
+    _, a, _ = two_runs
+    md, html = (a / "report.md").read_text(), (a / "report.html").read_text()
+    assert ragged_md_tables(md) == [] and ragged_html_tables(html) == []
+    assert ascii_math_in_prose(md) == []
+    assert "class='unrendered'" not in html
+    figures = sorted(p.name for p in (a / "figures").iterdir())
+    assert set(KEY_FIGURES) <= set(figures)
+    for name in figures:                                   # every figure referenced from report.md, once
+        assert md.count(f"](figures/{name})") == 1, name
+    first_section = html.index("<section id='lemma'")
+    for name in KEY_FIGURES:                               # the key figures come before the folded sections
+        assert html.index(f"id='fig-{name[:-4]}'") < first_section
+    assert html.count("<details>") >= 8                    # six sections, provenance, configuration
+
+
+@pytest.mark.slow
+def test_for_another_arm_the_paper_audit_is_one_line_with_a_link(two_runs):
+    from ctilc_runtime.report.summary import summarize
+
+    _, a, _ = two_runs
+    d = json.loads((a / "report.json").read_text())
+    names = [n for n in build.SECTION_ORDER if n in d]
+    config = json.loads(json.dumps(d["config"]))
+    config["robot"]["model"] = "ur5"
+    s = summarize({n: d[n] for n in names}, d["summary"]["sections"], [], config=config)
+    assert s["title"].startswith("ur5: own setup") and s["paper_arm"] is False
+    audit = [i for i in s["blocks"]["paper"] if "printed equations" in i["text"]]
+    assert len(audit) == 1 and audit[0]["link"] == "#audit" and "items" not in audit[0]
+    assert audit[0]["text"].startswith("The paper's printed equations (the same for every arm): 12 of 27 disagree")
+    assert not any(line.startswith("Paper finding") for line in s["headline"])
+    assert s["verdict"] == d["summary"]["verdict"]        # the arm changes the audit line, not the verdict

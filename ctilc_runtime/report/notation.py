@@ -34,7 +34,7 @@ _SYMBOLS = {"infty": ("mi", "∞", "∞"), "alpha": ("mi", "α", "α"), "beta": 
             "sigma": ("mi", "σ", "σ"), "omega": ("mi", "ω", "ω"), "rho": ("mi", "ρ", "ρ"), "zeta": ("mi", "ζ", "ζ"),
             "varepsilon": ("mi", "ε", "ε"), "gamma": ("mi", "γ", "γ"), "ge": ("mo", "≥", "≥"), "le": ("mo", "≤", "≤"),
             "ldots": ("mo", "…", "…"), "cdot": ("mo", "·", "·"), "to": ("mo", "→", "→"), "times": ("mo", "×", "×"),
-            "approx": ("mo", "≈", "≈"), "in": ("mo", "∈", "∈"), "max": ("mi", "max", "max"),
+            "approx": ("mo", "≈", "≈"), "int": ("mo", "∫", "∫"), "xi": ("mi", "ξ", "ξ"), "in": ("mo", "∈", "∈"), "max": ("mi", "max", "max"),
             "min": ("mi", "min", "min"), "|": ("mo", "‖", "‖"), "Vert": ("mo", "‖", "‖"), "vert": ("mo", "|", "|"), ",": ("mspace", "", ""), "quad": ("mspace", "", " ")}
 _ACCENT = {"bar": ("&#x2015;", "\u0304"), "tilde": ("~", "\u0303"), "ddot": ("&#xA8;", "\u0308")}
 _SUP = str.maketrans("0123456789-+ij", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺ⁱʲ")
@@ -286,6 +286,16 @@ ASCII_PHRASES: tuple[tuple[str, Any], ...] = (
     (r"\bwc\^2", r"\omega_c^2"),
     (r"\b1/s\^2", r"1/s^2"),
     (r"\brel\.deg Q >= (\d)", r"\mathrm{rel.deg}\, Q \ge \1"),
+    (r"\(T\*sqrt\(k_p\) \+ 2\)\*exp\(-T\*sqrt\(k_p\)\)/2", r"(T \sqrt{k_p} + 2)\, e^{-T \sqrt{k_p}}/2"),
+    (r"\bz0\(x\) = \(x \+ 2\)\*exp\(-x\)/2", r"z_0(x) = (x + 2)\, e^{-x}/2"),
+    (r"\bd/dx = \(-x - 1\)\*exp\(-x\)/2", r"dz_0/dx = (-x - 1)\, e^{-x}/2"),
+    (r"\bf\(0\) - f\(x\) = int_0\^x -f'\(xi\) dxi", r"f(0) - f(x) = \int_0^x -f'(\xi)\, d\xi"),
+    (r"\bZ\{n\^j a\^n\} = \(-z d/dz\)\^j z/\(z-a\)", r"\mathrm{Z}[n^j a^n] = (-z\, d/dz)^j z/(z - a)"),
+    (r"\bz0(?=\W|$)", r"z_0"),
+    (r"\bkp\b", r"k_p"),
+    (r"\bkd\b", r"k_d"),
+    (r"\bzeta\b", r"\zeta"),
+    (r"\b([A-Za-z])\^(\w)\b", r"\1^\2"),
     (r"\balpha = 1\b", r"\alpha = 1"),
     (r"\balpha\b", r"\alpha"),
 )
