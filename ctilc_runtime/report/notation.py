@@ -324,7 +324,7 @@ def ascii_to_markup(text: str) -> str:
     Examples
     --------
     >>> ascii_to_markup("the printed law: ||Q(1 + zLP)||_inf = 2, `G_bar` and Gr_bar")
-    'the printed law: $\\\\|Q(1 + zLP)\\\\|_\\\\infty$ = 2, `G_bar` and $\\\\bar G_r$'
+    'the printed law: $\\\\Vert Q(1 + zLP)\\\\Vert_\\\\infty$ = 2, `G_bar` and $\\\\bar G_r$'
     """
     out, pos = [], 0
     for m in _SPAN.finditer(text):

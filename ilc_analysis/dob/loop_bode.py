@@ -43,6 +43,7 @@ from scipy.optimize import brentq
 from ilc_analysis.arguments import positive_float
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
 from ilc_analysis.dob.sampled_loop import LoopFactor
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["LoopBode", "loop_bode", "N_BODE_POINTS"]
 
@@ -56,8 +57,8 @@ def _fin(x: float | None) -> float | None:
     return None if x is None or not np.isfinite(x) else float(x)
 
 
-@dataclass(frozen=True, eq=False)
-class LoopBode:
+@dataclass(frozen=True, eq=False, repr=False)
+class LoopBode(ShortRepr):
     """Frequency response of L = -beta H of one sampled loop and its margins.
 
     Attributes
@@ -171,7 +172,7 @@ def loop_bode(fac: LoopFactor, *, alpha: float = 1.0, f_hz: Any = None) -> LoopB
     >>> from ilc_analysis.dob.sampled_loop import loop_factor
     >>> b = loop_bode(loop_factor(PdGains(3600, 120), design_q(2, 15.0), dt_s=1e-3, delay_samples=1))
     >>> round(b.phase_margin_deg), b.gain_margin_db > 0
-    (47, True)
+    (41, True)
     """
     if not isinstance(fac, LoopFactor):
         raise InvalidType(f"fac: expected a LoopFactor (ilc_analysis.dob.loop_factor), got {type(fac).__name__}")

@@ -9,7 +9,9 @@ robust filters Q (causal or zero-phase Butterworth) and learning filters L;
 :mod:`~ilc_analysis.ilc.lifted` the finite-trial (lifted) operator, matrix-free;
 :mod:`~ilc_analysis.ilc.coupled` the coupled n-joint condition
 ||Q (I - z L P_W)||_inf < 1; :mod:`~ilc_analysis.ilc.configured_law` the law
-a configuration names.  Imports :mod:`ilc_analysis.systems`,
+a configuration names; :mod:`~ilc_analysis.ilc.learning_locus` zLP against the
+convergence disc and :mod:`~ilc_analysis.ilc.coupled_response` sigma_max of the coupled
+operator over frequency (figure data).  Imports :mod:`ilc_analysis.systems`,
 :mod:`ilc_analysis.norms`, :mod:`ilc_analysis.dob` and the foundation.
 """
 
@@ -17,6 +19,8 @@ from ilc_analysis.ilc.configured_law import configured_law
 from ilc_analysis.ilc.convergence import (Convergence, LearningLaw, convergence, error_operator, learner_stability,
                                          make_law, simulate_trials)
 from ilc_analysis.ilc.coupled import CoupledCondition, coupled_condition, coupled_error_operator, coupled_plant
+from ilc_analysis.ilc.coupled_response import CoupledResponse, coupled_response
+from ilc_analysis.ilc.learning_locus import LearningLocus, learning_locus
 from ilc_analysis.ilc.filters import RobustFilter, learning_operator, robust_filter, unit_filter
 from ilc_analysis.ilc.laws import GradientLaw, gradient_law, lti_law, p_law, pd_law, tf_to_lti
 from ilc_analysis.ilc.lifted import LiftedAnalysis, lifted_analysis, lifted_converged_error, lifted_operator
@@ -29,4 +33,5 @@ __all__ = [
     "error_operator", "Convergence", "convergence", "learner_stability", "simulate_trials",
     "LiftedAnalysis", "lifted_analysis", "lifted_operator", "lifted_converged_error",
     "CoupledCondition", "coupled_condition", "coupled_error_operator", "coupled_plant",
+    "CoupledResponse", "coupled_response", "LearningLocus", "learning_locus",
 ]

@@ -28,14 +28,15 @@ from ilc_analysis.ilc.convergence import LearningLaw
 from ilc_analysis.ilc.coupled import coupled_error_operator
 from ilc_analysis.dob.sampled_loop import LoopFactor
 from ilc_analysis.norms.kernels import SigmaEvaluator
+from ilc_analysis.results import ShortRepr
 
 __all__ = ["CoupledResponse", "coupled_response"]
 
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True, eq=False)
-class CoupledResponse:
+@dataclass(frozen=True, eq=False, repr=False)
+class CoupledResponse(ShortRepr):
     """sigma_max(E(e^{j 2 pi f T})) of one ILC type at each distinct coupling sample.
 
     Attributes

@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.ilc.laws import frequency_terms
+from ilc_analysis.results import ShortRepr
 from ilc_analysis.systems.lti import as_lti
 
 __all__ = ["LearningLocus", "learning_locus"]
@@ -38,8 +39,8 @@ FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
 
-@dataclass(frozen=True, eq=False)
-class LearningLocus:
+@dataclass(frozen=True, eq=False, repr=False)
+class LearningLocus(ShortRepr):
     """zLP(e^{j 2 pi f T}) of one law on one plant, with the robust filter's gain.
 
     Attributes
