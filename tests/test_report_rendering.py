@@ -8,9 +8,11 @@ here on a cheap report (lemma and audit sections) and in tests/test_reproduce.py
 from __future__ import annotations
 
 import html.entities
+import json
 import re
 import xml.etree.ElementTree as ET
 from html.parser import HTMLParser
+from pathlib import Path
 
 import pytest
 
@@ -178,3 +180,22 @@ def test_cheap_report_tables_prose_and_math(page):
     body = re.sub(r"<math\b.*?</math>|<code>.*?</code>|<style>.*?</style>", "", text, flags=re.S)
     for pattern in ASCII_MATH[:9]:
         assert not re.search(pattern, re.sub(r"<[^>]+>", "", body)), pattern
+
+
+# --- the committed reference reports ----------------------------------------------------------------------------
+
+REPORTS = Path(__file__).resolve().parents[1] / "reports"
+
+
+@pytest.mark.parametrize("arm", ["ra605_paper", "ur5", "panda"])
+def test_committed_reports_have_rectangular_tables_and_no_ascii_math(arm):
+    md = (REPORTS / arm / "report.md").read_text()
+    text = (REPORTS / arm / "report.html").read_text()
+    assert ragged_md_tables(md) == [] and ragged_html_tables(text) == []
+    assert ascii_math_in_prose(md) == []
+    assert "class='unrendered'" not in text
+    summary = json.loads((REPORTS / arm / "report.json").read_text())["summary"]
+    # The paper's audit is the headline's findings only on the paper's arm; elsewhere one line with a link.
+    audit = [i for i in summary["blocks"]["paper"] if "printed equations" in i["text"]]
+    assert len(audit) == 1 and audit[0]["link"] == "#audit"
+    assert bool(audit[0].get("items")) is (arm == "ra605_paper")

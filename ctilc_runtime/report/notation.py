@@ -296,6 +296,7 @@ ASCII_PHRASES: tuple[tuple[str, Any], ...] = (
     (r"\bkd\b", r"k_d"),
     (r"\bzeta\b", r"\zeta"),
     (r"\b([A-Za-z])\^(\w)\b", r"\1^\2"),
+    (r"\b(\d+(?:\.\d+)?)\^j\b", r"\1^j"),
     (r"\balpha = 1\b", r"\alpha = 1"),
     (r"\balpha\b", r"\alpha"),
 )

@@ -83,12 +83,13 @@ def _per_joint_line(analysis: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _coupled_detail(c: Mapping[str, Any]) -> str:
-    """How one type converges, without the leading verdict word of its sentence."""
+    """How one type converges (its sentence as markup), without the verdict words the line already says."""
     sentence = str(c.get("sentence") or "")
-    for head in ("converges; ", "converges "):
+    for head in ("converges; ", "converges ", "convergence not certified: "):
         if sentence.startswith(head):
-            return sentence[len(head):]
-    return sentence
+            sentence = sentence[len(head):]
+            break
+    return ascii_to_markup(sentence)
 
 
 def _coupled_line(analysis: Mapping[str, Any]) -> dict[str, Any]:
