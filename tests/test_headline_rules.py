@@ -93,9 +93,19 @@ def test_headline_rules(sections, passed, missing, first, all_pass, all_hold):
 
 
 def test_the_lines_name_the_one_bad_joint_and_type():
+    """The verdict box names exactly the one refuted run joint, the one unstable joint and the one ILC type
+    whose coupled arm does not converge (each among good ones: every, not any)."""
     s = summarize(_with(lambda x: (_one_run_joint(x), _one_joint_unstable(x), _one_type_diverges(x))), PASS, [])
     lines = s["headline"]
-    assert "Runs, CT+DOB+Cmd-ILC: validated on joints 1, 2, 3, 5, 6; refuted on joint 4" in lines
-    assert any("hold on joints 1, 2, 3, 4, 6; FAIL on joint 5" in x for x in lines)
-    assert any(x.startswith("Coupled command-based ILC") and "FAILS: convergence not certified" in x for x in lines)
-    assert any(x.startswith("Coupled control-based ILC") and x.endswith("monotone from trial 3") for x in lines)
+    runs = [x for x in lines if x.startswith("Runs against prediction:")]
+    assert runs == ["Runs against prediction: 11 of 12 validated (6 joints × 2 ILC types, prediction model ltv); "
+                    "refuted on command joint 4"]
+    assert [x for x in lines if x.startswith("Per joint:")][0].startswith("Per joint: FAILS on joint 5;")
+    coupled = [x for x in lines if x.startswith("Coupled arm")][0]
+    assert "convergence NOT certified" in coupled
+    control, command = coupled.split(" — ", 1)[1].split("; command-based: ")
+    assert control.startswith("control-based:") and "monotone from trial 3" in control
+    assert command.startswith("convergence not certified")
+    clean = summarize(_clean(), PASS, [])["headline"]
+    assert [x for x in clean if x.startswith("Coupled arm")][0].split(":", 1)[1].startswith(
+        " converges, not monotonically")

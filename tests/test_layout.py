@@ -8,7 +8,7 @@ import its own layer and the layers below.  Sub-packages of
 :mod:`ilc_analysis`, lowest first (:data:`ANALYSIS_RANKS`): the foundation
 (``exceptions``, ``arguments``, ``limits``, ``paper``, ``compute``) <
 ``systems`` < ``norms`` = ``dob`` < ``ilc`` < ``verdicts`` = ``prediction`` <
-``config`` < ``analysis`` < ``design``; a module may import its own
+``config`` < ``analysis`` < ``design`` = ``responses``; a module may import its own
 sub-package and those of a strictly lower rank (so ``norms`` and ``dob``
 never import each other, nor ``verdicts`` and ``prediction``).
 :mod:`ilc_analysis` imports neither :mod:`ctilc_runtime` nor :mod:`proofs`;
@@ -33,7 +33,7 @@ LAYERS = ("output", "sim", "experiment", "report", "cli")
 ANALYSIS_RANKS = {
     "exceptions": 0, "arguments": 0, "limits": 0, "paper": 0, "compute": 0, "results": 0,
     "systems": 1, "norms": 2, "dob": 2, "ilc": 3, "verdicts": 4, "prediction": 4, "config": 5, "analysis": 6,
-    "design": 7,
+    "design": 7, "responses": 7,
 }
 
 
@@ -262,7 +262,8 @@ def test_every_analysis_subpackage_documents_itself_and_declares_its_api():
 
 def test_top_level_keeps_a_handful_of_modules():
     top = sorted(m for m in MODULES if m.count(".") == 1 and m.startswith("ilc_analysis.") and not _is_package(m))
-    assert len(top) <= 6, top          # analysis, arguments, exceptions, limits, paper, results
+    # analysis, responses (its curves); arguments, exceptions, limits, paper, results (the foundation)
+    assert len(top) <= 7, top
 
 
 def test_no_two_modules_share_a_name():

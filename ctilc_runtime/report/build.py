@@ -130,6 +130,11 @@ class Report:
     started_utc: str = ""
 
     @property
+    def present_sections(self) -> list[str]:
+        """Names of the sections this report has, in :data:`SECTION_ORDER`."""
+        return [n for n in SECTION_ORDER if n in self.sections]
+
+    @property
     def passed(self) -> bool:
         """Complete, and every section's verdicts hold."""
         return not self.missing and all(s.passed for s in self.sections.values())

@@ -90,8 +90,6 @@ def _figure_md(name: str) -> list[str]:
 
 def report_markdown(report: Any) -> str:
     """The whole report as Markdown (module docstring)."""
-    from ctilc_runtime.report.build import SECTION_ORDER
-
     s = report.summary(markup=True)
     lines = [f"# {s.get('title') or 'ctilc report'}", "",
              "ctilc report: the verdicts of the toolkit on this arm and configuration (computed torque, "
@@ -104,12 +102,11 @@ def report_markdown(report: Any) -> str:
         lines += ["", "## Figures", ""]
         for name in key:
             lines += _figure_md(name)
-    for name in SECTION_ORDER:
-        if name in report.sections:
-            lines += ["", section_markdown(report, name)]
-            for fig in sorted(report.sections[name].figures):
-                if fig not in key:
-                    lines += _figure_md(fig)
+    for name in report.present_sections:
+        lines += ["", section_markdown(report, name)]
+        for fig in sorted(report.sections[name].figures):
+            if fig not in key:
+                lines += _figure_md(fig)
     lines += ["", "## Provenance", "", "| item | value |", "|---|---|"]
     lines += [f"| {k} | `{v}` |" for k, v in report.provenance.items()]
     return "\n".join(lines).rstrip("\n") + "\n"

@@ -73,11 +73,13 @@ def _per_joint_line(analysis: Mapping[str, Any]) -> dict[str, Any]:
                 hi = float("inf")
             if worst is None or hi > worst[0]:
                 worst = (hi, j["joint"], kind, (v.get("sampled") or {}).get("worst_inertia_ratio"))
+    head = (f"converges on {joint_list([j['joint'] for j in joints], len(joints))}" if not bad
+            else f"FAILS on {joint_list(bad)}")
+    if worst is None:                       # no joint has an ILC verdict (sections of another report layout)
+        return _item(f"Per joint: {head}; no ILC verdict per joint", not bad, topic="per-joint convergence")
     hi, joint, kind, ratio = worst
     value = "no certified bound" if hi == float("inf") else f"{NORM_SISO} ≤ {hi:.3g}"
     at = "" if ratio is None else f" at inertia ratio {ratio:.3g}"
-    head = (f"converges on {joint_list([j['joint'] for j in joints], len(joints))}" if not bad
-            else f"FAILS on {joint_list(bad)}")
     return _item(f"Per joint: {head}; worst joint {joint}, {value} ({kind}-based ILC on the sampled loop{at})",
                  not bad, topic="per-joint convergence", worst_joint=joint, worst_hinf_upper=hi, worst_type=kind)
 
