@@ -294,4 +294,4 @@ def _call(args: argparse.Namespace, argv: Sequence[str], out: IO[str],
         raise
     except _numeric_errors() as exc:
         return 2, (f"{cmd}: error: the inputs {_inputs(argv)}: expected values the computation can evaluate "
-                   f"(see the bounds in the README), got {type(exc).__name__}: {_first_line(exc)}")
+                   f"(see the bounds in the documentation: how-to/bounds), got {type(exc).__name__}: {_first_line(exc)}")

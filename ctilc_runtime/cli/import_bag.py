@@ -2,8 +2,9 @@
 --dt-s T [--desired TOPIC] --out D``
 
 Reads a ROS 2 bag (MCAP or sqlite3) with the optional pure-Python ``rosbags`` package
-(``pip install 'ctilc[ros]'``) and writes its trials in the trial-log format v1 (see the README and
-:mod:`ctilc_runtime.experiment.rosbag_import`).  Exit 0 when written, 2 for bad input.
+(``pip install 'ctilc[ros]'``) and writes its trials in the trial-log format v2 (see the
+documentation, reference/file-formats, and :mod:`ctilc_runtime.experiment.rosbag_import`).  Exit 0
+when written, 2 for bad input.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """``ctilc learn --trials D [--config FILE] [--set K=V ...] [--robot M] [--trial K] --out NEXT.csv [--force]
 [--as-law] [--json]``
 
-The next trial's ILC input from a logged trial set (trial-log format v2 or v1, see the README): for the
+The next trial's ILC input from a logged trial set (trial-log format v2 or v1, see the documentation: reference/file-formats): for the
 last logged trial k (or ``--trial K``), v^{k+1} = law.update(v^k, e^k) per joint with the very
 ``LearningLaw`` the runtime uses, written as a CSV with ``t_s`` and ``v.<joint>`` (u_ILC in rad/s^2
 or r in rad; the last ``advance`` samples are zero: they reach no recorded error).  The law comes

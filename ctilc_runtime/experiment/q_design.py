@@ -122,7 +122,7 @@ class QDesignResult:
                 "measured_over_floor": None if meas is None or not floor > 0 else meas / floor}
 
     def to_dict(self) -> dict[str, Any]:
-        """The ``ctilc design-q --json`` contract (README)."""
+        """The ``ctilc design-q --json`` contract (docs: reference/cli)."""
         types = {}
         for kind, ds in self.designs.items():
             joints = []

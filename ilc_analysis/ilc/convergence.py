@@ -299,7 +299,7 @@ class Convergence(ShortRepr):
         if self.norm is not None:
             out.update(grid_hinf=fin(self.norm.grid_value), grid_consistent=self.norm.grid_consistent)
         out["reason"] = self.reason or (f"||E||_inf <= {self.hinf:.10g} < 1 (certified upper bound)" if self.holds
-                                        else "")                  # always present: the README's contract
+                                        else "")                  # always present: the JSON contract
         return out
 
 
