@@ -37,11 +37,15 @@ from numpy.typing import NDArray
 from ilc_analysis.exceptions import InvalidParameter, InvalidType
 from ilc_analysis.arguments import as_float_array, nonneg_int, positive_float
 
-from ctilc_runtime.sim.robot.sources import RobotSource, check_independent_joints, check_serial_chain, robot_source
+from ctilc_runtime.sim.robot.agreement import _position_limits, check_engine_agreement, check_pose
+from ctilc_runtime.sim.robot.chain import ChainSelection, lock_in_spec, pinocchio_urdf, reduce_pinocchio, select_chain
+from ctilc_runtime.sim.robot.sources import (BUILTIN_ROBOTS, RobotSource, check_independent_joints, check_serial_chain,
+                                             robot_source)
 
 __all__ = [
     "DEFAULT_XML_PATH", "JOINT_NAMES", "ACTUATOR_NAMES", "FLANGE_BODY", "TOOL_FRAME", "PAYLOAD_BODY",
-    "MAX_JOINTS", "DriveOverrides", "RobotModel", "load_robot", "substeps_for", "check_engine_agreement",
+    "MAX_JOINTS", "DriveOverrides", "ChainOptions", "RobotModel", "load_robot", "substeps_for",
+    "check_engine_agreement", "check_pose",
 ]
 
 DEFAULT_XML_PATH = Path(__file__).with_name("ra605.xml")
@@ -58,9 +62,6 @@ DEFAULT_TIMESTEP_S = 0.00025
 FLANGE_BODY = "flange"
 #: Tool frame at the flange (MuJoCo site / Pinocchio frame).
 TOOL_FRAME = "tool0"
-#: Deterministic test pose for the engine-agreement check (rad): all joints
-#: away from zero so that a flipped axis or swapped joint moves the tool.
-_CHECK_POSE_RAD = (0.3, -0.4, 0.5, -0.6, 0.7, -0.8)
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,6 +107,8 @@ class RobotModel:
         ``ra605``, ``ur5``, ``ur10``, ``panda`` or the path given.
     tool_name : str
         MuJoCo site or body at the tool end (same name as the Pinocchio frame).
+    chain : ChainSelection
+        The joints locked in both engines to leave this serial chain, and why.
     """
 
     mj_model: mujoco.MjModel
@@ -125,6 +128,7 @@ class RobotModel:
     xml_path: Path
     source: str = "ra605"
     tool_name: str = TOOL_FRAME
+    chain: ChainSelection = ChainSelection()
 
     @property
     def n_joints(self) -> int:
@@ -293,16 +297,53 @@ def _drive_data(spec: mujoco.MjSpec, names: list[str], drive: DriveOverrides, wh
     return out
 
 
+@dataclass(frozen=True)
+class ChainOptions:
+    """Which part of the file is the arm (``[robot]`` keys; :mod:`ctilc_runtime.sim.robot.chain`).
+
+    Attributes
+    ----------
+    lock_joints : str or tuple of str
+        ``"auto"``, ``"none"`` or joint names to lock (``robot.lock_joints``); ``()`` locks nothing more
+        than a builtin arm's fingers.
+    base_link, tip_link : str
+        Ends of the chain to keep (``robot.base_link``, ``robot.tip_link``); "" for the root / the only leaf.
+    balance_inertia : bool
+        Balance link inertias MuJoCo refuses (``robot.balance_inertia``, URDF).
+    """
+
+    lock_joints: str | tuple[str, ...] = ()
+    base_link: str = ""
+    tip_link: str = ""
+    balance_inertia: bool = False
+
+
+def _compile_error(where: str, exc: Exception) -> InvalidParameter:
+    """MuJoCo's message in one line, with the element it names (e.g. ``Element name 'finger_lower_link'``)."""
+    return InvalidParameter(f"{where}: MuJoCo cannot compile the file: {' '.join(str(exc).split())[:300]}")
+
+
 def _compile_mujoco(source: RobotSource, drive: DriveOverrides, *, timestep_s: float | None,
-                    noslip_iterations: int | None) -> tuple[mujoco.MjModel, dict[str, NDArray[np.float64]]]:
-    """Compile the source with the drive data in MuJoCo; return (model, drive arrays)."""
+                    noslip_iterations: int | None, chain: ChainOptions
+                    ) -> tuple[mujoco.MjModel, dict[str, NDArray[np.float64]], ChainSelection]:
+    """Compile the source with its chain locked and the drive data in MuJoCo; return (model, drive arrays, chain)."""
     where = f"robot.model: {source.name}"
     try:
         spec = (mujoco.MjSpec.from_file(str(source.path)) if source.format == "mjcf"
                 else mujoco.MjSpec.from_string(source.text))
+        full = spec.compile()
+    except ValueError as exc:
+        raise _compile_error(where, exc) from None
+    builtin = BUILTIN_ROBOTS[source.name][1] if source.builtin else ()
+    lock = chain.lock_joints if isinstance(chain.lock_joints, str) else tuple(chain.lock_joints) + tuple(
+        n for n in source.locked_joints if n not in builtin)
+    selection = select_chain(full, lock=lock, base_link=chain.base_link, tip_link=chain.tip_link,
+                             builtin=builtin, where=where)
+    lock_in_spec(spec, full, selection, urdf=source.format == "urdf", where=where)
+    try:
         probe = spec.compile()
     except ValueError as exc:
-        raise InvalidParameter(f"{where}: MuJoCo cannot compile the file: {str(exc).splitlines()[0]}") from None
+        raise _compile_error(where, exc) from None
     check_serial_chain(probe, where=where)
     check_independent_joints(probe, where=where)
     names = [probe.joint(i).name for i in range(probe.njnt)]
@@ -311,7 +352,7 @@ def _compile_mujoco(source: RobotSource, drive: DriveOverrides, *, timestep_s: f
     _set_default_options(spec, source)
     data = _drive_data(spec, names, drive, where, source.effort_limits_nm)
     if _payload_carrier(probe, source) is None:
-        leaf = spec.body(probe.body(_leaf_body(probe)).name)
+        leaf = spec.body(selection.tip_link or probe.body(_leaf_body(probe, selection.locked_bodies)).name)
         carrier = leaf.add_body()
         carrier.name = PAYLOAD_BODY
     if timestep_s is not None:
@@ -319,22 +360,29 @@ def _compile_mujoco(source: RobotSource, drive: DriveOverrides, *, timestep_s: f
     if noslip_iterations is not None:
         spec.option.noslip_iterations = nonneg_int("noslip_iterations", noslip_iterations)
     try:
-        return spec.compile(), data
+        return spec.compile(), data, selection
     except ValueError as exc:                  # e.g. an actuator ctilc added to a joint MuJoCo cannot target
         raise InvalidParameter(f"{where}: MuJoCo cannot compile the file with ctilc's drive data: "
                                f"{' '.join(str(exc).split())[:200]}") from None
 
 
-def _leaf_body(m: mujoco.MjModel) -> int:
-    """The deepest body below the last joint (the tool end of the chain)."""
+#: Name parts of a link preferred as the tool end (below the last joint), before the deepest link.
+TOOL_NAME_PARTS = ("tcp", "tool", "flange", "end_effector", "eef", "ee_link")
+
+
+def _leaf_body(m: mujoco.MjModel, locked_bodies: tuple[str, ...] = ()) -> int:
+    """The tool end of the chain: the deepest body below the last joint whose name names a tool
+    (:data:`TOOL_NAME_PARTS`), else the deepest body there; never below a locked joint (a finger)."""
     last = int(m.jnt_bodyid[m.njnt - 1])
-    best, depth_best = last, 0
+    skip = {int(m.body(name).id) for name in locked_bodies if mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, name) >= 0}
+    best, key_best = last, (False, 0)
     for b in range(1, m.nbody):
         d, x = 0, b
-        while x > 0 and x != last:
+        while x > 0 and x != last and x not in skip:
             x, d = int(m.body_parentid[x]), d + 1
-        if x == last and d > depth_best:
-            best, depth_best = b, d
+        key = (any(p in m.body(b).name.lower() for p in TOOL_NAME_PARTS), d)
+        if x == last and key > key_best:
+            best, key_best = b, key
     return best
 
 
@@ -351,20 +399,29 @@ def _readonly(arr: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-def _pinocchio(source: RobotSource) -> pin.Model:
+def _pinocchio(source: RobotSource, selection: ChainSelection, mj_model: mujoco.MjModel) -> pin.Model:
+    """The nominal model: the file in Pinocchio, the same joints locked (``buildReducedModel``), and MuJoCo's
+    ``jnt_limited`` respected (a URDF ``lower = upper = 0`` is no range in MuJoCo: (-inf, inf) in both)."""
+    where = f"robot.model: {source.name}"
     try:
-        if source.format == "mjcf":
-            return pin.buildModelFromMJCF(str(source.path))
-        return pin.buildModelFromXML(source.text)
+        full = (pin.buildModelFromMJCF(str(source.path)) if source.format == "mjcf"
+                else pin.buildModelFromXML(pinocchio_urdf(source.text, selection)))
     except (RuntimeError, ValueError) as exc:
-        raise InvalidParameter(f"robot.model: {source.name}: Pinocchio cannot read the file: "
+        raise InvalidParameter(f"{where}: Pinocchio cannot read the file: "
                                f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+    model = reduce_pinocchio(full, selection, where=where)
+    if model.nq == mj_model.njnt:
+        free = ~np.asarray(mj_model.jnt_limited[:mj_model.njnt], dtype=bool)
+        lower, upper = np.array(model.lowerPositionLimit), np.array(model.upperPositionLimit)
+        lower[free], upper[free] = -np.inf, np.inf
+        model.lowerPositionLimit, model.upperPositionLimit = lower, upper
+    return model
 
 
 def load_robot(*, model: str | Path = "ra605", gear_ratios: Sequence[float] | None = None,
                xml_path: str | Path | None = None, timestep_s: float | None = None,
                noslip_iterations: int | None = None, drive: DriveOverrides | None = None,
-               lock_joints: Sequence[str] = ()) -> RobotModel:
+               lock_joints: Sequence[str] | str = (), chain: ChainOptions | None = None) -> RobotModel:
     """Build the true plant and the nominal model from one model file.
 
     Parameters
@@ -387,8 +444,11 @@ def load_robot(*, model: str | Path = "ra605", gear_ratios: Sequence[float] | No
         creeping frictionloss of plain MuJoCo).
     drive : DriveOverrides, keyword-only, optional
         Per-joint armature, friction and torque limits (``[robot]`` lists).
-    lock_joints : sequence of str, keyword-only
-        URDF joints to make fixed (e.g. gripper fingers).
+    lock_joints : sequence of str or str, keyword-only
+        Joints to lock in both engines (e.g. gripper fingers), or ``"auto"``
+        (:mod:`ctilc_runtime.sim.robot.chain`); shortcut for ``chain.lock_joints``.
+    chain : ChainOptions, keyword-only, optional
+        Locked joints, the chain's base and tip links, inertia balancing.
 
     Returns
     -------
@@ -408,44 +468,51 @@ def load_robot(*, model: str | Path = "ra605", gear_ratios: Sequence[float] | No
     >>> load_robot(model="panda").n_joints
     7
     """
-    source = robot_source(model if xml_path is None else xml_path, lock=tuple(lock_joints),
-                          key="robot.model" if xml_path is None else "xml_path")
+    chain = chain or ChainOptions()
+    if lock_joints:
+        chain = ChainOptions(lock_joints if isinstance(lock_joints, str) else tuple(lock_joints), chain.base_link,
+                             chain.tip_link, chain.balance_inertia)
+    source = robot_source(model if xml_path is None else xml_path, key="robot.model" if xml_path is None else
+                          "xml_path", balance_inertia=chain.balance_inertia)
     drive = drive or DriveOverrides()
     if gear_ratios is not None:
         drive = DriveOverrides(gear_ratios, drive.armature_kgm2, drive.coulomb_friction_nm,
                                drive.viscous_friction_nm_s_rad, drive.joint_torque_limit_nm)
-    mj_model, data = _compile_mujoco(source, drive, timestep_s=timestep_s, noslip_iterations=noslip_iterations)
-    pin_model = _pinocchio(source)
+    mj_model, data, selection = _compile_mujoco(source, drive, timestep_s=timestep_s,
+                                                noslip_iterations=noslip_iterations, chain=chain)
+    pin_model = _pinocchio(source, selection, mj_model)
     gears = data["gear"]
     pin_model.armature = data["rotor"] * gears ** 2
     dofs = [int(mj_model.jnt_dofadr[j]) for j in range(mj_model.njnt)]
     pin_model.damping = np.array(mj_model.dof_damping[dofs])
     pin_model.friction = np.array(mj_model.dof_frictionloss[dofs])
     pin_model.effortLimit = np.where(np.isfinite(data["motor_limit"]), data["motor_limit"] * gears, 0.0)
-    robot = _assemble(mj_model, pin_model, data, source)
+    robot = _assemble(mj_model, pin_model, data, source, selection)
     check_engine_agreement(robot)
     return robot
 
 
-def _tool_frame(mj_model: mujoco.MjModel, pin_model: pin.Model) -> tuple[str, int]:
-    """(MuJoCo site or body name, Pinocchio frame id) of the tool end."""
+def _tool_frame(mj_model: mujoco.MjModel, pin_model: pin.Model, tip_link: str = "",
+                locked_bodies: tuple[str, ...] = ()) -> tuple[str, int]:
+    """(MuJoCo site or body name, Pinocchio frame id) of the tool end: ``tool0``, else ``tip_link``, else the
+    deepest body below the last joint that Pinocchio has a frame of."""
     for kind in (mujoco.mjtObj.mjOBJ_SITE, mujoco.mjtObj.mjOBJ_BODY):
-        if mujoco.mj_name2id(mj_model, kind, TOOL_FRAME) >= 0 and pin_model.existFrame(TOOL_FRAME):
+        if mujoco.mj_name2id(mj_model, kind, TOOL_FRAME) >= 0 and pin_model.existFrame(TOOL_FRAME) and not tip_link:
             return TOOL_FRAME, int(pin_model.getFrameId(TOOL_FRAME))
-    body = _leaf_body(mj_model)
+    body = int(mj_model.body(tip_link).id) if tip_link else _leaf_body(mj_model, locked_bodies)
     name = mj_model.body(body).name
-    while body > 0 and not pin_model.existFrame(name):
+    while body > 0 and not pin_model.existFrame(name, pin.FrameType.BODY):     # a joint may share a link's name
         body = int(mj_model.body_parentid[body])
         name = mj_model.body(body).name
-    return name, int(pin_model.getFrameId(name))
+    return name, int(pin_model.getFrameId(name, pin.FrameType.BODY))
 
 
 def _assemble(mj_model: mujoco.MjModel, pin_model: pin.Model, data: dict[str, NDArray[np.float64]],
-              source: RobotSource) -> RobotModel:
+              source: RobotSource, selection: ChainSelection) -> RobotModel:
     jnt = list(range(mj_model.njnt))
     dofs = [int(mj_model.jnt_dofadr[j]) for j in jnt]
     gears, rotor, motor_limit = data["gear"], data["rotor"], data["motor_limit"]
-    tool_name, tool_id = _tool_frame(mj_model, pin_model)
+    tool_name, tool_id = _tool_frame(mj_model, pin_model, selection.tip_link, selection.locked_bodies)
     carrier = _payload_carrier(mj_model, source)
     return RobotModel(
         mj_model=mj_model, pin_model=pin_model, joint_names=tuple(mj_model.joint(j).name for j in jnt),
@@ -461,109 +528,5 @@ def _assemble(mj_model: mujoco.MjModel, pin_model: pin.Model, data: dict[str, ND
         xml_path=source.path,
         source=source.name,
         tool_name=tool_name,
+        chain=selection,
     )
-
-
-def _position_limits(mj_model: mujoco.MjModel) -> NDArray[np.float64]:
-    """(n, 2) joint ranges in rad; a hinge without range (``limited`` false, MuJoCo's range [0, 0]) gets
-    (-inf, inf), as Pinocchio reads it."""
-    limits = np.array(mj_model.jnt_range[:mj_model.njnt], dtype=np.float64)
-    free = ~np.asarray(mj_model.jnt_limited[:mj_model.njnt], dtype=bool)
-    limits[free] = (-np.inf, np.inf)
-    return limits
-
-
-def check_pose(robot: RobotModel) -> NDArray[np.float64]:
-    """Deterministic test pose (rad): every joint away from zero and inside its limits.
-
-    The RA605 keeps its historical pose (0.3, -0.4, ..., -0.8); other arms
-    get +-(0.3 + 0.1 i) clipped to the inner 80 % of each range.
-    """
-    n = robot.n_joints
-    q = np.array([(0.3 + 0.1 * i) * (-1) ** i for i in range(n)])
-    lo, hi = robot.position_limits_rad[:, 0], robot.position_limits_rad[:, 1]
-    bounded = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)        # a hinge without range has (-inf, inf)
-    span = np.where(bounded, hi - lo, 0.0)
-    return np.where(bounded, np.clip(q, lo + 0.1 * span, hi - 0.1 * span), q)
-
-
-def _dynamics_gap(robot: RobotModel, q: NDArray[np.float64]) -> tuple[float, float]:
-    """Relative differences of the mass matrix and gravity torque between the engines at ``q``."""
-    mj, pm = robot.mj_model, robot.pin_model
-    data = mujoco.MjData(mj)
-    data.qpos[:] = q
-    mujoco.mj_forward(mj, data)
-    m_mj = np.zeros((mj.nv, mj.nv))
-    mujoco.mj_fullM(mj, data, m_mj)
-    pdata = pm.createData()
-    m_pin = pin.crba(pm, pdata, q)
-    m_pin = np.triu(m_pin) + np.triu(m_pin, 1).T
-    g_pin = pin.computeGeneralizedGravity(pm, pdata, q)
-    g_mj = data.qfrc_bias                                 # qvel = 0: the bias force is gravity alone
-    m_gap = float(np.max(np.abs(m_mj - m_pin)) / max(np.max(np.abs(m_pin)), 1e-300))
-    g_gap = float(np.max(np.abs(g_mj - g_pin)) / max(np.max(np.abs(g_pin)), 1e-12))
-    return m_gap, g_gap
-
-
-def check_engine_agreement(robot: RobotModel, *, q_rad: Sequence[float] | None = None,
-                           tol_m: float = 1e-9, tol_rel: float = 1e-9) -> None:
-    """Raise unless MuJoCo and Pinocchio describe the same chain.
-
-    Checks joint names and order (MuJoCo joint i has qpos address i and is
-    Pinocchio joint i + 1), armature, position limits, the tool position at a
-    test pose (a flipped axis, a swapped joint or a wrong offset moves it),
-    and the mass matrix M(q) and gravity torque G(q) at that pose.
-
-    Parameters
-    ----------
-    robot : RobotModel
-        Loaded models.
-    q_rad : sequence of float, keyword-only, optional
-        Test pose (rad); :func:`check_pose` by default.
-    tol_m : float, keyword-only
-        Allowed tool position difference (m).  1e-9 m: both engines compute
-        the same products of rotations in double precision (~1e-16 m apart).
-    tol_rel : float, keyword-only
-        Allowed relative difference of M and G (max-norm relative to the
-        Pinocchio value).  1e-9: both are sums of a few dozen products of
-        the same inertials in double precision (~1e-16 relative observed).
-
-    Raises
-    ------
-    InvalidParameter
-        Naming ``xml_path`` and what differs.
-    """
-    mj, pm = robot.mj_model, robot.pin_model
-    n = robot.n_joints
-    where = f"xml_path: {robot.xml_path.name}"
-    pin_names = tuple(pm.names[1:])
-    mj_names = tuple(mj.joint(i).name for i in range(mj.njnt))
-    if pin_names != robot.joint_names or mj_names != robot.joint_names:
-        raise InvalidParameter(f"{where} joint order differs: MuJoCo {mj_names}, Pinocchio {pin_names}")
-    if list(mj.jnt_qposadr) != list(range(n)) or pm.nq != n or pm.nv != n:
-        raise InvalidParameter(f"{where} expected {n} hinge joints with qpos addresses 0..{n - 1}")
-    if not np.allclose(mj.dof_armature, pm.armature, rtol=1e-12, atol=0.0):
-        raise InvalidParameter(f"{where} armature differs: {mj.dof_armature} vs {pm.armature}")
-    limits = _position_limits(mj)
-    pin_limits = np.column_stack([pm.lowerPositionLimit, pm.upperPositionLimit])
-    if not np.allclose(limits, pin_limits, rtol=1e-9, atol=0.0):     # equal infinities compare equal
-        j = int(np.argmax(np.any(~np.isclose(limits, pin_limits, rtol=1e-9, atol=0.0), axis=1)))
-        raise InvalidParameter(f"{where} position limits of joint {robot.joint_names[j]!r} differ between the "
-                               f"engines: MuJoCo {limits[j].tolist()}, Pinocchio {pin_limits[j].tolist()} rad")
-    q = np.asarray(_CHECK_POSE_RAD if q_rad is None and robot.source == "ra605"
-                   else check_pose(robot) if q_rad is None else q_rad, dtype=np.float64)
-    data = mujoco.MjData(mj)
-    data.qpos[:] = q
-    mujoco.mj_kinematics(mj, data)
-    site = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SITE, robot.tool_name)
-    p_mj = data.site(site).xpos if site >= 0 else data.body(robot.tool_name).xpos
-    pdata = pm.createData()
-    pin.framesForwardKinematics(pm, pdata, q)
-    p_pin = pdata.oMf[robot.tool_frame_id].translation
-    gap = float(np.max(np.abs(p_mj - p_pin)))
-    if not math.isfinite(gap) or gap > tol_m:
-        raise InvalidParameter(f"{where} tool position differs by {gap:.3g} m at q = {q.round(3)}")
-    m_gap, g_gap = _dynamics_gap(robot, q)
-    if not (m_gap <= tol_rel and g_gap <= tol_rel):
-        raise InvalidParameter(f"{where} dynamics differ between the engines at q = {q.round(3)}: "
-                               f"mass matrix by {m_gap:.3g}, gravity by {g_gap:.3g} (relative)")

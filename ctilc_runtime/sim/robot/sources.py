@@ -11,17 +11,25 @@ URDF files are prepared before either engine sees them:
   without contacts, and MuJoCo cannot resolve ``package://`` mesh paths;
 * ``continuous`` joints become ``revolute`` with limits +-2 pi (Pinocchio
   would otherwise give them two position coordinates, cos and sin);
-* joints listed in ``lock`` (and, for a builtin arm, its gripper joints)
-  become ``fixed``: their links stay, with their masses, rigidly attached;
+* a link inertia MuJoCo refuses (not positive definite, or violating the
+  triangle inequality of its principal moments) is named and refused, or
+  with ``balance_inertia`` replaced in the text both engines read by the
+  isotropic inertia of the same trace (MuJoCo's ``balanceinertia`` rule),
+  at least that of a solid sphere of radius :data:`BALANCE_MIN_RADIUS_M`
+  of the link's mass;
 * a ``<mujoco><compiler>`` element keeps every body (``fusestatic`` off),
   takes the inertials as written (``balanceinertia`` off) and drops visuals.
 
+Locking joints (fingers, other branches) is done by the loader in both
+engines (:mod:`ctilc_runtime.sim.robot.chain`); :attr:`RobotSource.locked_joints`
+holds those a builtin arm always locks and those given with ``lock``.
 The serial-chain check (revolute joints only, one chain from the base to
 the tool) is :func:`check_serial_chain`, run on the compiled MuJoCo model.
 """
 
 from __future__ import annotations
 
+import re
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from importlib import metadata, resources
@@ -33,7 +41,7 @@ import numpy as np
 from ilc_analysis.exceptions import InvalidParameter
 
 __all__ = ["BUILTIN_ROBOTS", "RobotSource", "robot_source", "prepare_urdf", "check_serial_chain",
-           "check_independent_joints", "example_robot_data_dir"]
+           "check_independent_joints", "example_robot_data_dir", "BALANCE_MIN_RADIUS_M"]
 
 #: Builtin arms: name -> (package-relative file, joints locked because they are not arm joints).
 BUILTIN_ROBOTS: dict[str, tuple[str, tuple[str, ...]]] = {
@@ -43,6 +51,8 @@ BUILTIN_ROBOTS: dict[str, tuple[str, tuple[str, ...]]] = {
     "panda": ("panda_description/urdf/panda.urdf", ("panda_finger_joint1", "panda_finger_joint2")),
 }
 _MAX_FILE_BYTES = 16 * 2 ** 20
+#: A balanced point mass gets at least the inertia of a solid sphere of this radius (m) and of its mass.
+BALANCE_MIN_RADIUS_M = 0.01
 
 
 @dataclass(frozen=True)
@@ -120,7 +130,8 @@ def _format_of(text: str, path: Path, key: str) -> str:
                            f"in {str(path)!r}")
 
 
-def robot_source(model: str | Path = "ra605", *, lock: tuple[str, ...] = (), key: str = "robot.model") -> RobotSource:
+def robot_source(model: str | Path = "ra605", *, lock: tuple[str, ...] = (), key: str = "robot.model",
+                 balance_inertia: bool = False) -> RobotSource:
     """Resolve ``model`` (a builtin name or a file path) into the text both engines read.
 
     Parameters
@@ -129,9 +140,11 @@ def robot_source(model: str | Path = "ra605", *, lock: tuple[str, ...] = (), key
         ``ra605`` (default), ``ur5``, ``ur10``, ``panda`` or a path to a URDF
         or MJCF file of a serial manipulator with revolute joints.
     lock : tuple of str, keyword-only
-        Further joints to make fixed (URDF only), e.g. gripper fingers.
+        Further joints the loader locks, e.g. gripper fingers (recorded in ``locked_joints``).
     key : str, keyword-only
         Name of the setting, for error messages.
+    balance_inertia : bool, keyword-only
+        Replace link inertias MuJoCo refuses (URDF only; module docstring) instead of refusing the file.
 
     Examples
     --------
@@ -153,11 +166,13 @@ def robot_source(model: str | Path = "ra605", *, lock: tuple[str, ...] = (), key
     text = _read(path, key)
     fmt = _format_of(text, path, key)
     efforts: dict[str, float] = {}
+    where = key if name in BUILTIN_ROBOTS else f"{key}: {path.name}"
     if fmt == "urdf":
-        text = prepare_urdf(text, lock=lock, key=key if name in BUILTIN_ROBOTS else f"{key}: {path.name}")
+        text = prepare_urdf(text, key=where, balance_inertia=balance_inertia)
         efforts = _effort_limits(text)
-    elif lock:
-        raise InvalidParameter(f"{key}: locking joints is supported for URDF files only, got {list(lock)}")
+    elif balance_inertia:
+        raise InvalidParameter(f"robot.balance_inertia: supported for URDF files (both engines read the balanced "
+                               f"text), got the MJCF file {path.name}; fix its <inertial> elements instead")
     return RobotSource(name, path, fmt, text, tuple(lock), efforts)
 
 
@@ -176,8 +191,65 @@ def _effort_limits(urdf_text: str) -> dict[str, float]:
     return out
 
 
-def prepare_urdf(text: str, *, lock: tuple[str, ...] = (), key: str = "robot.model") -> str:
-    """URDF text without geometry, with ``lock`` joints fixed and continuous joints revolute."""
+def _refused_link(text: str) -> tuple[str, str] | None:
+    """(link, MuJoCo's reason) when MuJoCo refuses a link's inertia in ``text`` (its own check), else None."""
+    try:
+        mujoco.MjSpec.from_string(text).compile()
+    except ValueError as exc:
+        message = " ".join(str(exc).split())
+        found = re.search(r"error '([^']*inerti[^']*)'.*Element name '([^']+)'", message)
+        if found:
+            return found.group(2), found.group(1)
+    return None
+
+
+def _balance_link(root: ET.Element, name: str) -> bool:
+    """Replace ``name``'s inertia by the isotropic one of the same trace, at least a solid sphere's of
+    radius :data:`BALANCE_MIN_RADIUS_M` of its mass (MuJoCo's ``balanceinertia`` rule, written where both
+    engines read it); False when the link has no inertia element."""
+    link = next((lk for lk in root.findall("link") if lk.get("name") == name), None)
+    inertia = None if link is None else link.find("inertial/inertia")
+    mass = None if link is None else link.find("inertial/mass")
+    if inertia is None:
+        return False
+    m = max(float(mass.get("value", "0")) if mass is not None else 0.0, 0.0)
+    trace = sum(float(inertia.get(k, "0")) for k in ("ixx", "iyy", "izz"))
+    iso = max(trace / 3.0, 0.4 * m * BALANCE_MIN_RADIUS_M ** 2, 1e-12)
+    for k in ("ixx", "iyy", "izz"):
+        inertia.set(k, repr(iso))
+    for k in ("ixy", "ixz", "iyz"):
+        inertia.set(k, "0")
+    return True
+
+
+def _checked_inertials(text: str, *, balance: bool, key: str) -> str:
+    """``text`` once MuJoCo accepts every link inertia: refused naming the link, or balanced link by link."""
+    root = ET.fromstring(text)
+    balanced: list[str] = []
+    for _ in range(len(root.findall("link")) + 1):
+        refused = _refused_link(text)
+        if refused is None:
+            return text
+        link, why = refused
+        if not balance:
+            raise InvalidParameter(f"{key}: MuJoCo refuses the inertia of link {link!r} ({why}); set "
+                                   f"robot.balance_inertia = true to replace it by the isotropic inertia of the "
+                                   f"same trace in both engines, or fix the file")
+        if link in balanced or not _balance_link(root, link):
+            raise InvalidParameter(f"{key}: MuJoCo refuses the inertia of link {link!r} ({why}) even balanced")
+        balanced.append(link)
+        text = ET.tostring(root, encoding="unicode")
+    return text
+
+
+def prepare_urdf(text: str, *, lock: tuple[str, ...] = (), key: str = "robot.model",
+                 balance_inertia: bool = False) -> str:
+    """URDF text without geometry, with ``lock`` joints fixed and continuous joints revolute.
+
+    The loader locks joints in both engines itself (``lock`` empty); a ``<mimic>`` is kept (MuJoCo imports it
+    as a joint coupling the loader removes with the joints it locks, or refuses).  ``balance_inertia``: see
+    the module docstring.
+    """
     root = ET.fromstring(text)
     for link in root.findall("link"):
         for tag in ("visual", "collision"):
@@ -197,11 +269,6 @@ def prepare_urdf(text: str, *, lock: tuple[str, ...] = (), key: str = "robot.mod
             for tag in ("limit", "dynamics", "mimic", "safety_controller"):
                 for element in joint.findall(tag):
                     joint.remove(element)
-        elif joint.find("mimic") is not None:
-            # A coupling q_j = m q_i + c: neither the controller nor the analysis models it (issue 27: the run then
-            # blamed the ILC for it).  A mimicking joint that is locked above is fixed and harmless.
-            raise InvalidParameter(f"{key}: expected independent joints (ctilc does not model couplings), got "
-                                   f"<mimic joint={joint.find('mimic').get('joint')!r}> in <joint name={name!r}>")
         elif joint.get("type") == "continuous":
             joint.set("type", "revolute")
             limit = joint.find("limit")
@@ -215,7 +282,7 @@ def prepare_urdf(text: str, *, lock: tuple[str, ...] = (), key: str = "robot.mod
     mj = ET.SubElement(root, "mujoco")
     ET.SubElement(mj, "compiler", discardvisual="true", fusestatic="false", balanceinertia="false",
                   angle="radian", inertiafromgeom="false")
-    return ET.tostring(root, encoding="unicode")
+    return _checked_inertials(ET.tostring(root, encoding="unicode"), balance=balance_inertia, key=key)
 
 
 def check_independent_joints(mj_model: mujoco.MjModel, *, where: str) -> None:
@@ -230,7 +297,8 @@ def check_independent_joints(mj_model: mujoco.MjModel, *, where: str) -> None:
         kind = mujoco.mjtEq(int(m.eq_type[i])).name.removeprefix("mjEQ_").lower()
         name = m.eq(i).name or f"number {i + 1}"
         raise InvalidParameter(f"{where}: expected independent joints (ctilc does not model couplings), got the "
-                               f"<equality> constraint <{kind}> {name!r}")
+                               f"<equality> constraint <{kind}> {name!r}"
+                               f"{'; lock its joints (robot.lock_joints) to remove it' if kind == 'joint' else ''}")
     for i in range(m.nu):
         plain = (m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT and m.actuator_dyntype[i] == 0
                  and m.actuator_biastype[i] == 0 and m.actuator_gaintype[i] == 0 and m.actuator_gainprm[i, 0] == 1.0)
@@ -249,7 +317,8 @@ def check_serial_chain(mj_model: mujoco.MjModel, *, where: str) -> None:
     for i in range(m.njnt):
         if m.jnt_type[i] != mujoco.mjtJoint.mjJNT_HINGE:
             kind = mujoco.mjtJoint(int(m.jnt_type[i])).name.removeprefix("mjJNT_").lower()
-            raise InvalidParameter(f"{where}: expected revolute joints only, got {kind} joint {names[i]!r}")
+            raise InvalidParameter(f"{where}: expected revolute joints only, got {kind} joint {names[i]!r}; lock it "
+                                   f"(robot.lock_joints) or start the chain below it (robot.base_link)")
     bodies = [int(m.jnt_bodyid[i]) for i in range(m.njnt)]
     if len(set(bodies)) != len(bodies):
         raise InvalidParameter(f"{where}: expected one joint per body (a serial chain), got several on one body")
