@@ -5,12 +5,20 @@ ra605`` (the default) it is :func:`~ctilc_runtime.experiment.runtime_config.load
 the paper's setup.  For another arm (``ur5``, ``ur10``, ``panda`` or a
 URDF/MJCF path, given by ``[robot] model``, ``--set robot.model=...`` or
 ``--robot``) the paper's per-joint values do not apply; its defaults are
+derived from the arm's own model (:mod:`ctilc_runtime.experiment.arm_defaults`,
+each with its reason, in ``ctilc design --json`` and the report):
 
+* the part of the file that is the arm: ``robot.lock_joints = "auto"``
+  (fingers, grippers, their mimic joints, distal prismatic joints),
+  ``robot.base_link`` / ``robot.tip_link`` (:mod:`ctilc_runtime.sim.robot.chain`);
 * ``trajectory.q0_deg``: a low-gravity, well-conditioned pose near the
-  arm's test pose (:func:`rest_pose`);
-* ``disturbance.repetitive_amplitude_nm``: 1 % of each joint's torque limit
-  (of |G(q0)| + 1 N m where the file gives none), ``nonrepetitive_rms_nm``
-  20 % of that -- the RA605's proportions;
+  arm's test pose with room for the motion (:func:`~ctilc_runtime.experiment.arm_defaults.rest_pose`);
+* ``trajectory.peak_deg``: the RA605's excursions, kept within a stated
+  fraction of each joint's position and velocity range;
+* ``mismatch.payload_*``: a stated fraction of the arm's distal mass (or of
+  ``robot.rated_payload_kg``), its inertia following its mass, its COM on
+  the tool frame's approach axis;
+* ``disturbance.*``: an equivalent acceleration of each joint;
 * ``pd.kp``/``pd.kd``, ``dob.cutoff_hz``, ``ilc.robust_cutoff_hz``:
   designed by :func:`ilc_analysis.design.gains.design_joint` from the arm's
   inertia-ratio ranges (the plant set of the configured mismatch along the
@@ -34,25 +42,24 @@ from pathlib import Path
 from typing import Any, Sequence
 
 import numpy as np
-import pinocchio as pin
 
-from ilc_analysis import limits
 from ilc_analysis.config.schema import Config, default_toml, load_config, parse_override, read_toml
-from ilc_analysis.design.gains import RULE, JointDesign, design_joint
 from ilc_analysis.exceptions import ConfigError, InvalidParameter
 
-from ctilc_runtime.experiment.runtime_config import RUNTIME_SCHEMA, load_runtime_config, runtime_toml
-from ctilc_runtime.sim.robot.model import RobotModel, check_pose, load_robot
+from ctilc_runtime.experiment.arm_design import DESIGNED_KEYS, ArmDesign, arm_design
+from ctilc_runtime.experiment.arm_defaults import (ArmDefaults, Derived, RA605_PEAKS_DEG, disturbance_defaults,
+                                                   payload_defaults, rest_pose, trajectory_peaks)
+from ctilc_runtime.experiment.runtime_config import RUNTIME_SCHEMA, chain_options, load_runtime_config, runtime_toml
+from ctilc_runtime.sim.robot.model import ChainOptions, RobotModel, load_robot
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["requested_model", "load_arm_config", "ArmDesign", "arm_design", "DESIGNED_KEYS", "rest_pose"]
+__all__ = ["requested_model", "requested_chain", "load_arm_config", "ArmDesign", "arm_design", "DESIGNED_KEYS",
+           "rest_pose", "arm_defaults", "arm_robot"]
 
-#: Keys the design fills in when the user gives none.
-DESIGNED_KEYS = ("pd.kp", "pd.kd", "dob.cutoff_hz", "ilc.robust_cutoff_hz")
 _ARM_KEYS = DESIGNED_KEYS + ("trajectory.q0_deg", "disturbance.repetitive_amplitude_nm",
                              "disturbance.nonrepetitive_rms_nm")
 
@@ -73,9 +80,37 @@ def requested_model(path: str | Path | None, overrides: Sequence[str], robot: st
     return "ra605"
 
 
+_CHAIN_KEYS = ("lock_joints", "base_link", "tip_link", "balance_inertia")
+
+
+def requested_chain(path: str | Path | None, overrides: Sequence[str]) -> ChainOptions:
+    """The ``[robot]`` chain keys as the command will see them (the last ``--set``, else the file), checked by the
+    schema, before the configuration itself can be loaded (they decide the number of joints)."""
+    from ilc_analysis.config.schema import _validate_value
+
+    values: dict[str, Any] = {}
+    if path is not None:
+        layer = read_toml(path, flag="--config")
+        robot = layer.get("robot") if isinstance(layer.get("robot"), dict) else {}
+        values.update({k: robot[k] for k in _CHAIN_KEYS if k in robot})
+    for text in overrides:
+        section, key, value = parse_override(text)
+        if section == "robot" and key in _CHAIN_KEYS:
+            values[key] = value
+    checked = {k: _validate_value("robot", k, RUNTIME_SCHEMA["robot"][k], v) for k, v in values.items()}
+    lock = checked.get("lock_joints", "auto")
+    return ChainOptions(lock if isinstance(lock, str) else tuple(lock), checked.get("base_link", ""),
+                        checked.get("tip_link", ""), bool(checked.get("balance_inertia", False)))
+
+
 @functools.lru_cache(maxsize=8)
-def _robot(model: str) -> RobotModel:
-    return load_robot(model=model)
+def _robot(model: str, chain: ChainOptions = ChainOptions("auto")) -> RobotModel:
+    return load_robot(model=model, chain=chain)
+
+
+def arm_robot(config: Config) -> RobotModel:
+    """The arm of ``config`` as its file gives it (cached; no payload, no mismatch)."""
+    return _robot(config.get("robot.model"), chain_options(config))
 
 
 def _base_layers(model: str) -> list[dict[str, Any]]:
@@ -90,49 +125,16 @@ def _base_layers(model: str) -> list[dict[str, Any]]:
     return layers
 
 
-def rest_pose(robot: RobotModel, *, max_condition: float = 100.0) -> np.ndarray:
-    """The arm's default nominal pose: low gravity load, away from singularities.
-
-    Candidates per joint: the test pose value c_i of :func:`check_pose` and
-    c_i +- pi/2 (kept inside the inner 80 % of the range); the pose chosen
-    minimises max_i |G_i(q)| / (joint torque limit_i) (|G_i| where the file
-    gives no limit) among those whose tool Jacobian has a condition number
-    below ``max_condition`` (ties: the first in candidate order, c_i first).
-    """
-    import itertools
-
-    base = check_pose(robot)
-    lo, hi = robot.position_limits_rad[:, 0], robot.position_limits_rad[:, 1]
-    span = np.where(np.isfinite(lo) & np.isfinite(hi) & (hi > lo), hi - lo, np.inf)   # unlimited hinge: inf
-    cands = [[c for c in (b, b + np.pi / 2, b - np.pi / 2) if not np.isfinite(s) or
-              lo_ + 0.1 * s <= c <= hi_ - 0.1 * s] for b, lo_, hi_, s in zip(base, lo, hi, span)]
-    model, data = robot.pin_model, robot.pin_model.createData()
-    limit = np.asarray(robot.joint_torque_limit_nm, dtype=float)
-    scale = np.where(np.isfinite(limit), limit, 1.0)
-    best, best_q = np.inf, base
-    for q in itertools.product(*cands):
-        q = np.asarray(q)
-        load = float(np.max(np.abs(pin.computeGeneralizedGravity(model, data, q)) / scale))
-        if load >= best:
-            continue
-        jac = np.asarray(pin.computeFrameJacobian(model, data, q, robot.tool_frame_id,
-                                                  pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)).reshape(6, -1)   # 1 joint: (6,)
-        s = np.linalg.svd(jac, compute_uv=False)
-        if s[-1] > 0 and s[0] / s[min(len(s), jac.shape[1]) - 1] < max_condition:
-            best, best_q = load, q
-    return best_q
-
-
-def _arm_layer(robot: RobotModel) -> dict[str, Any]:
-    q0 = rest_pose(robot)
-    limit = np.asarray(robot.joint_torque_limit_nm, dtype=float)
-    g0 = np.abs(pin.computeGeneralizedGravity(robot.pin_model, robot.pin_model.createData(), q0)) + 1.0
-    rep = 0.01 * np.where(np.isfinite(limit), limit, g0)
+def _first_layer(robot: RobotModel) -> dict[str, Any]:
+    """The defaults the derived ones depend on: the rest pose, the encoders, placeholders for the gains."""
+    desired = np.radians([RA605_PEAKS_DEG[i % len(RA605_PEAKS_DEG)] for i in range(robot.n_joints)])
+    q0 = rest_pose(robot, peak_rad=desired)
     layer: dict[str, Any] = {"trajectory": {"q0_deg": np.degrees(q0).round(6).tolist()},
-            "disturbance": {"repetitive_amplitude_nm": rep.round(6).tolist(),
-                            "nonrepetitive_rms_nm": (0.2 * rep).round(6).tolist()},
-            # placeholders, replaced by the design (wn = 50 rad/s, the paper's cutoffs' order)
-            "pd": {"kp": 2500.0, "kd": 100.0}, "dob": {"cutoff_hz": 15.0}, "ilc": {"robust_cutoff_hz": 10.0}}
+                             # placeholders, replaced by the design (wn = 50 rad/s, the paper's cutoffs' order)
+                             "pd": {"kp": 2500.0, "kd": 100.0}, "dob": {"cutoff_hz": 15.0},
+                             "ilc": {"robust_cutoff_hz": 10.0},
+                             # placeholders, replaced by the derived defaults (they need q0 first)
+                             "disturbance": {"repetitive_amplitude_nm": 0.0, "nonrepetitive_rms_nm": 0.0}}
     if np.all(np.asarray(robot.gear_ratios) == 1.0):
         # No gears in the file: the encoders sit on the joints.  24 bits per joint revolution is the joint-side
         # resolution of the RA605's 17-bit motor encoders behind a ~100:1 gear (2^17 x 100 ~ 2^23.6).
@@ -140,49 +142,33 @@ def _arm_layer(robot: RobotModel) -> dict[str, Any]:
     return layer
 
 
-class ArmDesign:
-    """Designed gains of every joint with the rule and the plant they were designed for."""
-
-    def __init__(self, model: str, joints: Sequence[JointDesign], alpha_ranges: Sequence[tuple[float, float]],
-                 delay_samples: int, dt_s: float) -> None:
-        self.model, self.joints, self.alpha_ranges = model, tuple(joints), tuple(alpha_ranges)
-        self.delay_samples, self.dt_s = delay_samples, dt_s
-
-    def layer(self) -> dict[str, Any]:
-        """The designed values as a configuration layer."""
-        return {"pd": {"kp": [j.kp for j in self.joints], "kd": [j.kd for j in self.joints]},
-                "dob": {"cutoff_hz": [j.dob_cutoff_hz for j in self.joints]},
-                "ilc": {"robust_cutoff_hz": [j.ilc_cutoff_hz for j in self.joints]}}
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON of ``ctilc design``."""
-        return {"robot": self.model, "rule": RULE, "dt_s": self.dt_s, "delay_samples": self.delay_samples,
-                "joints": [{"joint": i + 1, "inertia_ratio_range": list(a), **j.to_dict()}
-                           for i, (j, a) in enumerate(zip(self.joints, self.alpha_ranges))]}
-
-
-@functools.lru_cache(maxsize=16)
-def _design(model: str, dt_s: float, delay: int, ranges: tuple[tuple[float, float], ...]) -> tuple[JointDesign, ...]:
-    return tuple(design_joint(dt_s=dt_s, alpha_range=r, delay_samples=delay) for r in ranges)
-
-
-def arm_design(config: Config) -> ArmDesign:
-    """Design the joints of ``config``'s arm (its plant set, sampling period and delay)."""
-    from ctilc_runtime.experiment.arm_plants import arm_plant_set
-
-    delay = config.get("plant.delay_samples")
-    if delay > limits.DESIGN_DELAY_SAMPLES[1]:          # refused before any work (issue 27: 274 s at 20)
-        raise ConfigError(f"plant.delay_samples: expected at most {limits.DESIGN_DELAY_SAMPLES[1]} to design the gains "
-                          f"of {config.get('robot.model')} (the design's exact stability test costs O((5 + delay)^6)), "
-                          f"got {delay}; give pd.kp, pd.kd, dob.cutoff_hz and ilc.robust_cutoff_hz instead")
-    ps = arm_plant_set(config)
-    ranges = tuple((float(lo), float(hi)) for lo, hi in zip(ps.alpha_min, ps.alpha_max))
-    dt, delay = config.get("sampling.T_s"), config.get("plant.delay_samples")
-    try:
-        joints = _design(config.get("robot.model"), dt, delay, ranges)
-    except InvalidParameter as exc:
-        raise ConfigError(f"robot.model: no design for {config.get('robot.model')}: {exc}") from None
-    return ArmDesign(config.get("robot.model"), joints, ranges, delay, dt)
+def arm_defaults(config: Config, *, include_explicit: bool = False) -> ArmDefaults:
+    """The defaults derived from ``config``'s arm (module docstring), each with its reason; keys the user gave
+    are left out unless ``include_explicit``."""
+    robot = arm_robot(config)
+    q0 = np.radians(config.get("trajectory.q0_deg"))
+    rated = config["robot"].get("rated_payload_kg")
+    settings = {"frequencies_hz": config.get("trajectory.frequencies_hz"), "duration_s": config.get(
+        "experiment.duration_s"), "dt_s": config.get("sampling.T_s"), "ramp_s": config.get("trajectory.ramp_s")}
+    values = [Derived("trajectory.q0_deg", list(config.get("trajectory.q0_deg")),
+                      "rest pose: per joint the test pose value or +-90 deg from it, inside the inner 80 % of the "
+                      "range with room for the motion; the one with the least gravity load (|G_i| / torque limit) "
+                      "whose tool Jacobian has a condition number below 100"),
+              *payload_defaults(robot, rated_payload_kg=rated, mass_kg=config.get("mismatch.payload_mass_kg")
+                                if "mismatch.payload_mass_kg" in config.explicit else None),
+              *disturbance_defaults(robot, q0),
+              trajectory_peaks(robot, q0, settings)]
+    if np.all(np.asarray(robot.gear_ratios) == 1.0):
+        values.append(Derived("sensors.encoder_bits", 24, "no gears in the file: encoders on the joints; 24 bits "
+                              "per joint revolution is the joint-side resolution of the RA605's 17-bit motor "
+                              "encoders behind a ~100:1 gear"))
+    if not np.any(np.asarray(robot.armature_kgm2) > 0):
+        values.append(Derived("robot.armature_kgm2", "file", "the file gives no armature (URDF has no field for "
+                              "it): 0, a direct drive; a geared drive's reflected rotor inertia J_m N^2 often "
+                              "dominates the wrist joints' inertia: give robot.armature_kgm2"))
+    if include_explicit:
+        return ArmDefaults(tuple(values))
+    return ArmDefaults(tuple(d for d in values if d.key not in config.explicit))
 
 
 def load_arm_config(path: str | Path | None = None, overrides: Sequence[str] = (), *,
@@ -204,16 +190,27 @@ def load_arm_config(path: str | Path | None = None, overrides: Sequence[str] = (
     overrides = list(overrides) + ([f"robot.model={_toml_string(model)}"] if robot is not None else [])
     if model == "ra605":
         return load_runtime_config(path, overrides)
+    chain = requested_chain(path, overrides)
     try:
-        arm = _robot(model)
+        arm = _robot(model, chain)
     except InvalidParameter as exc:
         raise ConfigError(str(exc)) from None
-    base = _base_layers(model)
-    layers = base + [_arm_layer(arm)]
-    cfg = load_config(path, overrides, schema=RUNTIME_SCHEMA, defaults=layers, n_joints=arm.n_joints, arm=model)
+    layers = _base_layers(model) + [_first_layer(arm)]
+
+    def load(layers_: list[dict[str, Any]]) -> Config:
+        return load_config(path, overrides, schema=RUNTIME_SCHEMA, defaults=layers_, n_joints=arm.n_joints,
+                           arm=model)
+
+    cfg = load(layers)
+    try:
+        layers.append(arm_defaults(cfg, include_explicit=True).layer())
+    except InvalidParameter as exc:
+        raise ConfigError(f"robot.model: {exc}") from None
+    layers[-1].get("robot", {}).pop("armature_kgm2", None)       # a statement, not a value
+    cfg = load(layers)
     if design and not all(k in cfg.explicit for k in DESIGNED_KEYS):
         layers.append(arm_design(cfg).layer())
-        cfg = load_config(path, overrides, schema=RUNTIME_SCHEMA, defaults=layers, n_joints=arm.n_joints, arm=model)
+        cfg = load(layers)
     return cfg
 
 

@@ -237,7 +237,8 @@ class Arm:
         self.settings = settings
         self.robot = _scaled_friction(load_robot(model=settings.robot_model, gear_ratios=settings.gear_ratios,
                                                  drive=settings.drive, timestep_s=settings.timestep_s,
-                                                 noslip_iterations=settings.noslip_iterations),
+                                                 noslip_iterations=settings.noslip_iterations,
+                                                 chain=settings.chain),
                                       settings.friction_scale)
         if self.robot.n_joints != settings.n_joints:
             raise InvalidParameter(f"robot.model: {settings.robot_model} has {self.robot.n_joints} joints, the "

@@ -34,12 +34,12 @@ from ilc_analysis.dob.sampled_loop import discretize_dob
 from ctilc_runtime.sim.controller import ControllerSettings
 from ctilc_runtime.sim.robot.disturbance import DisturbanceConfig, default_phases_rad
 from ctilc_runtime.sim.robot.mismatch import Mismatch
-from ctilc_runtime.sim.robot.model import DriveOverrides, substeps_for
+from ctilc_runtime.sim.robot.model import ChainOptions, DriveOverrides, substeps_for
 from ctilc_runtime.sim.trajectory import TrajectoryConfig, multisine_phases
 from ctilc_runtime.sim.trajectory_file import FileTrajectoryConfig
 
 __all__ = ["RUNTIME_SECTIONS", "RUNTIME_SCHEMA", "runtime_toml", "load_runtime_config", "RunSettings",
-           "run_settings"]
+           "run_settings", "chain_options"]
 
 
 _NONNEG = check_range(0.0, 1e6)          # a generic non-negative factor or amplitude, bounded
@@ -65,6 +65,20 @@ RUNTIME_SECTIONS: dict[str, dict[str, Field]] = {
         "noslip_iterations": Field("int", check=check_range(0, 1000), doc="MuJoCo noslip iterations"),
         "friction_scale": Field("float", check=check_range(0.0, 100.0),
                                 doc="factor on the file's joint friction (true plant; F0 follows via the scales)"),
+        # Optional keys (absent from the defaults, so the RA605's reports are unchanged); see sim/robot/chain.py.
+        "lock_joints": Field("str", vector=True, or_choices=("auto", "none"), optional=True,
+                             doc="joints to lock in both engines (fingers, other branches): a list of names, 'auto' "
+                                 "(the default: end-effector, mimic and distal prismatic joints) or 'none'"),
+        "base_link": Field("str", optional=True, doc="first link of the chain to keep (default: the root)"),
+        "tip_link": Field("str", optional=True,
+                          doc="last link of the chain to keep: every joint off the path base_link -> tip_link is "
+                              "locked (one arm of a tree)"),
+        "balance_inertia": Field("bool", optional=True,
+                                 doc="replace link inertias MuJoCo refuses by the isotropic inertia of the same trace "
+                                     "(URDF; default false: refused naming the link)"),
+        "rated_payload_kg": Field("float", check=check_above(0.0, 1e3, "kg"), optional=True,
+                                  doc="the arm's rated payload (kg): another arm's default payload is 0.4 of it "
+                                      "(else 0.5 of its distal mass)"),
     },
     "mismatch": {
         "payload_mass_kg": Field("float", check=check_range(0.0, 100.0, "kg"), doc="payload in the true plant (kg)"),
@@ -97,6 +111,9 @@ RUNTIME_SECTIONS: dict[str, dict[str, Field]] = {
         "ramp_s": Field("float", check=check_above(0.0, limits.DURATION_S[1] / 2, "s"), doc="window edge length (s)"),
         "q0_deg": Field("float", True, check_range(-360.0, 360.0, "deg"), doc="nominal pose (deg)"),
         "amplitude_scale": Field("float", check=check_range(0.0, 10.0), doc="factor on the default amplitudes"),
+        "peak_deg": Field("float", True, check_range(0.0, 360.0, "deg"), optional=True,
+                          doc="peak excursion of each joint from q0 (deg), the sum of its components' amplitudes "
+                              "(default: the RA605's 8 6 8 10 10 10; another arm's is derived from its limits)"),
     },
     "experiment": {
         "iterations": Field("int", check=lambda v: None if limits.ITERATIONS[0] <= v <= limits.ITERATIONS[1] else
@@ -180,6 +197,8 @@ class RunSettings:
         ``ra605``, ``ur5``, ``ur10``, ``panda`` or a model file path.
     drive : DriveOverrides
         Per-joint armature, friction and torque limits (``None`` entries: the file's).
+    chain : ChainOptions
+        Locked joints, base and tip link, inertia balancing (``[robot]``).
     timestep_s : float
     noslip_iterations : int
     friction_scale : float
@@ -223,6 +242,7 @@ class RunSettings:
     config: Config
     robot_model: str = "ra605"
     drive: DriveOverrides = DriveOverrides()
+    chain: ChainOptions = ChainOptions("auto")
 
     @property
     def n_joints(self) -> int:
@@ -278,11 +298,23 @@ def _trajectory(cfg: Config) -> TrajectoryConfig | FileTrajectoryConfig:
     rows = [base.amplitudes_deg[i % len(base.amplitudes_deg)] for i in range(n)]
     if k != len(base.frequencies_hz):
         rows = [(sum(r) / k,) * k for r in rows]
+    peaks = cfg["trajectory"].get("peak_deg")
+    if peaks is not None:                            # the components keep their proportions, their sum the peak
+        rows = [tuple(a * p / sum(row) for a in row) for row, p in zip(rows, peaks)]
     amps = tuple(tuple(scale * a for a in row) for row in rows)
     phases = base.phases_rad if (n, k) == (len(base.phases_rad), len(base.frequencies_hz)) else multisine_phases(n, k)
     return TrajectoryConfig(duration_s=cfg.get("experiment.duration_s"), dt_s=cfg.get("sampling.T_s"),
                             ramp_s=cfg.get("trajectory.ramp_s"), q0_deg=cfg.get("trajectory.q0_deg"),
                             frequencies_hz=freqs, amplitudes_deg=amps, phases_rad=phases)
+
+
+def chain_options(cfg: Config) -> ChainOptions:
+    """The ``[robot]`` keys that say which part of the model file is the arm (absent: ``auto``, the root, the only
+    leaf, no balancing)."""
+    r = cfg["robot"]
+    lock = r.get("lock_joints", "auto")
+    return ChainOptions(lock if isinstance(lock, str) else tuple(lock), r.get("base_link", ""), r.get("tip_link", ""),
+                        bool(r.get("balance_inertia", False)))
 
 
 def _drive(cfg: Config) -> tuple[tuple[float, ...] | None, DriveOverrides]:
@@ -361,5 +393,5 @@ def run_settings(cfg: Config) -> RunSettings:
         divergence_ratio=e["divergence_ratio"], table_iteration=e["table_iteration"],
         encoder_bits=cfg.get("sensors.encoder_bits"), contraction_abs_tol=v["contraction_abs_tol"],
         contraction_rel_tol=v["contraction_rel_tol"], converged_tol=v["converged_tol"], config=cfg,
-        robot_model=cfg.get("robot.model"), drive=drive)
+        robot_model=cfg.get("robot.model"), drive=drive, chain=chain_options(cfg))
     return settings

@@ -197,7 +197,8 @@ def _validate_value(section: str, key: str, field: Field, value: Any, n_joints: 
     if field.or_choices is not None and isinstance(value, str):
         if value in field.or_choices:
             return value
-        raise ConfigError(f"{where}: expected one of {list(field.or_choices)} or a list of numbers, got {value!r}")
+        things = "names" if field.kind == "str" else "numbers"
+        raise ConfigError(f"{where}: expected one of {list(field.or_choices)} or a list of {things}, got {value!r}")
     if field.vector:
         values = value if isinstance(value, list) else [value]
         if not 1 <= len(values) <= 64:

@@ -4,7 +4,16 @@ The rule (per joint, for the sampling period T, the configured delay d and
 the joint's inertia-ratio range [a_min, a_max] widened to
 [0.8 a_min, 1.25 a_max] for robustness):
 
-1. **PD**, critically damped (kd = 2 wn, kp = wn^2): the largest wn on a
+0. **Normalised plant.**  Under computed torque with a nominal model M0 the
+   joint's loop gain is 1/alpha (alpha = true / nominal inertia), so the
+   phase margin of a PD loop depends on alpha, not on wn (18 deg at every
+   wn for alpha = 16).  The gains are therefore scaled by the joint's
+   central ratio a_c = sqrt(a_min a_max): kp = a_c wn^2, kd = 2 a_c wn, a
+   loop critically damped with natural frequency wn at alpha = a_c.  Only
+   the spread a_max / a_min matters then: a uniform inertia error (a file
+   without its drives' armature, a payload) never makes a design
+   impossible.  a_c = 1 gives the paper's kd = 2 sqrt(kp).
+1. **PD**: the largest wn on a
    log grid of :data:`N_WN` points in [:data:`WN_MIN_RAD_S`, 0.1 / T]
    (0.1 / T: the paper's upper end, its joint 6 has wn T = 0.105) for which
    the sampled PD loop without DOB is stable with a worst-case phase margin
@@ -46,7 +55,7 @@ from ilc_analysis.dob.sampled_loop import discretize_dob, loop_factor, sampled_l
 from ilc_analysis.arguments import nonneg_int, positive_float
 from ilc_analysis.results import ShortRepr
 
-__all__ = ["JointDesign", "design_joint", "RULE", "WN_MIN_RAD_S", "PD_PHASE_MARGIN_DEG", "DOB_PHASE_MARGIN_DEG",
+__all__ = ["JointDesign", "design_joint", "normalised_gains", "RULE", "WN_MIN_RAD_S", "PD_PHASE_MARGIN_DEG", "DOB_PHASE_MARGIN_DEG",
            "ILC_MARGIN"]
 
 WN_MIN_RAD_S = 10.0
@@ -56,7 +65,9 @@ DOB_PHASE_MARGIN_DEG = 30.0
 ILC_MARGIN = 0.1
 N_BISECT = 10
 ROBUST_WIDEN = (0.8, 1.25)
-RULE = ("critically damped PD with the largest wn <= 0.1/T keeping a 45 deg worst-case phase margin (PD alone); "
+RULE = ("PD on the normalised plant (kp = a_c wn^2, kd = 2 a_c wn, a_c = sqrt(alpha_min alpha_max): critically "
+        "damped at the joint's central inertia ratio) with the largest wn <= 0.1/T keeping a 45 deg worst-case phase "
+        "margin (PD alone); "
         "DOB cutoff = min(2 wn/2pi, half the largest cutoff keeping a 30 deg worst-case phase margin); "
         "ILC robust cutoff = the largest in [1 Hz, 4 wn/2pi] with hinf_upper <= 0.9 for both ILC types; "
         "worst case over the joint's inertia-ratio range widened by x0.8 / x1.25 and the configured delay")
@@ -82,6 +93,9 @@ class JointDesign(ShortRepr):
         ``{"control": h, "command": h}`` at the chosen ILC cutoff (worst of both range ends).
     alpha_range : tuple of float
         The widened inertia-ratio range the design holds for.
+    alpha_center : float
+        a_c = sqrt(a_min a_max) of the joint's range, the ratio the gains are scaled by
+        (kp = a_c wn^2, kd = 2 a_c wn).
     """
 
     kp: float
@@ -93,18 +107,30 @@ class JointDesign(ShortRepr):
     dob_max_pm_cutoff_hz: float | None
     ilc_hinf_upper: dict[str, float]
     alpha_range: tuple[float, float]
+    alpha_center: float = 1.0
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
         return {"kp": self.kp, "kd": self.kd, "wn_rad_s": self.wn_rad_s, "dob_cutoff_hz": self.dob_cutoff_hz,
                 "ilc_robust_cutoff_hz": self.ilc_cutoff_hz, "pd_phase_margin_deg": self.pd_phase_margin_deg,
                 "dob_max_pm_cutoff_hz": self.dob_max_pm_cutoff_hz, "ilc_hinf_upper": dict(self.ilc_hinf_upper),
-                "alpha_range": list(self.alpha_range)}
+                "alpha_range": list(self.alpha_range), "alpha_center": self.alpha_center}
 
 
-def _pd_margin(wn: float, dt_s: float, lo: float, hi: float, delay: int) -> float:
-    m = loop_margins(loop_factor(PdGains(wn * wn, 2 * wn), None, dt_s=dt_s, delay_samples=delay),
-                     alpha_min=lo, alpha_max=hi)
+def normalised_gains(wn_rad_s: float, alpha_center: float) -> PdGains:
+    """kp = a_c wn^2, kd = 2 a_c wn: critically damped with natural frequency wn at inertia ratio a_c.
+
+    Examples
+    --------
+    >>> g = normalised_gains(50.0, 4.0)
+    >>> g.kp, g.kd
+    (10000.0, 400.0)
+    """
+    return PdGains(alpha_center * wn_rad_s * wn_rad_s, 2.0 * alpha_center * wn_rad_s)
+
+
+def _pd_margin(gains: PdGains, dt_s: float, lo: float, hi: float, delay: int) -> float:
+    m = loop_margins(loop_factor(gains, None, dt_s=dt_s, delay_samples=delay), alpha_min=lo, alpha_max=hi)
     return float(m.worst_phase_margin_deg) if m.robust.holds and m.worst_phase_margin_deg is not None else -math.inf
 
 
@@ -120,7 +146,8 @@ def _ilc_worst(gains: PdGains, dob: Any, cutoff_hz: float, dt_s: float, lo: floa
     return out
 
 
-def design_joint(*, dt_s: float, alpha_range: tuple[float, float], delay_samples: int = 0) -> JointDesign:
+def design_joint(*, dt_s: float, alpha_range: tuple[float, float], delay_samples: int = 0,
+                 normalise: bool = True) -> JointDesign:
     """Design one joint by the module's rule.
 
     Parameters
@@ -131,6 +158,9 @@ def design_joint(*, dt_s: float, alpha_range: tuple[float, float], delay_samples
         The joint's inertia-ratio range (true / nominal inertia), before widening.
     delay_samples : int, keyword-only
         Computation delay (samples).
+    normalise : bool, keyword-only
+        Scale the gains by a_c = sqrt(a_min a_max) (rule 0); False: a_c = 1 (critically damped at
+        alpha = 1, the rule before issue 25).
 
     Raises
     ------
@@ -144,16 +174,19 @@ def design_joint(*, dt_s: float, alpha_range: tuple[float, float], delay_samples
                                f"exact stability test costs O((5 + delay)^6)), got {d}")
     a_lo, a_hi = (positive_float("alpha_range", a) for a in alpha_range)
     lo, hi = ROBUST_WIDEN[0] * min(a_lo, a_hi), ROBUST_WIDEN[1] * max(a_lo, a_hi)
+    center = math.sqrt(min(a_lo, a_hi) * max(a_lo, a_hi)) if normalise else 1.0
     wn, pm = None, -math.inf
     for cand in np.geomspace(0.1 / t, WN_MIN_RAD_S, N_WN):          # largest first
-        pm = _pd_margin(float(cand), t, lo, hi, d)
+        pm = _pd_margin(normalised_gains(float(cand), center), t, lo, hi, d)
         if pm >= PD_PHASE_MARGIN_DEG:
             wn = float(cand)
             break
     if wn is None:
         raise InvalidParameter(f"alpha_range: no wn in [{WN_MIN_RAD_S:g}, {0.1 / t:g}] rad/s keeps a "
-                               f"{PD_PHASE_MARGIN_DEG:g} deg phase margin for alpha in [{lo:.3g}, {hi:.3g}]")
-    gains = PdGains(wn * wn, 2 * wn)
+                               f"{PD_PHASE_MARGIN_DEG:g} deg phase margin for alpha in [{lo:.3g}, {hi:.3g}] (a spread "
+                               f"of {hi / lo:.3g}, gains normalised by a_c = {center:.3g}: the inertia ratio varies "
+                               f"too much along the trajectory)")
+    gains = normalised_gains(wn, center)
     bound = max_stable_cutoff(gains, dt_s=t, alpha_min=lo, alpha_max=hi, delay_samples=d,
                               phase_margin_deg=DOB_PHASE_MARGIN_DEG, n_grid=24, rtol=1e-3)
     if bound.max_pm_cutoff_hz is None:
@@ -179,4 +212,4 @@ def design_joint(*, dt_s: float, alpha_range: tuple[float, float], delay_samples
     f_ilc = math.floor(f_lo / step * (1 + 1e-12)) * step               # rounded down to 3 significant digits
     f_ilc = float(f"{f_ilc:.3g}")
     return JointDesign(gains.kp, gains.kd, wn, f_dob, f_ilc, pm, bound.max_pm_cutoff_hz,
-                       _ilc_worst(gains, dob, f_ilc, t, lo, hi, d), (lo, hi))
+                       _ilc_worst(gains, dob, f_ilc, t, lo, hi, d), (lo, hi), center)

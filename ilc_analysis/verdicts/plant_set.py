@@ -42,6 +42,9 @@ class PlantSet(ShortRepr):
     override : bool
         True when the ranges are the configured ``plant.inertia_ratio``
         rather than the arm's (the couplings are then still the arm's).
+    joint_sources : tuple of str, optional
+        Per joint, where its range came from when it differs from ``source``
+        (e.g. the coupled modes' ratios 1/lambda(W) of a joint whose W_ii <= 0); "" for ``source``.
     """
 
     alpha_min: tuple[float, ...]
@@ -51,6 +54,7 @@ class PlantSet(ShortRepr):
     n_alpha_samples: int
     source: str
     override: bool = False
+    joint_sources: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         n = len(self.alpha_min)
@@ -73,6 +77,7 @@ class PlantSet(ShortRepr):
 
     def joint_dict(self, joint: int) -> dict[str, Any]:
         """The ``joints[i].plant`` entry of the analyze contract."""
+        own = self.joint_sources[joint] if joint < len(self.joint_sources) else ""
         return {"inertia_ratio_range": [float(self.alpha_min[joint]), float(self.alpha_max[joint])],
-                "inertia_ratio_source": self.source, "inertia_ratio_override": self.override,
+                "inertia_ratio_source": own or self.source, "inertia_ratio_override": self.override,
                 "trajectory_samples": self.n_alpha_samples}

@@ -407,8 +407,10 @@ def _pinocchio(source: RobotSource, selection: ChainSelection, mj_model: mujoco.
         full = (pin.buildModelFromMJCF(str(source.path)) if source.format == "mjcf"
                 else pin.buildModelFromXML(pinocchio_urdf(source.text, selection)))
     except (RuntimeError, ValueError) as exc:
+        text = str(exc)
+        detail = text.split("message:", 1)[1] if "message:" in text else text   # past "From file: ..., at line"
         raise InvalidParameter(f"{where}: Pinocchio cannot read the file: "
-                               f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+                               f"{' '.join(detail.split())[:300] or type(exc).__name__}") from None
     model = reduce_pinocchio(full, selection, where=where)
     if model.nq == mj_model.njnt:
         free = ~np.asarray(mj_model.jnt_limited[:mj_model.njnt], dtype=bool)

@@ -1,0 +1,264 @@
+"""Defaults derived from another arm's own model, each with the reason it is stated by.
+
+The RA605's paper setup sizes its payload, disturbance and trajectory for
+the RA605 (a 2 kg payload on a 5 kg-rated arm, 0.05-1.5 N m of disturbance,
+6-10 deg of motion).  Applied to another arm those numbers mean nothing (a
+2 kg payload is 58x the inertia of the xArm7's last link).  For another arm
+each default is derived from its file instead, by the rules below; every
+value and its reason are stated in ``ctilc design --json`` (``defaults``) and
+in the report, and any of them is overridden by giving its key.
+
+* **Payload** (``mismatch.payload_*``): :data:`RATED_FRACTION` of a rated
+  payload the user gives (``robot.rated_payload_kg``; the RA605's 2 of 5 kg),
+  else :data:`DISTAL_FRACTION` of the arm's distal mass (the mass the last
+  joint moves: the link the tool is mounted on and everything below it).  A
+  solid sphere of the RA605 payload's density (2 kg in r = 0.05 m), so its
+  inertia follows its mass (0.4 m r^2); its COM one radius out of the tool
+  frame along the approach axis (from the last joint's axis to the tool
+  frame, or that axis itself when the tool frame lies on it).
+* **Disturbance** (``disturbance.repetitive_amplitude_nm``,
+  ``nonrepetitive_rms_nm``): an equivalent acceleration of every joint,
+  tau_i = :data:`DISTURBANCE_ACCEL_RAD_S2` x M_ii(q0) of the model file (the
+  RA605's median of tau_i / M_ii(q0)), non-repetitive
+  :data:`NONREPETITIVE_FRACTION` of that.  Not a fraction of the file's
+  effort limit: those are often placeholders.
+* **Trajectory** (``trajectory.q0_deg``, ``trajectory.peak_deg``): the
+  RA605's peak excursions (8, 6, 8, 10, 10, 10 deg), each lowered so that it
+  keeps at most :data:`POSITION_FRACTION` of the distance from q0 to the
+  joint's nearer position limit and its peak velocity at most
+  :data:`VELOCITY_FRACTION` of the joint's velocity limit (the velocity of
+  the multi-sine evaluated, not bounded); the rest pose q0 leaves room for
+  those excursions where the range allows.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from ctilc_runtime.sim.robot.agreement import check_pose
+from ctilc_runtime.sim.robot.model import RobotModel
+from ctilc_runtime.sim.trajectory import TrajectoryConfig, evaluate, multisine_phases
+
+__all__ = ["DISTAL_FRACTION", "RATED_FRACTION", "PAYLOAD_DENSITY_KG_M3", "DISTURBANCE_ACCEL_RAD_S2",
+           "NONREPETITIVE_FRACTION", "POSITION_FRACTION", "VELOCITY_FRACTION", "RA605_PEAKS_DEG", "Derived",
+           "ArmDefaults", "distal_mass_kg", "approach_axis", "payload_defaults", "disturbance_defaults",
+           "trajectory_peaks", "rest_pose", "file_inertia_diag"]
+
+#: Payload as a fraction of the distal mass (the mass the last joint moves).
+DISTAL_FRACTION = 0.5
+#: Payload as a fraction of a rated payload the user gives: the RA605's 2 kg of its 5 kg rating.
+RATED_FRACTION = 0.4
+#: Density of the payload sphere (kg/m^3): the RA605's 2 kg payload is a solid sphere of r = 0.05 m.
+PAYLOAD_DENSITY_KG_M3 = 2.0 / (4.0 / 3.0 * math.pi * 0.05 ** 3)
+#: Repetitive disturbance as an acceleration of each joint (rad/s^2): the RA605's median tau_i / M_ii(q0)
+#: (its six joints: 0.69 to 3.99 rad/s^2).
+DISTURBANCE_ACCEL_RAD_S2 = 1.7
+#: Non-repetitive RMS / repetitive amplitude (the RA605's proportion).
+NONREPETITIVE_FRACTION = 0.2
+#: Largest share of the distance from q0 to a joint's nearer position limit the motion uses.
+POSITION_FRACTION = 0.5
+#: Largest share of a joint's velocity limit the motion's peak velocity uses.
+VELOCITY_FRACTION = 0.5
+#: The RA605's peak excursions (deg), joint i taking entry i mod 6.
+RA605_PEAKS_DEG = (8.0, 6.0, 8.0, 10.0, 10.0, 10.0)
+
+
+@dataclass(frozen=True)
+class Derived:
+    """One derived default: its configuration key, value and reason."""
+
+    key: str
+    value: Any
+    reason: str
+
+
+@dataclass(frozen=True)
+class ArmDefaults:
+    """The derived defaults of one arm (keys the user gave are not among them)."""
+
+    values: tuple[Derived, ...]
+
+    def layer(self) -> dict[str, dict[str, Any]]:
+        """The values as a configuration layer."""
+        out: dict[str, dict[str, Any]] = {}
+        for d in self.values:
+            section, key = d.key.split(".")
+            out.setdefault(section, {})[key] = d.value
+        return out
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """``{key: {"value", "reason"}}`` (``ctilc design --json`` ``defaults``)."""
+        return {d.key: {"value": d.value, "reason": d.reason} for d in self.values}
+
+    def merged(self, other: "ArmDefaults") -> "ArmDefaults":
+        """Both sets, ``other`` winning on a shared key."""
+        keys = {d.key for d in other.values}
+        return ArmDefaults(tuple(d for d in self.values if d.key not in keys) + other.values)
+
+
+def _subtree(m: mujoco.MjModel, body: int) -> list[int]:
+    out = []
+    for b in range(1, m.nbody):
+        x = b
+        while x > 0 and x != body:
+            x = int(m.body_parentid[x])
+        if x == body:
+            out.append(b)
+    return out
+
+
+def distal_mass_kg(robot: RobotModel) -> float:
+    """Mass the last joint moves (kg): its body and every body below it, the payload carrier excluded."""
+    m = robot.mj_model
+    bodies = [b for b in _subtree(m, int(m.jnt_bodyid[robot.n_joints - 1])) if b != robot.flange_body_id]
+    return float(np.sum(m.body_mass[bodies]))
+
+
+def approach_axis(robot: RobotModel) -> tuple[NDArray[np.float64], str]:
+    """Unit approach axis in the payload carrier's frame, and how it was found.
+
+    The direction from the last joint's axis to the carrier's origin (perpendicular offset and offset along
+    the axis together: the way the tool points out of the arm), or the last joint's axis when the carrier
+    lies on it within 1 mm.  Both are rigid in the carrier's frame, so any pose gives them (q = 0 here).
+    """
+    m = robot.mj_model
+    data = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, data)
+    mujoco.mj_comPos(m, data)
+    j = robot.n_joints - 1
+    rot = data.xmat[robot.flange_body_id].reshape(3, 3)
+    d = data.xpos[robot.flange_body_id] - data.xanchor[j]
+    if np.linalg.norm(d) > 1e-3:
+        u, how = d / np.linalg.norm(d), "from the last joint's axis to the tool frame"
+    else:
+        u, how = np.array(data.xaxis[j]), "along the last joint's axis (the tool frame lies on it)"
+    local = rot.T @ u
+    return local / np.linalg.norm(local), how
+
+
+def payload_defaults(robot: RobotModel, *, rated_payload_kg: float | None = None,
+                     mass_kg: float | None = None) -> tuple[Derived, ...]:
+    """The payload keys (module docstring); ``mass_kg``: a mass the user gave (its inertia and COM follow it)."""
+    if mass_kg is not None:
+        mass, why = float(mass_kg), "given (mismatch.payload_mass_kg)"
+    elif rated_payload_kg is not None:
+        mass = RATED_FRACTION * float(rated_payload_kg)
+        why = f"{RATED_FRACTION:g} x robot.rated_payload_kg = {rated_payload_kg:g} kg (the RA605's 2 of 5 kg)"
+    else:
+        distal = distal_mass_kg(robot)
+        mass = DISTAL_FRACTION * distal
+        why = (f"{DISTAL_FRACTION:g} x the distal mass {distal:.4g} kg (moved by the last joint "
+               f"{robot.joint_names[-1]!r}; give robot.rated_payload_kg to size it by the arm's rating)")
+    radius = (3.0 * mass / (4.0 * math.pi * PAYLOAD_DENSITY_KG_M3)) ** (1.0 / 3.0) if mass > 0 else 0.0
+    axis, how = approach_axis(robot)
+    com = (radius * axis).round(9)
+    inertia = round(0.4 * mass * radius ** 2, 12)
+    shape = (f"a solid sphere of the RA605 payload's density ({PAYLOAD_DENSITY_KG_M3:.0f} kg/m^3): r = "
+             f"{radius:.4g} m")
+    return (Derived("mismatch.payload_mass_kg", round(mass, 9), why),
+            *(Derived(f"mismatch.payload_com_{c}_m", float(v), f"one payload radius ({radius:.4g} m) out of the "
+                      f"tool frame {robot.tool_name!r} along its approach axis ({how}): {np.round(axis, 4).tolist()}"
+                      if c == "x" else "as mismatch.payload_com_x_m")
+              for c, v in zip("xyz", com)),
+            Derived("mismatch.payload_inertia_kgm2", inertia, f"0.4 m r^2 of {shape}"))
+
+
+def file_inertia_diag(robot: RobotModel, q_rad: NDArray[np.float64]) -> NDArray[np.float64]:
+    """M_ii(q) of the model file (kg m^2): Pinocchio's ``crba`` with the file's armature, no payload, no mismatch."""
+    return np.diag(pin.crba(robot.pin_model, robot.pin_model.createData(), np.asarray(q_rad, dtype=float))).copy()
+
+
+def disturbance_defaults(robot: RobotModel, q0_rad: NDArray[np.float64]) -> tuple[Derived, ...]:
+    """The disturbance amplitudes (module docstring)."""
+    inertia = file_inertia_diag(robot, q0_rad)
+    rep = DISTURBANCE_ACCEL_RAD_S2 * inertia
+    why = (f"{DISTURBANCE_ACCEL_RAD_S2:g} rad/s^2 x M_ii(q0) of the model file (an equivalent acceleration of every "
+           f"joint, the RA605's median; M_ii = {', '.join(f'{x:.3g}' for x in inertia)} kg m^2)")
+    return (Derived("disturbance.repetitive_amplitude_nm", [float(f"{x:.6g}") for x in rep], why),
+            Derived("disturbance.nonrepetitive_rms_nm", [float(f"{x:.6g}") for x in NONREPETITIVE_FRACTION * rep],
+                    f"{NONREPETITIVE_FRACTION:g} x the repetitive amplitude (the RA605's proportion)"))
+
+
+def _room(robot: RobotModel, q0_rad: NDArray[np.float64]) -> NDArray[np.float64]:
+    lo, hi = robot.position_limits_rad[:, 0], robot.position_limits_rad[:, 1]
+    return np.minimum(q0_rad - lo, hi - q0_rad)              # inf for a joint without range
+
+
+def _unit_peak_velocity(settings: Mapping[str, Any], n: int) -> NDArray[np.float64]:
+    """Per joint, the multi-sine's largest |velocity| (rad/s) for a peak excursion of 1 rad."""
+    freqs = tuple(settings["frequencies_hz"])
+    k = len(freqs)
+    base = TrajectoryConfig()
+    rows = [base.amplitudes_deg[i % len(base.amplitudes_deg)] for i in range(n)]
+    if k != len(base.frequencies_hz):
+        rows = [(1.0,) * k for _ in range(n)]
+    unit = tuple(tuple(math.degrees(1.0) * a / sum(r) for a in r) for r in rows)
+    phases = base.phases_rad if (n, k) == (len(base.phases_rad), len(base.frequencies_hz)) else multisine_phases(n, k)
+    cfg = TrajectoryConfig(duration_s=settings["duration_s"], dt_s=settings["dt_s"], ramp_s=settings["ramp_s"],
+                           q0_deg=(0.0,) * n, frequencies_hz=freqs, amplitudes_deg=unit, phases_rad=phases)
+    _, qd, _ = evaluate(cfg, np.arange(cfg.n_samples) * cfg.dt_s)
+    return np.max(np.abs(qd), axis=0)
+
+
+def trajectory_peaks(robot: RobotModel, q0_rad: NDArray[np.float64], settings: Mapping[str, Any]) -> Derived:
+    """``trajectory.peak_deg`` (module docstring); ``settings``: frequencies_hz, duration_s, dt_s, ramp_s."""
+    n = robot.n_joints
+    desired = np.radians([RA605_PEAKS_DEG[i % len(RA605_PEAKS_DEG)] for i in range(n)])
+    by_position = POSITION_FRACTION * np.maximum(_room(robot, q0_rad), 0.0)
+    vmax = np.asarray(robot.pin_model.velocityLimit, dtype=float)
+    vmax = np.where((vmax > 0) & np.isfinite(vmax), vmax, np.inf)
+    by_velocity = VELOCITY_FRACTION * vmax / _unit_peak_velocity(settings, n)
+    peak = np.minimum(desired, np.minimum(by_position, by_velocity))
+    limited = [f"{robot.joint_names[i]} {'position' if by_position[i] <= by_velocity[i] else 'velocity'}"
+               for i in range(n) if peak[i] < desired[i]]
+    why = (f"the RA605's peak excursions (8, 6, 8, 10, 10, 10 deg), each keeping at most {POSITION_FRACTION:g} of the "
+           f"distance from q0 to the joint's nearer position limit and a peak velocity of at most "
+           f"{VELOCITY_FRACTION:g} of its velocity limit"
+           + (f"; lowered by the {', '.join(limited)} limit" if limited else "; no joint lowered"))
+    return Derived("trajectory.peak_deg", [float(f"{math.degrees(p):.6g}") for p in peak], why)
+
+
+def rest_pose(robot: RobotModel, *, peak_rad: NDArray[np.float64] | None = None,
+              max_condition: float = 100.0) -> NDArray[np.float64]:
+    """The arm's default nominal pose: low gravity load, away from singularities, room for the motion.
+
+    Candidates per joint: the test pose value c_i of :func:`~ctilc_runtime.sim.robot.agreement.check_pose`
+    and c_i +- pi/2, kept inside the inner 80 % of the range and, where some candidate allows it, at least
+    ``peak_rad[i] / POSITION_FRACTION`` from both limits (the motion's excursion fits without lowering it);
+    the pose chosen minimises max_i |G_i(q)| / (joint torque limit_i) (|G_i| where the file gives no limit)
+    among those whose tool Jacobian has a condition number below ``max_condition`` (ties: the first in
+    candidate order, c_i first).
+    """
+    base = check_pose(robot)
+    lo, hi = robot.position_limits_rad[:, 0], robot.position_limits_rad[:, 1]
+    span = np.where(np.isfinite(lo) & np.isfinite(hi) & (hi > lo), hi - lo, np.inf)   # unlimited hinge: inf
+    peak = np.zeros(robot.n_joints) if peak_rad is None else np.asarray(peak_rad, dtype=float)
+    cands = []
+    for b, lo_, hi_, s, p in zip(base, lo, hi, span, peak):
+        inner = [c for c in (b, b + np.pi / 2, b - np.pi / 2) if not np.isfinite(s) or
+                 lo_ + 0.1 * s <= c <= hi_ - 0.1 * s]
+        roomy = [c for c in inner if not np.isfinite(s) or min(c - lo_, hi_ - c) >= p / POSITION_FRACTION]
+        cands.append(roomy or inner or [b])
+    model, data = robot.pin_model, robot.pin_model.createData()
+    limit = np.asarray(robot.joint_torque_limit_nm, dtype=float)
+    scale = np.where(np.isfinite(limit), limit, 1.0)
+    best, best_q = np.inf, np.asarray([c[0] for c in cands])
+    for q in itertools.product(*cands):
+        q = np.asarray(q)
+        load = float(np.max(np.abs(pin.computeGeneralizedGravity(model, data, q)) / scale))
+        if load >= best:
+            continue
+        jac = np.asarray(pin.computeFrameJacobian(model, data, q, robot.tool_frame_id,
+                                                  pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)).reshape(6, -1)   # 1 joint: (6,)
+        s = np.linalg.svd(jac, compute_uv=False)
+        if s[-1] > 0 and s[0] / s[min(len(s), jac.shape[1]) - 1] < max_condition:
+            best, best_q = load, q
+    return best_q
