@@ -412,7 +412,7 @@ def _coupled_not_evaluated(kind: str, laws: list[Any]) -> CoupledCondition:
     """Fail closed: the coupled condition needs filter laws K = z^m H (not gradient / norm-optimal)."""
     return CoupledCondition(kind, float("nan"), float("inf"), False, float("nan"), float("nan"), 0, (),
                             f"not evaluated for ilc.law = {laws[0].name!r} (the coupled condition needs a filter "
-                            "law K = z^m H): fails closed")
+                            "law K = z^m H): fails closed", len(laws))
 
 
 def analyze(config: Config | None = None, *, plant_set: PlantSet | None = None,

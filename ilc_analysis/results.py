@@ -17,7 +17,31 @@ from typing import Any, Iterable
 
 import numpy as np
 
-__all__ = ["ShortRepr", "short_value", "MAX_REPR_CHARS"]
+__all__ = ["ShortRepr", "short_value", "MAX_REPR_CHARS", "count_word", "joints_phrase"]
+
+_WORDS = ("zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine", "ten", "eleven", "twelve")
+
+
+def count_word(n: int) -> str:
+    """``n`` in words up to twelve (the most joints an arm may have), else in digits.
+
+    Examples
+    --------
+    >>> count_word(6), count_word(13)
+    ('six', '13')
+    """
+    return _WORDS[n] if 0 <= n < len(_WORDS) else str(n)
+
+
+def joints_phrase(n: int) -> str:
+    """``"all six joints"`` for the arm's ``n`` joints (``"the one joint"`` for a 1-joint arm).
+
+    Examples
+    --------
+    >>> joints_phrase(7), joints_phrase(1)
+    ('all seven joints', 'the one joint')
+    """
+    return "the one joint" if n == 1 else f"all {count_word(n)} joints"
 
 #: Longest ``repr`` of a result object (characters); longer ones are cut with "...".
 MAX_REPR_CHARS = 300

@@ -101,8 +101,9 @@ def survey_arm(name: str, *, iterations: int, duration_s: float, text: bool,
             row["n"] = json.loads(out)["n_joints"]
         if cmd == "run" and code in (0, 1):
             data = json.loads(out)
-            verdicts = {k: data["configurations"][k]["validation"]["verdict"]
-                        for k in ("CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC") if "validation" in data["configurations"].get(k, {})}
+            confs = data["configurations"]
+            verdicts = {k: confs[k]["validation"]["verdict"]
+                        for k in ("CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC") if "validation" in confs.get(k, {})}
             row["verdicts"] = verdicts
         if text:
             tcode, _, _, terr = _ctilc([cmd, *base, *extra])

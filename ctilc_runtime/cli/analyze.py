@@ -1,4 +1,6 @@
-"""``ctilc analyze [--config FILE] [--set K=V ...] [--out DIR] [--json]``: stability report of all joints.
+"""``ctilc analyze [--config FILE] [--set K=V ...] [--robot M] [--trajectory FILE] [--out DIR] [--json]``.
+
+The stability report of all joints.
 
 The sampled plant is the set the arm of ``ctilc run`` presents: per joint
 the inertia-ratio range 1/(M^-1 M0)_ii over the trajectory (an explicit
@@ -23,7 +25,7 @@ from ctilc_runtime.cli._common import add_config_args, config_from_args
 
 def register(subs: argparse._SubParsersAction) -> None:
     p = subs.add_parser("analyze", help="stability report: lemma, DOB and ILC verdicts per joint", description=__doc__)
-    add_config_args(p)
+    add_config_args(p, trajectory=True)
     p.add_argument("--out", type=Path, default=None, help="write analysis.json, analysis.md and figures here")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--require", choices=("converges", "monotone"), default="converges",

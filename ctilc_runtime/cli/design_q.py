@@ -1,5 +1,5 @@
-"""``ctilc design-q [--robot X] [--config F] [--set K=V ...] [--ilc-type control|command|both] [--margin M]
-[--coupled] [--no-measure] [--iterations N] [--duration-s S] [--json] [--out DIR]``: design the ILC robust-filter
+"""``ctilc design-q [--robot X] [--config F] [--set K=V ...] [--trajectory FILE]
+[--ilc-type control|command|both] [--margin M] [--coupled] [--no-measure] [--iterations N] [--duration-s S] [--json] [--out DIR]``: design the ILC robust-filter
 cutoffs.
 
 Per joint and ILC type: the predicted converged RMS (repetitive residual plus
@@ -34,7 +34,7 @@ from ctilc_runtime.cli._common import add_config_args, add_renamed_arg, robot_ov
 def register(subs: argparse._SubParsersAction) -> None:
     p = subs.add_parser("design-q", help="design the ILC robust-filter cutoff per joint (predicted and measured)",
                         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_config_args(p)
+    add_config_args(p, trajectory=True)
     add_renamed_arg(p, "--ilc-type", dest="ilc_type", legacy=("--type",), default="both",
                     help="control, command or both (default)")
     p.add_argument("--margin", default=None, help="feasible when hinf_upper <= 1 - margin (default 0.05)")

@@ -156,8 +156,11 @@ def arm_defaults(config: Config, *, include_explicit: bool = False) -> ArmDefaul
                       "whose tool Jacobian has a condition number below 100"),
               *payload_defaults(robot, rated_payload_kg=rated, mass_kg=config.get("mismatch.payload_mass_kg")
                                 if "mismatch.payload_mass_kg" in config.explicit else None),
-              *disturbance_defaults(robot, q0),
-              trajectory_peaks(robot, q0, settings)]
+              *disturbance_defaults(robot, q0)]
+    if config.get("trajectory.kind") == "file":       # the file's motion: no pose or excursion of the multi-sine
+        values = [d for d in values if d.key != "trajectory.q0_deg"]
+    else:
+        values.append(trajectory_peaks(robot, q0, settings))
     if np.all(np.asarray(robot.gear_ratios) == 1.0):
         values.append(Derived("sensors.encoder_bits", 24, "no gears in the file: encoders on the joints; 24 bits "
                               "per joint revolution is the joint-side resolution of the RA605's 17-bit motor "

@@ -223,7 +223,7 @@ def trajectory_peaks(robot: RobotModel, q0_rad: NDArray[np.float64], settings: M
            f"distance from q0 to the joint's nearer position limit and a peak velocity of at most "
            f"{VELOCITY_FRACTION:g} of its velocity limit"
            + (f"; lowered by the {', '.join(limited)} limit" if limited else "; no joint lowered"))
-    return Derived("trajectory.peak_deg", [float(f"{math.degrees(p):.6g}") for p in peak], why)
+    return Derived("trajectory.peak_deg", [float(math.degrees(p)) for p in peak], why)   # unrounded: the bound holds
 
 
 def rest_pose(robot: RobotModel, *, peak_rad: NDArray[np.float64] | None = None,
@@ -256,8 +256,8 @@ def rest_pose(robot: RobotModel, *, peak_rad: NDArray[np.float64] | None = None,
         load = float(np.max(np.abs(pin.computeGeneralizedGravity(model, data, q)) / scale))
         if load >= best:
             continue
-        jac = np.asarray(pin.computeFrameJacobian(model, data, q, robot.tool_frame_id,
-                                                  pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)).reshape(6, -1)   # 1 joint: (6,)
+        jac = np.asarray(pin.computeFrameJacobian(model, data, q, robot.tool_frame_id,    # 1 joint: (6,)
+                                                  pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)).reshape(6, -1)
         s = np.linalg.svd(jac, compute_uv=False)
         if s[-1] > 0 and s[0] / s[min(len(s), jac.shape[1]) - 1] < max_condition:
             best, best_q = load, q

@@ -10,6 +10,7 @@ import numpy as np
 
 from ilc_analysis.analysis import Analysis
 from ilc_analysis.config.schema import Config
+from ilc_analysis.results import joints_phrase
 from ilc_analysis.verdicts.plant_set import PlantSet
 
 from ctilc_runtime.output.atomic import write_json, write_text
@@ -34,7 +35,8 @@ def plant_markdown(result: Analysis) -> list[str]:
     if result.coupled is None:
         return lines + ["", "Coupled condition: not evaluated (no plant set of an arm given)."]
     lines += ["", "Coupled multi-joint condition ||Q (I - z L P_W)||_inf < 1, W = M^-1 M0 of the arm frozen at "
-              "trajectory samples (plant: all six joints coupled; reported beside the per-joint verdicts):", "",
+              f"trajectory samples (plant: {joints_phrase(len(result.joints))} coupled; reported beside the per-joint "
+              f"verdicts):", "",
               "| type | H-inf interval (worst sample) | monotone | peak Hz | worst at t (s) | samples | "
               "H-inf of E^j (upper), j = 1.. | converges |",
               "|---|---|---|---|---|---|---|---|"]

@@ -38,6 +38,7 @@ import numpy as np
 
 from ilc_analysis.config.schema import Config
 from ilc_analysis.exceptions import SimulationDiverged
+from ilc_analysis.results import joints_phrase
 
 from ctilc_runtime.output.atomic import write_bytes, write_json, write_text
 
@@ -255,8 +256,27 @@ def _analysis(config: Config, _ctx: SectionContext | None = None) -> Section:
 
     plant_set, result = _arm_analysis(config)
     md = analysis_markdown(result).replace("# Stability analysis", "## Stability analysis", 1)
-    return Section("analysis", result.to_dict(), md, analysis_figures(config, plant_set=plant_set), result.holds,
+    data = result.to_dict()
+    if config.get("robot.model") != "ra605":         # another arm: what was derived from its model, and why
+        arm_md, data["arm"] = _arm_defaults_section(config)
+        md = md + "\n" + arm_md
+    return Section("analysis", data, md, analysis_figures(config, plant_set=plant_set), result.holds,
                    shared={"arm_analysis": (plant_set, result)})
+
+
+def _arm_defaults_section(config: Config) -> tuple[str, dict[str, Any]]:
+    """Markdown and JSON of another arm's import (locked joints, tool frame) and derived defaults."""
+    from ctilc_runtime.experiment.arm_config import arm_defaults, arm_robot
+
+    robot = arm_robot(config)
+    defaults = arm_defaults(config).to_dict()
+    data = {"robot_import": {**robot.chain.to_dict(), "tool_frame": robot.tool_name}, "defaults": defaults}
+    locked = ", ".join(f"`{n}` ({why})" for n, why in robot.chain.reasons.items()) or "none"
+    md = ["### The arm and its derived defaults", "",
+          f"{robot.n_joints} joints ({', '.join(robot.joint_names)}); locked: {locked}; tool frame "
+          f"`{robot.tool_name}`.", "", "| key | value | reason |", "|---|---|---|"]
+    md += [f"| `{k}` | {d['value']} | {d['reason']} |" for k, d in defaults.items()]
+    return "\n".join(md) + "\n", data
 
 
 def _runs(config: Config, ctx: SectionContext | None = None) -> Section:
@@ -310,7 +330,7 @@ def _reconciliation(config: Config, confs: dict[str, Any]) -> list[str]:
                          if 1.0 in ja.ilc[k].sampled_over_set else "n/a") + " |")
         md.append(f"| analysis H-inf, worst case | sampled loop over inertia ratios {ja.plant['inertia_ratio_range']} | "
                   + cell(lambda k: f"{ja.ilc[k].sampled.hinf:.3f} @ {ja.ilc[k].worst_inertia_ratio:.3f}") + " |")
-        md.append("| coupled H-inf (upper) | all six joints, W = M^-1 M0 at trajectory samples | "
+        md.append(f"| coupled H-inf (upper) | {joints_phrase(len(an.joints))}, W = M^-1 M0 at trajectory samples | "
                   + cell(lambda k: f"{an.coupled[k].hinf_upper:.3f}" if an.coupled and k in an.coupled else "n/a")
                   + " |")
         md.append("| coupled H-inf of E^j (upper), j = 1.. | the same, worst over the samples; converges? | "

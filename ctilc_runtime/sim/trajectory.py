@@ -261,9 +261,12 @@ def check_within_limits(config: TrajectoryConfig, position_limits_rad: NDArray[n
     low, high = q0 - bound, q0 + bound
     for j in range(n):
         if low[j] < limits[j, 0] + margin_rad or high[j] > limits[j, 1] - margin_rad:
+            room = min(q0[j] - limits[j, 0], limits[j, 1] - q0[j]) - margin_rad
             raise InvalidParameter(
-                f"config: joint {j + 1} spans [{low[j]:.4f}, {high[j]:.4f}] rad, outside "
-                f"limits [{limits[j, 0]:.4f}, {limits[j, 1]:.4f}] rad minus margin {margin_rad:g}")
+                f"config: joint {j + 1} spans [{low[j]:.4f}, {high[j]:.4f}] rad (q0 +- its peak excursion "
+                f"{bound[j]:.4f} rad), outside limits [{limits[j, 0]:.4f}, {limits[j, 1]:.4f}] rad minus margin "
+                f"{margin_rad:g}: at most {max(room, 0.0):.4f} rad of excursion fit (trajectory.amplitude_scale, "
+                f"trajectory.peak_deg or trajectory.q0_deg)")
 
 
 def multisine_trajectory(config: TrajectoryConfig | None = None, *,

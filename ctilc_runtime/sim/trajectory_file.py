@@ -283,6 +283,11 @@ def file_trajectory(config: FileTrajectoryConfig, *, joint_names: Sequence[str] 
     return Trajectory(time_s=time_s, q_rad=q, qd_rad_s=qd, qdd_rad_s2=qdd, config=config)
 
 
+#: What to change when a trajectory leaves a limit (named in the message).
+_HINT = ("lower trajectory.amplitude_scale or trajectory.peak_deg, or move trajectory.q0_deg (multi-sine), "
+         "or change the file (trajectory.path)")
+
+
 def check_trajectory_limits(trajectory: Trajectory, robot: "RobotModel", pin_model: "pin.Model | None" = None,
                             *, stride: int = 10) -> None:
     """Raise unless the trajectory stays inside the arm's position, velocity and torque limits.
@@ -301,19 +306,26 @@ def check_trajectory_limits(trajectory: Trajectory, robot: "RobotModel", pin_mod
     lo, hi = robot.position_limits_rad[:, 0], robot.position_limits_rad[:, 1]
     t = trajectory.time_s
     bounded = hi > lo
-    for arr, what, low, high, unit in ((trajectory.q_rad, "position", lo, hi, "rad"),):
-        bad = bounded & ((arr < low - 1e-12) | (arr > high + 1e-12))
-        if bad.any():
-            k, j = np.argwhere(bad)[0]
-            raise InvalidParameter(f"trajectory: joint {j + 1} ({names[j]}) at t = {t[k]:.4g} s: {what} "
-                                   f"{arr[k, j]:.5g} {unit} outside the limits [{low[j]:.5g}, {high[j]:.5g}] {unit}")
+    q = trajectory.q_rad
+    bad = bounded & ((q < lo - 1e-12) | (q > hi + 1e-12))
+    if bad.any():
+        j = int(np.argwhere(bad)[0][1])                 # the first joint that leaves its range, at its worst sample
+        beyond = np.maximum(lo[j] - q[:, j], q[:, j] - hi[j])
+        k, first = int(np.argmax(beyond)), int(np.argmax(bad[:, j]))
+        raise InvalidParameter(f"trajectory: joint {j + 1} ({names[j]}) at t = {t[k]:.4g} s: position peak "
+                               f"{q[k, j]:.5g} rad outside the limits [{lo[j]:.5g}, {hi[j]:.5g}] rad (first crossing "
+                               f"at t = {t[first]:.4g} s); {_HINT}")
     vmax = np.asarray(model.velocityLimit, dtype=float)
     if vmax.shape == (robot.n_joints,) and np.any(vmax > 0):
-        over = (vmax > 0) & (np.abs(trajectory.qd_rad_s) > vmax)
+        qd = np.abs(trajectory.qd_rad_s)
+        over = (vmax > 0) & (qd > vmax)
         if over.any():
-            k, j = np.argwhere(over)[0]
-            raise InvalidParameter(f"trajectory: joint {j + 1} ({names[j]}) at t = {t[k]:.4g} s: velocity "
-                                   f"{trajectory.qd_rad_s[k, j]:.4g} rad/s above the limit {vmax[j]:.4g} rad/s")
+            j = int(np.argwhere(over)[0][1])
+            k, first = int(np.argmax(qd[:, j])), int(np.argmax(over[:, j]))
+            raise InvalidParameter(f"trajectory: joint {j + 1} ({names[j]}) at t = {t[k]:.4g} s: velocity peak "
+                                   f"{qd[k, j]:.4g} rad/s above the limit {vmax[j]:.4g} rad/s (first crossing at t = "
+                                   f"{t[first]:.4g} s); the velocity scales with the amplitude: a factor "
+                                   f"{vmax[j] / qd[k, j]:.3g} on it keeps the limit ({_HINT})")
     limit = np.asarray(robot.joint_torque_limit_nm, dtype=float)
     if not np.any(np.isfinite(limit)):
         return
@@ -330,4 +342,5 @@ def check_trajectory_limits(trajectory: Trajectory, robot: "RobotModel", pin_mod
         if over.any():
             j = int(np.argmax(over))
             raise InvalidParameter(f"trajectory: joint {j + 1} ({names[j]}) at t = {t[k]:.4g} s needs "
-                                   f"{abs(tau[j]):.4g} N m, above its torque limit {limit[j]:.4g} N m")
+                                   f"{abs(tau[j]):.4g} N m, above its torque limit {limit[j]:.4g} N m "
+                                   f"(robot.joint_torque_limit_nm); {_HINT}")

@@ -12,7 +12,8 @@
         <joint name="shoulder" type="hinge" axis="0 1 0" range="-2 2" armature="0.2" damping="0.5" frictionloss="0.2"/>
         <inertial pos="0.15 0 0" mass="1.5" diaginertia="0.002 0.012 0.012"/>
         <body name="link3" pos="0.3 0 0">
-          <joint name="elbow" type="hinge" axis="0 1 0" range="-2.5 2.5" armature="0.1" damping="0.3" frictionloss="0.1"/>
+          <joint name="elbow" type="hinge" axis="0 1 0" range="-2.5 2.5" armature="0.1" damping="0.3"
+                 frictionloss="0.1"/>
           <inertial pos="0.12 0 0" mass="1.0" diaginertia="0.001 0.006 0.006"/>
           <body name="tool0" pos="0.25 0 0"><inertial pos="0 0 0" mass="1e-6" diaginertia="1e-12 1e-12 1e-12"/></body>
         </body>

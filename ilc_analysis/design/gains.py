@@ -55,8 +55,8 @@ from ilc_analysis.dob.sampled_loop import discretize_dob, loop_factor, sampled_l
 from ilc_analysis.arguments import nonneg_int, positive_float
 from ilc_analysis.results import ShortRepr
 
-__all__ = ["JointDesign", "design_joint", "normalised_gains", "RULE", "WN_MIN_RAD_S", "PD_PHASE_MARGIN_DEG", "DOB_PHASE_MARGIN_DEG",
-           "ILC_MARGIN"]
+__all__ = ["JointDesign", "design_joint", "normalised_gains", "RULE", "WN_MIN_RAD_S", "PD_PHASE_MARGIN_DEG",
+           "DOB_PHASE_MARGIN_DEG", "ILC_MARGIN"]
 
 WN_MIN_RAD_S = 10.0
 N_WN = 12
@@ -141,8 +141,11 @@ def _ilc_worst(gains: PdGains, dob: Any, cutoff_hz: float, dt_s: float, lo: floa
         law = make_law(kind, impulse_invariant(loop(gains), dt_s), robust_filter(2, cutoff_hz, dt_s))
         verdicts = [convergence(law, sampled_loop(gains, dob, dt_s=dt_s, alpha=a, delay_samples=delay, input=inp),
                                 grid_points=200) for a in (lo, hi)]
-        # a verdict that fails closed (methods disagree) counts as unbounded
-        out[kind] = max(math.inf if v.reason.startswith("fails closed") else v.hinf for v in verdicts)
+        # a verdict that fails closed (methods disagree) counts as unbounded; an interval only too wide to meet
+        # the analysis' 1e-6 still has a verified upper end, which is all the design asks (<= 0.9): seen at
+        # |E| ~ 1e-3 under a 1 Hz filter (relative gap 5e-6), where 0.9 is three orders of magnitude away
+        out[kind] = max(v.hinf if not v.reason.startswith("fails closed") or
+                        v.reason.startswith("fails closed: interval too wide") else math.inf for v in verdicts)
     return out
 
 

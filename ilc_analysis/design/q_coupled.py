@@ -93,7 +93,8 @@ def coupled_at(config: Config, plant_set: PlantSet, kind: str, cutoffs_hz: Seque
     if factors is None or any(law is None for law in laws):
         inf = float("inf")
         return CoupledCondition(kind, inf, inf, False, float("nan"), float("nan"), 0, (),
-                                "the coupled condition cannot be built (improper DOB or a law that cannot be built)")
+                                "the coupled condition cannot be built (improper DOB or a law that cannot be built)",
+                                cfg.n_joints)
     return coupled_condition(laws, factors, plant_set.couplings, plant_set.coupling_times_s)
 
 

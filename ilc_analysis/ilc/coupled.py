@@ -35,7 +35,7 @@ from ilc_analysis.ilc.convergence import LearningLaw, learner_stability
 from ilc_analysis.norms.certified import certified_hinf
 from ilc_analysis.systems.operators import delay
 from ilc_analysis.dob.sampled_loop import LOOP_INPUTS, LoopFactor
-from ilc_analysis.results import ShortRepr
+from ilc_analysis.results import ShortRepr, count_word
 
 __all__ = ["coupled_plant", "coupled_error_operator", "mimo_interval", "CoupledCondition", "coupled_condition"]
 
@@ -117,6 +117,8 @@ class CoupledCondition(ShortRepr):
     per_sample_upper : tuple of float
         Upper end per sample.
     reason : str
+    n_joints : int
+        Joints of the arm (the loops coupled).
     """
 
     ilc_type: str
@@ -128,6 +130,7 @@ class CoupledCondition(ShortRepr):
     n_samples: int
     per_sample_upper: tuple[float, ...]
     reason: str = ""
+    n_joints: int = 6
 
     kind = deprecated_alias("kind", "ilc_type")
 
@@ -136,7 +139,8 @@ class CoupledCondition(ShortRepr):
         fin = lambda x: float(x) if np.isfinite(x) else None  # noqa: E731
         out = {"hinf_lower": fin(self.hinf_lower), "hinf_upper": fin(self.hinf_upper), "holds": self.holds,
                "peak_hz": fin(self.peak_hz), "worst_time_s": fin(self.worst_time_s), "n_samples": self.n_samples,
-               "plant": "the six sampled loops coupled by W = M^-1 M0 of the arm, W frozen at each sample",
+               "plant": f"the {count_word(self.n_joints)} sampled loops coupled by W = M^-1 M0 of the arm, W frozen "
+                        f"at each sample",
                "per_sample_upper": [fin(x) for x in self.per_sample_upper]}
         if self.reason:
             out["reason"] = self.reason
@@ -154,7 +158,8 @@ def coupled_condition(laws: Sequence[LearningLaw], factors: Sequence[LoopFactor]
         verdict = learner_stability(law)
         if verdict is not None and not verdict.holds:       # the circle bounds a stable E only (review finding)
             return CoupledCondition(kind, float("inf"), float("inf"), False, float("nan"), float("nan"), 0, (),
-                                    f"fails closed: learning filter of joint {j} not stable: {verdict.reason}")
+                                    f"fails closed: learning filter of joint {j} not stable: {verdict.reason}",
+                                    len(laws))
     seen: dict[bytes, tuple[float, float, float]] = {}
     for w, t in zip(ws, ts):
         key = w.tobytes()
@@ -176,4 +181,4 @@ def coupled_condition(laws: Sequence[LearningLaw], factors: Sequence[LoopFactor]
             best = (lo, hi, peak, float(t))
     lo, hi, peak, t = best
     return CoupledCondition(kind, lo, hi, bool(np.isfinite(hi) and hi < 1.0 and not reason), peak, t, len(uppers),
-                            tuple(uppers), reason)
+                            tuple(uppers), reason, len(laws))

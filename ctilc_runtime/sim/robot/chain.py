@@ -276,7 +276,8 @@ def reduce_pinocchio(model: pin.Model, selection: ChainSelection, *, where: str)
     for name in selection.locked:
         name = name if model.existJointName(name) else name + LOCKED_SUFFIX
         if not model.existJointName(name):
-            raise InvalidParameter(f"{where}: Pinocchio has no joint {name!r} to lock (joints: {list(model.names[1:])})")
+            raise InvalidParameter(f"{where}: Pinocchio has no joint {name!r} to lock (joints: "
+                                   f"{list(model.names[1:])})")
         ids.append(int(model.getJointId(name)))
     try:
         return pin.buildReducedModel(model, ids, np.asarray(pin.neutral(model)))
