@@ -47,10 +47,10 @@ from ilc_analysis.config.schema import Config, default_toml, load_config, parse_
 from ilc_analysis.exceptions import ConfigError, InvalidParameter
 
 from ctilc_runtime.experiment.arm_design import DESIGNED_KEYS, ArmDesign, arm_design
-from ctilc_runtime.experiment.arm_defaults import (ArmDefaults, Derived, RA605_PEAKS_DEG, disturbance_defaults,
-                                                   payload_defaults, rest_pose, trajectory_peaks)
-from ctilc_runtime.experiment.runtime_config import RUNTIME_SCHEMA, chain_options, load_runtime_config, runtime_toml
-from ctilc_runtime.sim.robot.model import ChainOptions, RobotModel, load_robot
+from ctilc_runtime.experiment.arm_defaults import (ArmDefaults, Derived, RA605_PEAKS_DEG, _robot, arm_robot,
+                                                   disturbance_defaults, payload_defaults, rest_pose, trajectory_peaks)
+from ctilc_runtime.experiment.runtime_config import RUNTIME_SCHEMA, load_runtime_config, runtime_toml
+from ctilc_runtime.sim.robot.model import ChainOptions, RobotModel
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -103,14 +103,6 @@ def requested_chain(path: str | Path | None, overrides: Sequence[str]) -> ChainO
                         checked.get("tip_link", ""), bool(checked.get("balance_inertia", False)))
 
 
-@functools.lru_cache(maxsize=8)
-def _robot(model: str, chain: ChainOptions = ChainOptions("auto")) -> RobotModel:
-    return load_robot(model=model, chain=chain)
-
-
-def arm_robot(config: Config) -> RobotModel:
-    """The arm of ``config`` as its file gives it (cached; no payload, no mismatch)."""
-    return _robot(config.get("robot.model"), chain_options(config))
 
 
 def _base_layers(model: str) -> list[dict[str, Any]]:

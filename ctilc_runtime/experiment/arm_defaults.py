@@ -33,6 +33,7 @@ in the report, and any of them is overridden by giving its key.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass
@@ -43,14 +44,17 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from ilc_analysis.config.schema import Config
+
+from ctilc_runtime.experiment.runtime_config import chain_options
 from ctilc_runtime.sim.robot.agreement import check_pose
-from ctilc_runtime.sim.robot.model import RobotModel
+from ctilc_runtime.sim.robot.model import ChainOptions, RobotModel, load_robot
 from ctilc_runtime.sim.trajectory import TrajectoryConfig, evaluate, multisine_phases
 
 __all__ = ["DISTAL_FRACTION", "RATED_FRACTION", "PAYLOAD_DENSITY_KG_M3", "DISTURBANCE_ACCEL_RAD_S2",
            "NONREPETITIVE_FRACTION", "POSITION_FRACTION", "VELOCITY_FRACTION", "RA605_PEAKS_DEG", "Derived",
            "ArmDefaults", "distal_mass_kg", "approach_axis", "payload_defaults", "disturbance_defaults",
-           "trajectory_peaks", "rest_pose", "file_inertia_diag"]
+           "trajectory_peaks", "rest_pose", "file_inertia_diag", "arm_robot"]
 
 #: Payload as a fraction of the distal mass (the mass the last joint moves).
 DISTAL_FRACTION = 0.5
@@ -69,6 +73,16 @@ POSITION_FRACTION = 0.5
 VELOCITY_FRACTION = 0.5
 #: The RA605's peak excursions (deg), joint i taking entry i mod 6.
 RA605_PEAKS_DEG = (8.0, 6.0, 8.0, 10.0, 10.0, 10.0)
+
+
+@functools.lru_cache(maxsize=8)
+def _robot(model: str, chain: ChainOptions = ChainOptions("auto")) -> RobotModel:
+    return load_robot(model=model, chain=chain)
+
+
+def arm_robot(config: Config) -> RobotModel:
+    """The arm of ``config`` as its file gives it (cached; no payload, no mismatch)."""
+    return _robot(config.get("robot.model"), chain_options(config))
 
 
 @dataclass(frozen=True)

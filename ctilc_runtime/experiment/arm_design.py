@@ -19,6 +19,7 @@ from ilc_analysis.config.schema import Config
 from ilc_analysis.design.gains import RULE, JointDesign, design_joint
 from ilc_analysis.exceptions import ConfigError, InvalidParameter
 
+from ctilc_runtime.experiment.arm_defaults import arm_robot
 from ctilc_runtime.experiment.arm_plants import JointInertia, arm_plant_set, joint_inertias
 
 __all__ = ["DESIGNED_KEYS", "ArmDesign", "arm_design", "REMEDY_KEYS"]
@@ -96,8 +97,6 @@ def arm_design(config: Config) -> ArmDesign:
         ``plant.delay_samples`` beyond the design's bound, or a joint without a design (named with its inertia
         and the keys that would change it).
     """
-    from ctilc_runtime.experiment.arm_config import arm_robot
-
     model = config.get("robot.model")
     delay = config.get("plant.delay_samples")
     if delay > limits.DESIGN_DELAY_SAMPLES[1]:          # refused before any work (issue 27: 274 s at 20)

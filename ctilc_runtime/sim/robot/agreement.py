@@ -1,7 +1,8 @@
 """The engines agree: MuJoCo (true plant) and Pinocchio (nominal model) describe one arm.
 
 :func:`check_engine_agreement` runs at every load
-(:func:`~ctilc_runtime.sim.robot.model.load_robot`): joint names and order,
+(:func:`~ctilc_runtime.sim.robot.model.load_robot`, whose
+:class:`~ctilc_runtime.sim.robot.model.RobotModel` every function here takes): joint names and order,
 armature, position limits, the tool position, the mass matrix and gravity
 at a deterministic test pose (:func:`check_pose`).
 """
@@ -9,7 +10,7 @@ at a deterministic test pose (:func:`check_pose`).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Sequence
+from typing import Any, Sequence
 
 import mujoco
 import numpy as np
@@ -17,9 +18,6 @@ import pinocchio as pin
 from numpy.typing import NDArray
 
 from ilc_analysis.exceptions import InvalidParameter
-
-if TYPE_CHECKING:
-    from ctilc_runtime.sim.robot.model import RobotModel
 
 __all__ = ["check_engine_agreement", "check_pose"]
 
@@ -37,7 +35,7 @@ def _position_limits(mj_model: mujoco.MjModel) -> NDArray[np.float64]:
     return limits
 
 
-def check_pose(robot: "RobotModel") -> NDArray[np.float64]:
+def check_pose(robot: Any) -> NDArray[np.float64]:
     """Deterministic test pose (rad): every joint away from zero and inside its limits.
 
     The RA605 keeps its historical pose (0.3, -0.4, ..., -0.8); other arms
@@ -51,7 +49,7 @@ def check_pose(robot: "RobotModel") -> NDArray[np.float64]:
     return np.where(bounded, np.clip(q, lo + 0.1 * span, hi - 0.1 * span), q)
 
 
-def _dynamics_gap(robot: "RobotModel", q: NDArray[np.float64]) -> tuple[float, float]:
+def _dynamics_gap(robot: Any, q: NDArray[np.float64]) -> tuple[float, float]:
     """Relative differences of the mass matrix and gravity torque between the engines at ``q``."""
     mj, pm = robot.mj_model, robot.pin_model
     data = mujoco.MjData(mj)
@@ -69,7 +67,7 @@ def _dynamics_gap(robot: "RobotModel", q: NDArray[np.float64]) -> tuple[float, f
     return m_gap, g_gap
 
 
-def check_engine_agreement(robot: "RobotModel", *, q_rad: Sequence[float] | None = None,
+def check_engine_agreement(robot: Any, *, q_rad: Sequence[float] | None = None,
                            tol_m: float = 1e-9, tol_rel: float = 1e-9) -> None:
     """Raise unless MuJoCo and Pinocchio describe the same chain.
 
