@@ -122,6 +122,7 @@ def test_design_json_states_every_derived_default_with_its_reason():
         assert defaults[key]["reason"], key
     distal = _subtree_mass(robot_source("ur10").path, "wrist_3_joint")    # what the last joint moves
     mass = defaults["mismatch.payload_mass_kg"]["value"]
+    assert "lowered" not in defaults["mismatch.payload_mass_kg"]["reason"]   # ur10's wrist carries half its link
     assert mass == pytest.approx(0.5 * distal, rel=1e-6)
     radius = (3.0 * mass / (4.0 * math.pi * (2.0 / (4.0 / 3.0 * math.pi * 0.05 ** 3)))) ** (1 / 3)   # RA605's density
     assert defaults["mismatch.payload_inertia_kgm2"]["value"] == pytest.approx(0.4 * mass * radius ** 2, rel=1e-6)
@@ -158,14 +159,28 @@ def test_planar3_runs_with_three_joints_everywhere(planar3_run):
 
 
 def test_planar3_defaults_follow_the_arm_not_the_ra605():
-    """Payload from the file's last link, disturbance as 1.7 rad/s^2 of M_ii(q0) from Pinocchio itself."""
+    """Payload from the file's last link, capped where it doubles the last joint's inertia (a closed form of the
+    rod and the sphere, solved here); disturbance as 1.7 rad/s^2 of M_ii(q0) from Pinocchio itself."""
+    from scipy.optimize import brentq
+
     from ctilc_runtime.cli.design import design_data
     from ctilc_runtime.experiment.arm_config import load_arm_config
 
     path = EXAMPLES / "planar3.urdf"
     cfg = load_arm_config(robot=str(path))
-    d = design_data(cfg)["defaults"]
-    assert d["mismatch.payload_mass_kg"]["value"] == pytest.approx(0.5 * 0.5, rel=1e-9)   # link3 is 0.5 kg
+    data = design_data(cfg)
+    d = data["defaults"]
+    # link3: a 0.5 kg rod of 0.2 m (iyy from the file, about its end), the tool 0.2 m out along it; half of 0.5 kg adds
+    # 191 %: the mass where the sphere (one radius further out, 0.4 m r^2 of its own) adds exactly 100 %
+    link3 = next(lk for lk in ET.parse(path).getroot().findall("link") if lk.get("name") == "link3")
+    m_33 = float(link3.find("inertial/inertia").get("iyy")) + 0.5 * 0.1 ** 2       # about the joint: + m (L/2)^2
+    rho = 2.0 / (4.0 / 3.0 * math.pi * 0.05 ** 3)
+    radius = lambda m: (3.0 * m / (4.0 * math.pi * rho)) ** (1.0 / 3.0)  # noqa: E731
+    added = lambda m: m * (0.2 + radius(m)) ** 2 + 0.4 * m * radius(m) ** 2 - m_33  # noqa: E731
+    capped = brentq(added, 1e-9, 0.25, xtol=1e-15)
+    assert d["mismatch.payload_mass_kg"]["value"] == pytest.approx(capped, rel=1e-7)     # rounded to 1e-9 kg
+    assert "lowered from 0.25 kg" in d["mismatch.payload_mass_kg"]["reason"]
+    assert data["joints"][2]["inertia"]["payload_share"] == pytest.approx(0.5, rel=1e-6)
     com = [d[f"mismatch.payload_com_{c}_m"]["value"] for c in "xyz"]
     assert com[0] > 0 and com[1] == com[2] == 0.0                          # along the link, out of the tool
     model = pin.buildModelFromUrdf(str(path))

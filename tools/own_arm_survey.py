@@ -101,6 +101,11 @@ def survey_arm(name: str, *, iterations: int, duration_s: float, text: bool,
             row["n"] = json.loads(out)["n_joints"]
         if cmd == "run" and code in (0, 1):
             data = json.loads(out)
+            if "error" in data:                      # diverged: refuted on every joint of both types
+                row["run_error"] = data["error"].get("message", "")[:300]
+                n = row.get("n", 0)
+                row["verdicts"] = {k: ["refuted"] * n for k in ("CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC")}
+                continue
             confs = data["configurations"]
             verdicts = {k: confs[k]["validation"]["verdict"]
                         for k in ("CT+DOB+Ctrl-ILC", "CT+DOB+Cmd-ILC") if "validation" in confs.get(k, {})}

@@ -47,8 +47,9 @@ from ilc_analysis.config.schema import Config, default_toml, load_config, parse_
 from ilc_analysis.exceptions import ConfigError, InvalidParameter
 
 from ctilc_runtime.experiment.arm_design import DESIGNED_KEYS, ArmDesign, arm_design
-from ctilc_runtime.experiment.arm_defaults import (ArmDefaults, Derived, RA605_PEAKS_DEG, _robot, arm_robot,
-                                                   disturbance_defaults, payload_defaults, rest_pose, trajectory_peaks)
+from ctilc_runtime.experiment.arm_defaults import (ArmDefaults, Derived, RA605_PEAKS_DEG, _robot, armature_defaults,
+                                                   arm_robot, disturbance_defaults, payload_defaults, rest_pose,
+                                                   trajectory_peaks)
 from ctilc_runtime.experiment.runtime_config import RUNTIME_SCHEMA, load_runtime_config, runtime_toml
 from ctilc_runtime.sim.robot.model import ChainOptions, RobotModel
 
@@ -142,25 +143,26 @@ def arm_defaults(config: Config, *, include_explicit: bool = False) -> ArmDefaul
     rated = config["robot"].get("rated_payload_kg")
     settings = {"frequencies_hz": config.get("trajectory.frequencies_hz"), "duration_s": config.get(
         "experiment.duration_s"), "dt_s": config.get("sampling.T_s"), "ramp_s": config.get("trajectory.ramp_s")}
+    armature_key, armature = armature_defaults(robot, q0)
+    if "robot.armature_kgm2" in config.explicit:        # the user's (or "file"): what the arm then has
+        given = config.get("robot.armature_kgm2")
+        armature = np.asarray(robot.armature_kgm2 if isinstance(given, str) else given, dtype=float)
+    payload_keys, payload = payload_defaults(
+        robot, q0, rated_payload_kg=rated, armature_kgm2=armature,
+        mass_kg=config.get("mismatch.payload_mass_kg") if "mismatch.payload_mass_kg" in config.explicit else None)
     values = [Derived("trajectory.q0_deg", list(config.get("trajectory.q0_deg")),
                       "rest pose: per joint the test pose value or +-90 deg from it, inside the inner 80 % of the "
                       "range with room for the motion; the one with the least gravity load (|G_i| / torque limit) "
                       "whose tool Jacobian has a condition number below 100"),
-              *payload_defaults(robot, rated_payload_kg=rated, mass_kg=config.get("mismatch.payload_mass_kg")
-                                if "mismatch.payload_mass_kg" in config.explicit else None),
-              *disturbance_defaults(robot, q0)]
+              armature_key, *payload_keys, *disturbance_defaults(robot, q0, armature_kgm2=armature)]
     if config.get("trajectory.kind") == "file":       # the file's motion: no pose or excursion of the multi-sine
         values = [d for d in values if d.key != "trajectory.q0_deg"]
     else:
-        values.append(trajectory_peaks(robot, q0, settings))
+        values.append(trajectory_peaks(robot, q0, settings, armature_kgm2=armature, payload=payload))
     if np.all(np.asarray(robot.gear_ratios) == 1.0):
         values.append(Derived("sensors.encoder_bits", 24, "no gears in the file: encoders on the joints; 24 bits "
                               "per joint revolution is the joint-side resolution of the RA605's 17-bit motor "
                               "encoders behind a ~100:1 gear"))
-    if not np.any(np.asarray(robot.armature_kgm2) > 0):
-        values.append(Derived("robot.armature_kgm2", "file", "the file gives no armature (URDF has no field for "
-                              "it): 0, a direct drive; a geared drive's reflected rotor inertia J_m N^2 often "
-                              "dominates the wrist joints' inertia: give robot.armature_kgm2"))
     if include_explicit:
         return ArmDefaults(tuple(values))
     return ArmDefaults(tuple(d for d in values if d.key not in config.explicit))
@@ -201,7 +203,6 @@ def load_arm_config(path: str | Path | None = None, overrides: Sequence[str] = (
         layers.append(arm_defaults(cfg, include_explicit=True).layer())
     except InvalidParameter as exc:
         raise ConfigError(f"robot.model: {exc}") from None
-    layers[-1].get("robot", {}).pop("armature_kgm2", None)       # a statement, not a value
     cfg = load(layers)
     if design and not all(k in cfg.explicit for k in DESIGNED_KEYS):
         layers.append(arm_design(cfg).layer())

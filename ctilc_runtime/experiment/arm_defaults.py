@@ -16,6 +16,22 @@ in the report, and any of them is overridden by giving its key.
   inertia follows its mass (0.4 m r^2); its COM one radius out of the tool
   frame along the approach axis (from the last joint's axis to the tool
   frame, or that axis itself when the tool frame lies on it).
+  The mass is lowered (its inertia and COM following it) until the payload
+  adds at most :data:`PAYLOAD_MAX_ADDED` (100 %) to every joint's inertia
+  M_ii(q0) (the RA605's paper payload adds 50-100 % on its joints 3-5): a
+  file without its drives' armature leaves the wrist joints so light that
+  half the distal mass would multiply their inertia (kinova's joint 4 by 8)
+  and the gains normalised per joint would then couple the joints into an
+  unstable loop.
+* **Armature** (``robot.armature_kgm2``), only when the file gives none: a
+  joint whose file friction per inertia exceeds the RA605's largest
+  (viscous b/M_ii(q0) > :data:`VISCOUS_PER_INERTIA_MAX_1_S`, Coulomb
+  Fc/M_ii(q0) > :data:`COULOMB_PER_INERTIA_MAX_RAD_S2`) has a geared
+  drive's friction without its reflected rotor inertia (xArm7's last joint:
+  1 N m of Coulomb friction on 1.5e-4 kg m^2, 7000 rad/s^2): it gets the
+  armature that brings both ratios down to the RA605's medians
+  (:data:`VISCOUS_PER_INERTIA_MEDIAN_1_S`, :data:`COULOMB_PER_INERTIA_MEDIAN_RAD_S2`).
+  Other joints keep the file's 0 (stated, with the key to give it).
 * **Disturbance** (``disturbance.repetitive_amplitude_nm``,
   ``nonrepetitive_rms_nm``): an equivalent acceleration of every joint,
   tau_i = :data:`DISTURBANCE_ACCEL_RAD_S2` x M_ii(q0) of the model file (the
@@ -27,12 +43,18 @@ in the report, and any of them is overridden by giving its key.
   keeps at most :data:`POSITION_FRACTION` of the distance from q0 to the
   joint's nearer position limit and its peak velocity at most
   :data:`VELOCITY_FRACTION` of the joint's velocity limit (the velocity of
-  the multi-sine evaluated, not bounded); the rest pose q0 leaves room for
+  the multi-sine evaluated, not bounded), then lowered joint by joint
+  until the torque the motion needs (the file's dynamics with the derived
+  armature and payload, and its friction) exceeds the static load (gravity
+  and payload at q0, Coulomb friction) by at most :data:`TORQUE_FRACTION`
+  of what each joint's torque limit leaves above it, the rest left to
+  feedback, the disturbance and the DOB; the rest pose q0 leaves room for
   those excursions where the range allows.
 """
 
 from __future__ import annotations
 
+import copy
 import functools
 import itertools
 import math
@@ -52,7 +74,9 @@ from ctilc_runtime.sim.robot.model import ChainOptions, RobotModel, load_robot
 from ctilc_runtime.sim.trajectory import TrajectoryConfig, evaluate, multisine_phases
 
 __all__ = ["DISTAL_FRACTION", "RATED_FRACTION", "PAYLOAD_DENSITY_KG_M3", "DISTURBANCE_ACCEL_RAD_S2",
-           "NONREPETITIVE_FRACTION", "POSITION_FRACTION", "VELOCITY_FRACTION", "RA605_PEAKS_DEG", "Derived",
+           "NONREPETITIVE_FRACTION", "POSITION_FRACTION", "VELOCITY_FRACTION", "RA605_PEAKS_DEG", "PAYLOAD_MAX_ADDED",
+           "VISCOUS_PER_INERTIA_MAX_1_S", "VISCOUS_PER_INERTIA_MEDIAN_1_S", "COULOMB_PER_INERTIA_MAX_RAD_S2",
+           "COULOMB_PER_INERTIA_MEDIAN_RAD_S2", "TORQUE_FRACTION", "armature_defaults", "Payload", "Derived",
            "ArmDefaults", "distal_mass_kg", "approach_axis", "payload_defaults", "disturbance_defaults",
            "trajectory_peaks", "rest_pose", "file_inertia_diag", "arm_robot"]
 
@@ -73,6 +97,17 @@ POSITION_FRACTION = 0.5
 VELOCITY_FRACTION = 0.5
 #: The RA605's peak excursions (deg), joint i taking entry i mod 6.
 RA605_PEAKS_DEG = (8.0, 6.0, 8.0, 10.0, 10.0, 10.0)
+#: Largest increase of a joint's inertia M_ii(q0) by the default payload (1.0: +100 %).
+PAYLOAD_MAX_ADDED = 1.0
+#: The RA605's largest and median viscous friction per inertia b_i / M_ii(q0) (1/s) over its six joints.
+VISCOUS_PER_INERTIA_MAX_1_S = 16.0
+VISCOUS_PER_INERTIA_MEDIAN_1_S = 4.35
+#: The RA605's largest and median Coulomb friction per inertia Fc_i / M_ii(q0) (rad/s^2).
+COULOMB_PER_INERTIA_MAX_RAD_S2 = 24.0
+COULOMB_PER_INERTIA_MEDIAN_RAD_S2 = 5.06
+#: Share of what a joint's torque limit leaves above the static load (gravity, payload, Coulomb) the default motion
+#: may need; the rest is left to feedback, the disturbance, the DOB and the learning.
+TORQUE_FRACTION = 0.25
 
 
 @functools.lru_cache(maxsize=8)
@@ -158,9 +193,48 @@ def approach_axis(robot: RobotModel) -> tuple[NDArray[np.float64], str]:
     return local / np.linalg.norm(local), how
 
 
-def payload_defaults(robot: RobotModel, *, rated_payload_kg: float | None = None,
-                     mass_kg: float | None = None) -> tuple[Derived, ...]:
-    """The payload keys (module docstring); ``mass_kg``: a mass the user gave (its inertia and COM follow it)."""
+@dataclass(frozen=True)
+class Payload:
+    """A payload sphere: mass (kg), COM in the carrier's frame (m), principal moment (kg m^2), radius (m)."""
+
+    mass_kg: float
+    com_m: tuple[float, float, float]
+    inertia_kgm2: float
+    radius_m: float
+
+
+def _sphere(robot: RobotModel, mass_kg: float) -> Payload:
+    """The payload of ``mass_kg`` at the RA605 payload's density, one radius out along the approach axis."""
+    radius = (3.0 * mass_kg / (4.0 * math.pi * PAYLOAD_DENSITY_KG_M3)) ** (1.0 / 3.0) if mass_kg > 0 else 0.0
+    axis, _ = approach_axis(robot)
+    return Payload(float(mass_kg), tuple(float(x) for x in (radius * axis).round(9)),
+                   round(0.4 * mass_kg * radius ** 2, 12), radius)
+
+
+def payload_added_inertia(robot: RobotModel, q_rad: NDArray[np.float64], payload: Payload) -> NDArray[np.float64]:
+    """Per joint, what ``payload`` adds to M_ii(q) of the true plant (kg m^2): MuJoCo's ``mj_fullM`` on a copy of
+    the arm with the payload written into its carrier, minus the arm without it."""
+    from ctilc_runtime.sim.robot.mismatch import set_payload
+
+    def diag(m: mujoco.MjModel) -> NDArray[np.float64]:
+        data = mujoco.MjData(m)
+        data.qpos[:] = q_rad
+        mujoco.mj_forward(m, data)
+        full = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, data, full)
+        return np.diag(full).copy()
+
+    loaded = copy.deepcopy(robot.mj_model)
+    set_payload(loaded, body_id=robot.flange_body_id, mass_kg=payload.mass_kg, com_m=payload.com_m,
+                inertia_kgm2=(payload.inertia_kgm2,) * 3)
+    return diag(loaded) - diag(robot.mj_model)
+
+
+def payload_defaults(robot: RobotModel, q0_rad: NDArray[np.float64], *, rated_payload_kg: float | None = None,
+                     mass_kg: float | None = None, armature_kgm2: NDArray[np.float64] | None = None
+                     ) -> tuple[tuple[Derived, ...], Payload]:
+    """The payload keys and the payload (module docstring); ``mass_kg``: a mass the user gave (its inertia and COM
+    follow it, uncapped); ``armature_kgm2``: the derived armature the inertia cap counts."""
     if mass_kg is not None:
         mass, why = float(mass_kg), "given (mismatch.payload_mass_kg)"
     elif rated_payload_kg is not None:
@@ -171,18 +245,55 @@ def payload_defaults(robot: RobotModel, *, rated_payload_kg: float | None = None
         mass = DISTAL_FRACTION * distal
         why = (f"{DISTAL_FRACTION:g} x the distal mass {distal:.4g} kg (moved by the last joint "
                f"{robot.joint_names[-1]!r}; give robot.rated_payload_kg to size it by the arm's rating)")
-    radius = (3.0 * mass / (4.0 * math.pi * PAYLOAD_DENSITY_KG_M3)) ** (1.0 / 3.0) if mass > 0 else 0.0
+    if mass_kg is None and mass > 0:
+        inertia = file_inertia_diag(robot, q0_rad) + (0.0 if armature_kgm2 is None else np.asarray(armature_kgm2))
+        share = payload_added_inertia(robot, q0_rad, _sphere(robot, mass)) / inertia
+        if np.max(share) > PAYLOAD_MAX_ADDED:
+            j = int(np.argmax(share))
+            lo, hi = 0.0, mass
+            for _ in range(40):                       # the added inertia grows with the mass: bisection
+                mid = 0.5 * (lo + hi)
+                ok = np.max(payload_added_inertia(robot, q0_rad, _sphere(robot, mid)) / inertia) <= PAYLOAD_MAX_ADDED
+                lo, hi = (mid, hi) if ok else (lo, mid)
+            why += (f"; lowered from {mass:.4g} kg so that it adds at most {100 * PAYLOAD_MAX_ADDED:.0f} % to every "
+                    f"joint's inertia M_ii(q0) (it added {100 * share[j]:.0f} % to joint {j + 1} "
+                    f"{robot.joint_names[j]!r}; the RA605's payload adds 50-100 % on its joints 3-5)")
+            mass = lo
+    payload = _sphere(robot, mass)
     axis, how = approach_axis(robot)
-    com = (radius * axis).round(9)
-    inertia = round(0.4 * mass * radius ** 2, 12)
     shape = (f"a solid sphere of the RA605 payload's density ({PAYLOAD_DENSITY_KG_M3:.0f} kg/m^3): r = "
-             f"{radius:.4g} m")
-    return (Derived("mismatch.payload_mass_kg", round(mass, 9), why),
-            *(Derived(f"mismatch.payload_com_{c}_m", float(v), f"one payload radius ({radius:.4g} m) out of the "
-                      f"tool frame {robot.tool_name!r} along its approach axis ({how}): {np.round(axis, 4).tolist()}"
-                      if c == "x" else "as mismatch.payload_com_x_m")
-              for c, v in zip("xyz", com)),
-            Derived("mismatch.payload_inertia_kgm2", inertia, f"0.4 m r^2 of {shape}"))
+             f"{payload.radius_m:.4g} m")
+    derived = (Derived("mismatch.payload_mass_kg", round(mass, 9), why),
+               *(Derived(f"mismatch.payload_com_{c}_m", v, f"one payload radius ({payload.radius_m:.4g} m) out of "
+                         f"the tool frame {robot.tool_name!r} along its approach axis ({how}): "
+                         f"{np.round(axis, 4).tolist()}" if c == "x" else "as mismatch.payload_com_x_m")
+                 for c, v in zip("xyz", payload.com_m)),
+               Derived("mismatch.payload_inertia_kgm2", payload.inertia_kgm2, f"0.4 m r^2 of {shape}"))
+    return derived, payload
+
+
+def armature_defaults(robot: RobotModel, q0_rad: NDArray[np.float64]) -> tuple[Derived, NDArray[np.float64]]:
+    """``robot.armature_kgm2`` when the file gives none (module docstring), and the armature it stands for."""
+    if np.any(np.asarray(robot.armature_kgm2) > 0):
+        return (Derived("robot.armature_kgm2", "file", "the file's (its actuators' or joints' armature)"),
+                np.asarray(robot.armature_kgm2, dtype=float))
+    inertia = file_inertia_diag(robot, q0_rad)
+    b, fc = np.asarray(robot.viscous_friction_nm_s_rad), np.asarray(robot.coulomb_friction_nm)
+    flagged = (b / inertia > VISCOUS_PER_INERTIA_MAX_1_S) | (fc / inertia > COULOMB_PER_INERTIA_MAX_RAD_S2)
+    if not np.any(flagged):
+        return (Derived("robot.armature_kgm2", "file", "the file gives no armature (URDF has no field for it): 0, a "
+                        "direct drive; a geared drive's reflected rotor inertia J_m N^2 often dominates the wrist "
+                        "joints' inertia: give robot.armature_kgm2"), np.zeros(robot.n_joints))
+    need = np.maximum(b / VISCOUS_PER_INERTIA_MEDIAN_1_S, fc / COULOMB_PER_INERTIA_MEDIAN_RAD_S2) - inertia
+    armature = np.where(flagged, np.maximum(need, 0.0), 0.0)
+    names = ", ".join(f"{robot.joint_names[i]} (b/M {b[i] / inertia[i]:.3g} 1/s, Fc/M {fc[i] / inertia[i]:.3g} "
+                      f"rad/s^2)" for i in np.flatnonzero(flagged))
+    why = (f"the file gives friction but no armature, and on {names} its friction per inertia M_ii(q0) exceeds the "
+           f"RA605's largest ({VISCOUS_PER_INERTIA_MAX_1_S:g} 1/s, {COULOMB_PER_INERTIA_MAX_RAD_S2:g} rad/s^2): a "
+           f"geared drive's friction without its reflected rotor inertia; those joints get the armature that brings "
+           f"both down to the RA605's medians ({VISCOUS_PER_INERTIA_MEDIAN_1_S:g} 1/s, "
+           f"{COULOMB_PER_INERTIA_MEDIAN_RAD_S2:g} rad/s^2), the others 0; give robot.armature_kgm2 when it is known")
+    return Derived("robot.armature_kgm2", [float(f"{x:.6g}") for x in armature], why), armature
 
 
 def file_inertia_diag(robot: RobotModel, q_rad: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -190,12 +301,13 @@ def file_inertia_diag(robot: RobotModel, q_rad: NDArray[np.float64]) -> NDArray[
     return np.diag(pin.crba(robot.pin_model, robot.pin_model.createData(), np.asarray(q_rad, dtype=float))).copy()
 
 
-def disturbance_defaults(robot: RobotModel, q0_rad: NDArray[np.float64]) -> tuple[Derived, ...]:
-    """The disturbance amplitudes (module docstring)."""
-    inertia = file_inertia_diag(robot, q0_rad)
+def disturbance_defaults(robot: RobotModel, q0_rad: NDArray[np.float64], *,
+                         armature_kgm2: NDArray[np.float64] | None = None) -> tuple[Derived, ...]:
+    """The disturbance amplitudes (module docstring); ``armature_kgm2``: a derived armature M_ii includes."""
+    inertia = file_inertia_diag(robot, q0_rad) + (0.0 if armature_kgm2 is None else np.asarray(armature_kgm2))
     rep = DISTURBANCE_ACCEL_RAD_S2 * inertia
-    why = (f"{DISTURBANCE_ACCEL_RAD_S2:g} rad/s^2 x M_ii(q0) of the model file (an equivalent acceleration of every "
-           f"joint, the RA605's median; M_ii = {', '.join(f'{x:.3g}' for x in inertia)} kg m^2)")
+    why = (f"{DISTURBANCE_ACCEL_RAD_S2:g} rad/s^2 x M_ii(q0) of the arm (file and armature; an equivalent "
+           f"acceleration of every joint, the RA605's median; M_ii = {', '.join(f'{x:.3g}' for x in inertia)} kg m^2)")
     return (Derived("disturbance.repetitive_amplitude_nm", [float(f"{x:.6g}") for x in rep], why),
             Derived("disturbance.nonrepetitive_rms_nm", [float(f"{x:.6g}") for x in NONREPETITIVE_FRACTION * rep],
                     f"{NONREPETITIVE_FRACTION:g} x the repetitive amplitude (the RA605's proportion)"))
@@ -206,23 +318,99 @@ def _room(robot: RobotModel, q0_rad: NDArray[np.float64]) -> NDArray[np.float64]
     return np.minimum(q0_rad - lo, hi - q0_rad)              # inf for a joint without range
 
 
-def _unit_peak_velocity(settings: Mapping[str, Any], n: int) -> NDArray[np.float64]:
-    """Per joint, the multi-sine's largest |velocity| (rad/s) for a peak excursion of 1 rad."""
-    freqs = tuple(settings["frequencies_hz"])
-    k = len(freqs)
+def _rows(n: int, k: int) -> tuple[tuple[float, ...], ...]:
+    """The RA605's component proportions per joint (equal shares for another number of components), summing to 1."""
     base = TrajectoryConfig()
     rows = [base.amplitudes_deg[i % len(base.amplitudes_deg)] for i in range(n)]
     if k != len(base.frequencies_hz):
         rows = [(1.0,) * k for _ in range(n)]
-    unit = tuple(tuple(math.degrees(1.0) * a / sum(r) for a in r) for r in rows)
+    return tuple(tuple(a / sum(r) for a in r) for r in rows)
+
+
+def _multisine(settings: Mapping[str, Any], q0_rad: NDArray[np.float64], peak_rad: NDArray[np.float64]
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """q, q', q'' (rad, rad/s, rad/s^2) of the multi-sine with these peaks, as the runtime builds it."""
+    n, freqs = len(q0_rad), tuple(settings["frequencies_hz"])
+    k = len(freqs)
+    base = TrajectoryConfig()
+    amps = tuple(tuple(math.degrees(p) * a for a in row) for row, p in zip(_rows(n, k), peak_rad))
     phases = base.phases_rad if (n, k) == (len(base.phases_rad), len(base.frequencies_hz)) else multisine_phases(n, k)
     cfg = TrajectoryConfig(duration_s=settings["duration_s"], dt_s=settings["dt_s"], ramp_s=settings["ramp_s"],
-                           q0_deg=(0.0,) * n, frequencies_hz=freqs, amplitudes_deg=unit, phases_rad=phases)
-    _, qd, _ = evaluate(cfg, np.arange(cfg.n_samples) * cfg.dt_s)
+                           q0_deg=tuple(np.degrees(q0_rad)), frequencies_hz=freqs, amplitudes_deg=amps,
+                           phases_rad=phases)
+    return evaluate(cfg, np.arange(cfg.n_samples) * cfg.dt_s)
+
+
+def _loaded_model(robot: RobotModel, armature: NDArray[np.float64], payload: Payload | None) -> pin.Model:
+    """The file's Pinocchio model with the derived armature and the payload appended to the last joint (placed as
+    MuJoCo places its carrier: both engines agree on world poses)."""
+    model = pin.Model(robot.pin_model)
+    model.armature = np.asarray(robot.pin_model.armature) + armature
+    if payload is not None and payload.mass_kg > 0:
+        data, pdata = mujoco.MjData(robot.mj_model), model.createData()
+        mujoco.mj_kinematics(robot.mj_model, data)
+        pin.forwardKinematics(model, pdata, np.zeros(model.nq))
+        carrier = pin.SE3(data.xmat[robot.flange_body_id].reshape(3, 3).copy(),
+                          data.xpos[robot.flange_body_id].copy())
+        inertia = pin.Inertia(payload.mass_kg, np.asarray(payload.com_m), np.eye(3) * payload.inertia_kgm2)
+        model.appendBodyToJoint(model.njoints - 1, inertia, pdata.oMi[model.njoints - 1].inverse() * carrier)
+    return model
+
+
+def _peak_torque(robot: RobotModel, model: pin.Model, q: NDArray[np.float64], qd: NDArray[np.float64],
+                 qdd: NDArray[np.float64], stride: int = 5) -> NDArray[np.float64]:
+    """Per joint, max over the motion of |rnea + friction| (N m; every ``stride``-th sample and the peaks)."""
+    data = model.createData()
+    rows = set(range(0, q.shape[0], stride)) | {int(i) for i in np.argmax(np.abs(qdd), axis=0)}
+    worst = np.zeros(robot.n_joints)
+    for k in sorted(rows):
+        tau = pin.rnea(model, data, q[k], qd[k], qdd[k]) + robot.coulomb_friction_nm * np.sign(qd[k]) \
+            + robot.viscous_friction_nm_s_rad * qd[k]
+        worst = np.maximum(worst, np.abs(tau))
+    return worst
+
+
+def _torque_factors(robot: RobotModel, model: pin.Model, q0_rad: NDArray[np.float64], peak: NDArray[np.float64],
+                    settings: Mapping[str, Any]) -> tuple[NDArray[np.float64], str]:
+    """Per joint the factor s_i <= 1 on ``peak`` whose motion needs at most the static load (gravity and payload at
+    q0, Coulomb friction: what any motion needs) plus TORQUE_FRACTION of what the limit leaves above it.
+
+    Each joint over its budget is lowered by budget / excess of its own torque (the motion's torque of a joint
+    is mostly its own acceleration's); what the joints still couple is then removed by one common factor found by
+    bisection."""
+    limit = np.asarray(robot.joint_torque_limit_nm, dtype=float)
+    static = np.abs(pin.computeGeneralizedGravity(model, model.createData(), q0_rad)) + robot.coulomb_friction_nm
+    if np.any(static >= limit):
+        j = int(np.argmax(static / limit))
+        return np.ones_like(peak), (f"; the static load of joint {j + 1} ({static[j]:.3g} N m: gravity, payload, "
+                                    f"Coulomb friction) already exceeds its torque limit {limit[j]:.3g} N m: not "
+                                    f"lowered for torque")
+    budget = TORQUE_FRACTION * (limit - static)
+    excess = lambda f: _peak_torque(robot, model, *_multisine(settings, q0_rad, f * peak)) - static   # noqa: E731
+    first = excess(np.ones_like(peak))
+    if np.all(first <= budget):
+        return np.ones_like(peak), ""
+    factors = np.where(first > budget, budget / np.maximum(first, 1e-300), 1.0)
+    lo, hi = 0.0, 1.0
+    if not np.all(excess(factors) <= budget):
+        for _ in range(20):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if np.all(excess(mid * factors) <= budget) else (lo, mid)
+        factors = lo * factors
+    lowered = ", ".join(f"{robot.joint_names[i]} x {factors[i]:.3g}" for i in range(len(peak)) if factors[i] < 1)
+    return factors, (f"; then {lowered} so that the torque the motion needs (dynamics with the armature and "
+                     f"payload, friction) keeps, above the static load, within {100 * TORQUE_FRACTION:.0f} % of what "
+                     f"each joint's torque limit leaves")
+
+
+def _unit_peak_velocity(settings: Mapping[str, Any], n: int) -> NDArray[np.float64]:
+    """Per joint, the multi-sine's largest |velocity| (rad/s) for a peak excursion of 1 rad."""
+    _, qd, _ = _multisine(settings, np.zeros(n), np.ones(n))
     return np.max(np.abs(qd), axis=0)
 
 
-def trajectory_peaks(robot: RobotModel, q0_rad: NDArray[np.float64], settings: Mapping[str, Any]) -> Derived:
+def trajectory_peaks(robot: RobotModel, q0_rad: NDArray[np.float64], settings: Mapping[str, Any], *,
+                     armature_kgm2: NDArray[np.float64] | None = None, payload: Payload | None = None) -> Derived:
     """``trajectory.peak_deg`` (module docstring); ``settings``: frequencies_hz, duration_s, dt_s, ramp_s."""
     n = robot.n_joints
     desired = np.radians([RA605_PEAKS_DEG[i % len(RA605_PEAKS_DEG)] for i in range(n)])
@@ -236,7 +424,11 @@ def trajectory_peaks(robot: RobotModel, q0_rad: NDArray[np.float64], settings: M
     why = (f"the RA605's peak excursions (8, 6, 8, 10, 10, 10 deg), each keeping at most {POSITION_FRACTION:g} of the "
            f"distance from q0 to the joint's nearer position limit and a peak velocity of at most "
            f"{VELOCITY_FRACTION:g} of its velocity limit"
-           + (f"; lowered by the {', '.join(limited)} limit" if limited else "; no joint lowered"))
+           + (f"; lowered by the {', '.join(limited)} limit" if limited else "; no joint lowered by them"))
+    if np.any(np.isfinite(robot.joint_torque_limit_nm)):
+        model = _loaded_model(robot, np.zeros(n) if armature_kgm2 is None else np.asarray(armature_kgm2), payload)
+        factors, how = _torque_factors(robot, model, q0_rad, peak, settings)
+        peak, why = factors * peak, why + how
     return Derived("trajectory.peak_deg", [float(math.degrees(p)) for p in peak], why)   # unrounded: the bound holds
 
 
