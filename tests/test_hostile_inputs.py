@@ -59,7 +59,9 @@ def _files(tmp: Path) -> dict[str, str]:
         "CAMPAIGN_VALUE": _spec(tmp, "c3.toml", "[campaign]\n[campaign.knobs]\n"
                                 "\"mismatch.payload_mass_kg\" = {uniform = [0.0, 1e30]}\n"),
         # own-arm inputs (issue 12): a prismatic and a branching URDF, a malformed and an out-of-range trajectory
-        "PRISMATIC": _spec(tmp, "prism.urdf", _urdf([("j1", "base", "l1", "revolute"), ("s", "l1", "l2", "prismatic")])),
+        # a prismatic joint inside the chain (a distal one is locked by robot.lock_joints = "auto", issue 25)
+        "PRISMATIC": _spec(tmp, "prism.urdf", _urdf([("j1", "base", "l1", "revolute"), ("s", "l1", "l2", "prismatic"),
+                                                     ("j3", "l2", "l3", "revolute")])),
         "TREE": _spec(tmp, "tree.urdf", _urdf([("j1", "base", "l1", "revolute"), ("j2", "base", "l2", "revolute")])),
         "BAD_CSV": _spec(tmp, "bad.csv", "t_s,q_1,q_2,q_3,q_4,q_5,q_6\n0,0,0,0,0,0,0\n0.001,0,0,x,0,0,0\n"),
         "FAR_CSV": _spec(tmp, "far.csv", "t_s,q_1,q_2,q_3,q_4,q_5,q_6\n"

@@ -50,7 +50,7 @@ from ctilc_runtime.experiment.arm_design import DESIGNED_KEYS, ArmDesign, arm_de
 from ctilc_runtime.experiment.arm_defaults import (ArmDefaults, Derived, RA605_PEAKS_DEG, _robot, armature_defaults,
                                                    arm_robot, disturbance_defaults, payload_defaults, rest_pose,
                                                    trajectory_peaks)
-from ctilc_runtime.experiment.runtime_config import RUNTIME_SCHEMA, load_runtime_config, runtime_toml
+from ctilc_runtime.experiment.runtime_config import RUNTIME_SCHEMA, _config_message, load_runtime_config, runtime_toml
 from ctilc_runtime.sim.robot.model import ChainOptions, RobotModel
 
 if sys.version_info >= (3, 11):
@@ -201,8 +201,8 @@ def load_arm_config(path: str | Path | None = None, overrides: Sequence[str] = (
     cfg = load(layers)
     try:
         layers.append(arm_defaults(cfg, include_explicit=True).layer())
-    except InvalidParameter as exc:
-        raise ConfigError(f"robot.model: {exc}") from None
+    except InvalidParameter as exc:          # e.g. a trajectory the multi-sine refuses: named by its keys
+        raise ConfigError(_config_message(str(exc))) from None
     cfg = load(layers)
     if design and not all(k in cfg.explicit for k in DESIGNED_KEYS):
         layers.append(arm_design(cfg).layer())
