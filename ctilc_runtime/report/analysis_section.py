@@ -15,7 +15,7 @@ from ilc_analysis.verdicts.plant_set import PlantSet
 
 from ctilc_runtime.output.atomic import write_json, write_text
 
-__all__ = ["analysis_markdown", "write_analysis", "analysis_figures", "plant_markdown"]
+__all__ = ["analysis_markdown", "write_analysis", "analysis_figures", "plant_markdown", "arm_defaults_section"]
 
 
 def _fmt(x: Any) -> str:
@@ -126,3 +126,18 @@ def write_analysis(result: Analysis, config: Config, out_dir: str | Path, *,
     for name, data in analysis_figures(config, plant_set=plant_set).items():
         paths.append(write_bytes(out / "figures" / name, data))
     return paths
+
+
+def arm_defaults_section(config: Config) -> tuple[str, dict[str, Any]]:
+    """Markdown and JSON of another arm's import (locked joints, tool frame) and derived defaults."""
+    from ctilc_runtime.experiment.arm_config import arm_defaults, arm_robot
+
+    robot = arm_robot(config)
+    defaults = arm_defaults(config).to_dict()
+    data = {"robot_import": {**robot.chain.to_dict(), "tool_frame": robot.tool_name}, "defaults": defaults}
+    locked = ", ".join(f"`{n}` ({why})" for n, why in robot.chain.reasons.items()) or "none"
+    md = ["### The arm and its derived defaults", "",
+          f"{robot.n_joints} joints ({', '.join(robot.joint_names)}); locked: {locked}; tool frame "
+          f"`{robot.tool_name}`.", "", "| key | value | reason |", "|---|---|---|"]
+    md += [f"| `{k}` | {d['value']} | {d['reason']} |" for k, d in defaults.items()]
+    return "\n".join(md) + "\n", data

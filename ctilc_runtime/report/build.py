@@ -252,31 +252,16 @@ def _arm_analysis(config: Config) -> tuple[Any, Any]:
 
 
 def _analysis(config: Config, _ctx: SectionContext | None = None) -> Section:
-    from ctilc_runtime.report.analysis_section import analysis_figures, analysis_markdown
+    from ctilc_runtime.report.analysis_section import analysis_figures, analysis_markdown, arm_defaults_section
 
     plant_set, result = _arm_analysis(config)
     md = analysis_markdown(result).replace("# Stability analysis", "## Stability analysis", 1)
     data = result.to_dict()
     if config.get("robot.model") != "ra605":         # another arm: what was derived from its model, and why
-        arm_md, data["arm"] = _arm_defaults_section(config)
+        arm_md, data["arm"] = arm_defaults_section(config)
         md = md + "\n" + arm_md
     return Section("analysis", data, md, analysis_figures(config, plant_set=plant_set), result.holds,
                    shared={"arm_analysis": (plant_set, result)})
-
-
-def _arm_defaults_section(config: Config) -> tuple[str, dict[str, Any]]:
-    """Markdown and JSON of another arm's import (locked joints, tool frame) and derived defaults."""
-    from ctilc_runtime.experiment.arm_config import arm_defaults, arm_robot
-
-    robot = arm_robot(config)
-    defaults = arm_defaults(config).to_dict()
-    data = {"robot_import": {**robot.chain.to_dict(), "tool_frame": robot.tool_name}, "defaults": defaults}
-    locked = ", ".join(f"`{n}` ({why})" for n, why in robot.chain.reasons.items()) or "none"
-    md = ["### The arm and its derived defaults", "",
-          f"{robot.n_joints} joints ({', '.join(robot.joint_names)}); locked: {locked}; tool frame "
-          f"`{robot.tool_name}`.", "", "| key | value | reason |", "|---|---|---|"]
-    md += [f"| `{k}` | {d['value']} | {d['reason']} |" for k, d in defaults.items()]
-    return "\n".join(md) + "\n", data
 
 
 def _runs(config: Config, ctx: SectionContext | None = None) -> Section:

@@ -149,6 +149,18 @@ def _ilc_worst(gains: PdGains, dob: Any, cutoff_hz: float, dt_s: float, lo: floa
     return out
 
 
+def _largest_wn(dt_s: float, lo: float, hi: float, delay: int, center: float) -> tuple[float, float]:
+    """(wn, its worst-case PD phase margin): the largest wn of the grid keeping PD_PHASE_MARGIN_DEG (rule 1)."""
+    for cand in np.geomspace(0.1 / dt_s, WN_MIN_RAD_S, N_WN):          # largest first
+        pm = _pd_margin(normalised_gains(float(cand), center), dt_s, lo, hi, delay)
+        if pm >= PD_PHASE_MARGIN_DEG:
+            return float(cand), pm
+    raise InvalidParameter(f"alpha_range: no wn in [{WN_MIN_RAD_S:g}, {0.1 / dt_s:g}] rad/s keeps a "
+                           f"{PD_PHASE_MARGIN_DEG:g} deg phase margin for alpha in [{lo:.3g}, {hi:.3g}] (a spread "
+                           f"of {hi / lo:.3g}, gains normalised by a_c = {center:.3g}: the inertia ratio varies "
+                           f"too much along the trajectory)")
+
+
 def design_joint(*, dt_s: float, alpha_range: tuple[float, float], delay_samples: int = 0,
                  normalise: bool = True) -> JointDesign:
     """Design one joint by the module's rule.
@@ -178,17 +190,7 @@ def design_joint(*, dt_s: float, alpha_range: tuple[float, float], delay_samples
     a_lo, a_hi = (positive_float("alpha_range", a) for a in alpha_range)
     lo, hi = ROBUST_WIDEN[0] * min(a_lo, a_hi), ROBUST_WIDEN[1] * max(a_lo, a_hi)
     center = math.sqrt(min(a_lo, a_hi) * max(a_lo, a_hi)) if normalise else 1.0
-    wn, pm = None, -math.inf
-    for cand in np.geomspace(0.1 / t, WN_MIN_RAD_S, N_WN):          # largest first
-        pm = _pd_margin(normalised_gains(float(cand), center), t, lo, hi, d)
-        if pm >= PD_PHASE_MARGIN_DEG:
-            wn = float(cand)
-            break
-    if wn is None:
-        raise InvalidParameter(f"alpha_range: no wn in [{WN_MIN_RAD_S:g}, {0.1 / t:g}] rad/s keeps a "
-                               f"{PD_PHASE_MARGIN_DEG:g} deg phase margin for alpha in [{lo:.3g}, {hi:.3g}] (a spread "
-                               f"of {hi / lo:.3g}, gains normalised by a_c = {center:.3g}: the inertia ratio varies "
-                               f"too much along the trajectory)")
+    wn, pm = _largest_wn(t, lo, hi, d, center)
     gains = normalised_gains(wn, center)
     bound = max_stable_cutoff(gains, dt_s=t, alpha_min=lo, alpha_max=hi, delay_samples=d,
                               phase_margin_deg=DOB_PHASE_MARGIN_DEG, n_grid=24, rtol=1e-3)

@@ -420,6 +420,14 @@ def _pinocchio(source: RobotSource, selection: ChainSelection, mj_model: mujoco.
     return model
 
 
+def _with_locks(chain: ChainOptions, lock_joints: Sequence[str] | str) -> ChainOptions:
+    """``chain`` with ``lock_joints`` (the shortcut argument of :func:`load_robot`) when given."""
+    if not lock_joints:
+        return chain
+    lock = lock_joints if isinstance(lock_joints, str) else tuple(lock_joints)
+    return ChainOptions(lock, chain.base_link, chain.tip_link, chain.balance_inertia)
+
+
 def load_robot(*, model: str | Path = "ra605", gear_ratios: Sequence[float] | None = None,
                xml_path: str | Path | None = None, timestep_s: float | None = None,
                noslip_iterations: int | None = None, drive: DriveOverrides | None = None,
@@ -470,10 +478,7 @@ def load_robot(*, model: str | Path = "ra605", gear_ratios: Sequence[float] | No
     >>> load_robot(model="panda").n_joints
     7
     """
-    chain = chain or ChainOptions()
-    if lock_joints:
-        chain = ChainOptions(lock_joints if isinstance(lock_joints, str) else tuple(lock_joints), chain.base_link,
-                             chain.tip_link, chain.balance_inertia)
+    chain = _with_locks(chain or ChainOptions(), lock_joints)
     source = robot_source(model if xml_path is None else xml_path, key="robot.model" if xml_path is None else
                           "xml_path", balance_inertia=chain.balance_inertia)
     drive = drive or DriveOverrides()
@@ -482,16 +487,21 @@ def load_robot(*, model: str | Path = "ra605", gear_ratios: Sequence[float] | No
                                drive.viscous_friction_nm_s_rad, drive.joint_torque_limit_nm)
     mj_model, data, selection = _compile_mujoco(source, drive, timestep_s=timestep_s,
                                                 noslip_iterations=noslip_iterations, chain=chain)
-    pin_model = _pinocchio(source, selection, mj_model)
+    pin_model = _with_drive(_pinocchio(source, selection, mj_model), mj_model, data)
+    robot = _assemble(mj_model, pin_model, data, source, selection)
+    check_engine_agreement(robot)
+    return robot
+
+
+def _with_drive(pin_model: pin.Model, mj_model: mujoco.MjModel, data: dict[str, NDArray[np.float64]]) -> pin.Model:
+    """The nominal model with the drive data MuJoCo compiled: armature, damping, friction, effort limits."""
     gears = data["gear"]
     pin_model.armature = data["rotor"] * gears ** 2
     dofs = [int(mj_model.jnt_dofadr[j]) for j in range(mj_model.njnt)]
     pin_model.damping = np.array(mj_model.dof_damping[dofs])
     pin_model.friction = np.array(mj_model.dof_frictionloss[dofs])
     pin_model.effortLimit = np.where(np.isfinite(data["motor_limit"]), data["motor_limit"] * gears, 0.0)
-    robot = _assemble(mj_model, pin_model, data, source, selection)
-    check_engine_agreement(robot)
-    return robot
+    return pin_model
 
 
 def _tool_frame(mj_model: mujoco.MjModel, pin_model: pin.Model, tip_link: str = "",
