@@ -425,3 +425,60 @@ def test_run_other_arms_both_ilc_types(robot, n):
         assert len(v["verdict"]) == n and set(v["verdict"]) <= {"validated", "refuted", "inconclusive"}
     assert code == (0 if d["passed"] else 1)
     assert d["table1"]["paper"] is None                     # the paper's columns only for the RA605
+
+
+# --------------------------------------------------------------------- armature, torque budget, the report
+def _geared(path: Path, *, effort: float) -> Path:
+    """Two links whose second joint has a geared drive's friction (2 N m s/rad, 1 N m) and no armature."""
+    text = _two_link(path, velocity=3).read_text().replace('effort="50"', f'effort="{effort}"')
+    path.write_text(text.replace('<joint name="j2" type="revolute">',
+                                 '<joint name="j2" type="revolute"><dynamics damping="2" friction="1"/>'))
+    return path
+
+
+def test_friction_without_armature_gets_the_ra605s_friction_per_inertia(tmp_path):
+    """xArm7's last joint diverged with 1 N m of Coulomb friction on 1.5e-4 kg m^2: the armature that brings
+    b / M and Fc / M to the RA605's medians (4.35 1/s, 5.06 rad/s^2), M_22 from Pinocchio itself."""
+    from ctilc_runtime.experiment.arm_config import load_arm_config
+
+    path = _geared(tmp_path / "g.urdf", effort=50)
+    cfg = load_arm_config(robot=str(path), design=False)
+    model = pin.buildModelFromUrdf(str(path))
+    m_22 = pin.crba(model, model.createData(), np.radians(cfg.get("trajectory.q0_deg")))[1, 1]
+    expected = max(2.0 / 4.35, 1.0 / 5.06) - m_22
+    assert cfg.get("robot.armature_kgm2")[0] == 0.0                          # no friction on j1: the file's 0
+    assert cfg.get("robot.armature_kgm2")[1] == pytest.approx(expected, rel=1e-5)   # stated to 6 digits
+
+
+def test_default_motion_keeps_a_quarter_of_the_torque_left_above_the_static_load(tmp_path):
+    """The runtime's own trajectory against torques computed here with Pinocchio (file, derived armature)."""
+    from ctilc_runtime.experiment.arm_config import load_arm_config
+    from ctilc_runtime.experiment.jobs import Arm
+    from ctilc_runtime.experiment.runtime_config import run_settings
+
+    path = _geared(tmp_path / "g.urdf", effort=2.5)
+    cfg = load_arm_config(robot=str(path), overrides=["mismatch.payload_mass_kg=0"], design=False)
+    traj = Arm(run_settings(cfg)).trajectory
+    model = pin.buildModelFromUrdf(str(path))
+    model.armature = np.asarray(cfg.get("robot.armature_kgm2"))
+    data = model.createData()
+    fc, b = np.array([0.0, 1.0]), np.array([0.0, 2.0])
+    static = np.abs(pin.computeGeneralizedGravity(model, data, traj.q_rad[0])) + fc
+    allowed = static + 0.25 * (2.5 - static)
+    tau = np.array([pin.rnea(model, data, q, qd, qdd) + fc * np.sign(qd) + b * qd
+                    for q, qd, qdd in zip(traj.q_rad, traj.qd_rad_s, traj.qdd_rad_s2)])
+    peak = np.max(np.abs(tau), axis=0)
+    assert np.all(peak <= allowed * (1 + 1e-9)), (peak, allowed)
+    assert np.any(peak >= 0.8 * allowed), (peak, allowed)                # lowered to the budget, not to rest
+    assert cfg.get("trajectory.peak_deg")[1] < 10.0
+
+
+def test_the_report_states_the_arms_defaults_and_import():
+    from ctilc_runtime.experiment.arm_config import load_arm_config
+    from ctilc_runtime.report.analysis_section import arm_defaults_section
+
+    md, data = arm_defaults_section(load_arm_config(robot=str(EXAMPLES / "planar3.urdf"), design=False))
+    assert md.startswith("### The arm and its derived defaults") and "3 joints (joint1, joint2, joint3)" in md
+    for key in ("mismatch.payload_mass_kg", "disturbance.repetitive_amplitude_nm", "trajectory.peak_deg"):
+        assert f"| `{key}` |" in md and data["defaults"][key]["reason"]
+    assert data["robot_import"]["tool_frame"] == "tool0"

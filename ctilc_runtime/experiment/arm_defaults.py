@@ -358,12 +358,11 @@ def _loaded_model(robot: RobotModel, armature: NDArray[np.float64], payload: Pay
 
 
 def _peak_torque(robot: RobotModel, model: pin.Model, q: NDArray[np.float64], qd: NDArray[np.float64],
-                 qdd: NDArray[np.float64], stride: int = 5) -> NDArray[np.float64]:
-    """Per joint, max over the motion of |rnea + friction| (N m; every ``stride``-th sample and the peaks)."""
+                 qdd: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Per joint, max over every sample of the motion of |rnea + friction| (N m)."""
     data = model.createData()
-    rows = set(range(0, q.shape[0], stride)) | {int(i) for i in np.argmax(np.abs(qdd), axis=0)}
     worst = np.zeros(robot.n_joints)
-    for k in sorted(rows):
+    for k in range(q.shape[0]):
         tau = pin.rnea(model, data, q[k], qd[k], qdd[k]) + robot.coulomb_friction_nm * np.sign(qd[k]) \
             + robot.viscous_friction_nm_s_rad * qd[k]
         worst = np.maximum(worst, np.abs(tau))
