@@ -38,6 +38,7 @@ import numpy as np
 
 from ilc_analysis.config.schema import Config
 from ilc_analysis.exceptions import SimulationDiverged
+from ilc_analysis.results import joints_phrase
 
 from ctilc_runtime.output.atomic import write_bytes, write_json, write_text
 
@@ -257,11 +258,15 @@ def _arm_analysis(config: Config) -> tuple[Any, Any]:
 
 
 def _analysis(config: Config, _ctx: SectionContext | None = None) -> Section:
-    from ctilc_runtime.report.analysis_section import analysis_figures, analysis_markdown
+    from ctilc_runtime.report.analysis_section import analysis_figures, analysis_markdown, arm_defaults_section
 
     plant_set, result = _arm_analysis(config)
     md = analysis_markdown(result).replace("# Stability analysis", "## Stability analysis", 1)
-    return Section("analysis", result.to_dict(), md, analysis_figures(config, plant_set=plant_set, result=result),
+    data = result.to_dict()
+    if config.get("robot.model") != "ra605":         # another arm: what was derived from its model, and why
+        arm_md, data["arm"] = arm_defaults_section(config)
+        md = md + "\n" + arm_md
+    return Section("analysis", data, md, analysis_figures(config, plant_set=plant_set, result=result),
                    result.holds,
                    shared={"arm_analysis": (plant_set, result)})
 
@@ -324,7 +329,7 @@ def _reconciliation(config: Config, confs: dict[str, Any]) -> list[str]:
                          if 1.0 in ja.ilc[k].sampled_over_set else "n/a") + " |")
         md.append(f"| analysis H-inf, worst case | sampled loop over inertia ratios {ja.plant['inertia_ratio_range']} | "
                   + cell(lambda k: f"{ja.ilc[k].sampled.hinf:.3f} @ {ja.ilc[k].worst_inertia_ratio:.3f}") + " |")
-        md.append("| coupled H-inf (upper) | all six joints, W = M^-1 M0 at trajectory samples | "
+        md.append(f"| coupled H-inf (upper) | {joints_phrase(len(an.joints))}, W = M^-1 M0 at trajectory samples | "
                   + cell(lambda k: f"{an.coupled[k].hinf_upper:.3f}" if an.coupled and k in an.coupled else "n/a")
                   + " |")
         md.append("| coupled H-inf of E^j (upper), j = 1.. | the same, worst over the samples; converges? | "
