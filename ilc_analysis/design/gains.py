@@ -175,7 +175,7 @@ def design_joint(*, dt_s: float, alpha_range: tuple[float, float], delay_samples
         Computation delay (samples).
     normalise : bool, keyword-only
         Scale the gains by a_c = sqrt(a_min a_max) (rule 0); False: a_c = 1 (critically damped at
-        alpha = 1, the rule before issue 25).
+        alpha = 1, the rule before the normalised plant).
 
     Raises
     ------
