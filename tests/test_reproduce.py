@@ -17,6 +17,37 @@ from ctilc_runtime.cli import main
 from ctilc_runtime.report import build
 
 
+#: Sections of the module's first serial build, kept to serve the failure tests (``_SERVE["on"]``): those
+#: test what the build keeps when the runs fail or are interrupted, not how the other sections are computed,
+#: which ``two_runs`` checks.  A pool worker is forked from this process, so it sees the same memo.
+_MEMO: dict = {}
+_SERVE = {"on": False}
+_POOL_SECTIONS = ("_lemma", "_dob", "_audit", "_analysis", "_laws")
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _section_memo():
+    from ctilc_runtime.report import build as rep
+
+    mp = pytest.MonkeyPatch()
+    for name in _POOL_SECTIONS:
+        def memo(config, ctx=None, *, _real=getattr(rep, name), _name=name):
+            if _SERVE["on"] and _name in _MEMO:
+                return _MEMO[_name]
+            section = _real(config, ctx)
+            _MEMO.setdefault(_name, section)
+            return section
+        mp.setattr(rep, name, memo)
+    yield
+    mp.undo()
+
+
+@pytest.fixture
+def served(monkeypatch):
+    """The other sections from the memo when it holds them (else computed, and the test is only slower)."""
+    monkeypatch.setitem(_SERVE, "on", True)
+
+
 @pytest.fixture(scope="module")
 def two_runs(tmp_path_factory):
     """(exit codes, serial report folder, parallel report folder)."""
@@ -89,7 +120,7 @@ def test_regeneration_is_identical_apart_from_timing(two_runs):
 
 
 @pytest.mark.parametrize("workers", ["1", "2"])
-def test_interrupted_run_keeps_completed_sections(tmp_path, monkeypatch, workers):
+def test_interrupted_run_keeps_completed_sections(tmp_path, monkeypatch, workers, two_runs, served):
     """A failure in the runs keeps the finished sections on disk and lists what is missing.
 
     Serially (1 worker) the build stops at the failure, so the laws section after the runs is missing
@@ -109,6 +140,39 @@ def test_interrupted_run_keeps_completed_sections(tmp_path, monkeypatch, workers
     assert d["missing"] == (["runs"] if workers == "2" else ["runs", "laws"]) and "joint 3" in d["error"]
     assert {p.name for p in (tmp_path / "sections").iterdir()} == {f"{n}.json" for n in kept}
     assert "missing sections: runs" in out.getvalue()
+
+
+def test_interrupt_in_parallel_ends_the_pool_and_keeps_what_finished(tmp_path, monkeypatch, two_runs, served):
+    """Ctrl-C while the runs compute here and the laws in the pool: exit 130 at once, the pool's worker that
+    computes the laws is ended (not waited for, not left running), the sections that finished are kept."""
+    import multiprocessing
+    import time
+
+    from ctilc_runtime.report import build as rep
+
+    def interrupted(*_a, **_k):
+        time.sleep(3.0)                      # the served pool sections finish meanwhile
+        raise KeyboardInterrupt
+
+    def endless_laws(*_a, **_k):             # runs in a forked pool worker
+        time.sleep(600.0)
+
+    monkeypatch.setattr(rep, "_runs", interrupted)
+    monkeypatch.setattr(rep, "_laws", endless_laws)
+    monkeypatch.setenv("CTILC_REPORT_WORKERS", "2")
+    out = io.StringIO()
+    t0 = time.monotonic()
+    assert main(["reproduce", "--quick", "--out", str(tmp_path)], out=out) == 130
+    assert time.monotonic() - t0 < 60.0      # the quick report's other sections: ~1 s when served
+    d = json.loads((tmp_path / "report.json").read_text())
+    assert d["summary"]["complete"] is False and d["missing"] == ["runs", "laws"]
+    assert "interrupted during runs, laws" in d["error"]
+    kept = {p.stem for p in (tmp_path / "sections").iterdir()}
+    assert kept == set(build.SECTION_ORDER) - {"runs", "laws"}
+    deadline = time.monotonic() + 10.0
+    while multiprocessing.active_children() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert multiprocessing.active_children() == []
 
 
 @pytest.mark.slow

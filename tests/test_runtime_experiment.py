@@ -142,7 +142,7 @@ def test_sign_flipped_learning_law_diverges_and_is_detected(tmp_path):
     assert 1 <= it < 6 and 1 <= res.failure["joint"] <= 6 and res.failure["time_s"] is not None
     # The RMS of the blamed joint grew beyond 2x its best previous trial.
     rms = np.asarray(res.rms_deg)[:, res.failure["joint"] - 1]
-    assert rms[it] > 2.0 * rms[:it].min()
+    assert rms[it] > 2.0 * max(rms[:it].min(), rms[0])     # the noisy job's reference (jobs module docstring)
     # Every trial that completed is on disk, the diverged one included.
     files = sorted(p.name for p in (tmp_path / "ct_dob_ctrl_ilc").glob("trial_*.npz"))
     assert files == [f"trial_{j:03d}.npz" for j in range(it + 1)]
@@ -168,3 +168,43 @@ def test_plan_covers_every_configuration_and_the_contraction_runs():
     jobs = plan_jobs(_settings())
     assert {j.configuration for j in jobs} == set(paper.CONFIGURATIONS)
     assert sum(not j.noise for j in jobs) == 2 and all(j.n_trials == 3 for j in jobs if not j.noise)
+
+
+def _record(rms_rows: list[list[float]], *, noise: bool = True):
+    from ctilc_runtime.experiment.jobs import JobResult
+
+    r = JobResult(Job("CT+DOB+Ctrl-ILC", len(rms_rows), noise=noise))
+    r.rms_deg.extend(rms_rows)
+    return r
+
+
+def test_noise_floor_fluctuation_is_not_divergence_but_the_same_without_noise_is():
+    """The UR5's default run (25 trials of 1 s, joint 5): the learned RMS wanders 0.0009-0.0023 deg around
+    the 0.0017 deg of trial 0 (no learning): 2.6x its best trial, 1.3x trial 0.  With the non-repetitive
+    disturbance that is a random draw, not divergence; a noise-free job has no such draws and 2.6x its best
+    is growth."""
+    from ctilc_runtime.experiment.jobs import _check_divergence
+
+    e = np.zeros((10, 2))
+    rows = [[1.0, 0.00174], [1.0, 0.00173], [1.0, 0.00089], [1.0, 0.00232]]
+    _check_divergence(_record(rows), 2.0, 3, e, 1e-3)                   # no exception
+    with pytest.raises(ILCDiverged, match=r"2.61 times the best previous 0.00089 deg"):
+        _check_divergence(_record(rows, noise=False), 2.0, 3, e, 1e-3)
+
+
+def test_geometric_growth_is_divergence_and_names_the_joint_that_grew():
+    from ctilc_runtime.experiment.jobs import _check_divergence
+
+    e = np.zeros((10, 2))
+    e[7, 1] = 1.0
+    rows = [[1.0, 0.5], [1.0, 0.1], [1.0, 0.3], [1.1, 1.2]]            # joint 2: 2.4x trial 0 (its reference)
+    with pytest.raises(ILCDiverged, match=r"2.4 times the larger of the best previous and trial 0's 0.5 deg") \
+            as info:
+        _check_divergence(_record(rows), 2.0, 3, e, 1e-3)
+    assert (info.value.joint, info.value.iteration, info.value.time_s) == (2, 3, pytest.approx(7e-3))
+    rows[-1][1] = 0.9                                                   # 9x its best, 1.8x trial 0
+    _check_divergence(_record(rows), 2.0, 3, e, 1e-3)
+    rows[-1][0] = float("nan")                                          # not finite: diverged whatever the ratio
+    with pytest.raises(ILCDiverged) as info:
+        _check_divergence(_record(rows), 2.0, 3, e, 1e-3)
+    assert info.value.joint == 1

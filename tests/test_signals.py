@@ -44,13 +44,16 @@ def _old_report(folder: Path) -> None:
 def test_sigterm_during_reproduce_keeps_sections_and_says_what_is_missing(tmp_path: Path) -> None:
     out = tmp_path / "report"
     _old_report(out)
-    env = dict(os.environ, PYTHONPATH=str(ROOT), OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
+    # One section after the other (the lemma first): the signal reaches a section computing in this process.
+    # The pool's interrupt (its workers ended, what finished kept) is tests/test_reproduce.py's.
+    env = dict(os.environ, PYTHONPATH=str(ROOT), OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
+               CTILC_REPORT_WORKERS="1")
     # Exactly what the ``ctilc`` console script runs (``sys.exit(main())``).
     script = "import sys; from ctilc_runtime.cli import main; sys.exit(main())"
     proc = subprocess.Popen([sys.executable, "-c", script, "reproduce", "--quick", "--out", str(out)],
                             cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    # The first section of the new run on disk (which one depends on the pool's schedule, costliest first).
+    # The first section of the new run on disk.
     def new_sections() -> list[Path]:                       # not the old report's sections/runs.json
         found = []
         for f in sorted((out / "sections").glob("*.json")):

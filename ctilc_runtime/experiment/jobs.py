@@ -17,8 +17,18 @@ acceleration, the command-based one as r in the PD error q~ - r.
 Each trial is written to disk as soon as it is done (``trial_XXX.npz`` and
 an updated ``progress.json``), so a later failure leaves the completed
 trials in place.  An ILC whose RMS error on a joint exceeds
-``divergence_ratio`` times that joint's best previous RMS raises
-:class:`~ilc_analysis.exceptions.ILCDiverged`.
+``divergence_ratio`` times a reference RMS raises
+:class:`~ilc_analysis.exceptions.ILCDiverged`.  Without the non-repetitive
+disturbance (the contraction jobs) the reference is the joint's best
+previous trial.  With it, a trial's RMS is itself a random draw: where
+computed torque and the DOB already track to the non-repetitive floor, the
+learned error wanders from trial to trial by more than the ratio around a
+lucky best trial (the UR5 with default settings, joint 5: 0.0009-0.0023 deg
+over 25 trials of 1 s, 0.0017 deg without learning), which is not
+divergence; the reference is then the larger of the best previous trial and
+trial 0 (no learning).  A divergent ILC still grows geometrically past it,
+and the noise-free contraction job of the same law, with the sharp
+reference, catches it within its first trials.
 
 The work is cut into :class:`Job` s (a configuration, how many trials,
 with or without the non-repetitive disturbance) that run in worker
@@ -302,15 +312,18 @@ def _next_input(laws: Sequence[LearningLaw], v: FloatArray, e: FloatArray) -> Fl
 
 
 def _check_divergence(result: JobResult, ratio: float, trial: int, e: FloatArray, dt_s: float) -> None:
+    """Raise :class:`ILCDiverged` for the joint whose RMS grew most beyond ``ratio`` x its reference (the best
+    previous trial; with the non-repetitive disturbance at least trial 0's, module docstring), or is not finite."""
     rms = np.asarray(result.rms_deg)
     best = rms[:-1].min(axis=0)
-    growth = rms[-1] / np.maximum(best, 1e-300)
+    ref = np.maximum(best, rms[0]) if result.job.noise else best
+    growth = rms[-1] / np.maximum(ref, 1e-300)
     if np.any(growth > ratio) or not np.all(np.isfinite(rms[-1])):
         j = int(np.argmax(np.where(np.isfinite(growth), growth, np.inf)))
         k = int(np.nanargmax(np.abs(e[:, j])))
-        raise ILCDiverged(f"ILC diverged: RMS error {rms[-1, j]:.4g} deg is {growth[j]:.3g} times the best "
-                          f"previous {best[j]:.4g} deg (limit {ratio:g})", joint=j + 1, iteration=trial,
-                          time_s=k * dt_s)
+        what = "the larger of the best previous and trial 0's" if result.job.noise else "the best previous"
+        raise ILCDiverged(f"ILC diverged: RMS error {rms[-1, j]:.4g} deg is {growth[j]:.3g} times {what} "
+                          f"{ref[j]:.4g} deg (limit {ratio:g})", joint=j + 1, iteration=trial, time_s=k * dt_s)
 
 
 def _save_trial(out: Path | None, result: JobResult, trial: int, arrays: dict[str, FloatArray]) -> None:
