@@ -430,9 +430,9 @@ def _pool(workers: int):
 def _stop_pool(pool) -> None:
     """Cancel what has not started and end the workers now (after an interrupt).
 
-    SIGKILL, not SIGTERM: a forked worker inherits the command's SIGTERM handler (a KeyboardInterrupt), which
-    the pool's worker loop catches as the section's result and then waits for the next one -- alive until
-    the parent exits.  A worker writes nothing (its section comes back to this process), so nothing is lost."""
+    The workers are taken before ``shutdown``, which forgets them (taken after it, none was ended and a
+    worker computing a section lived on until the parent exited).  SIGKILL: a worker writes nothing (its
+    section comes back to this process), so nothing is lost."""
     procs = list((getattr(pool, "_processes", None) or {}).values())
     pool.shutdown(wait=False, cancel_futures=True)
     for proc in procs:
