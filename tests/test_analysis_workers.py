@@ -12,7 +12,6 @@ from ilc_analysis.analysis import analyze
 from ilc_analysis.exceptions import InvalidParameter
 from ilc_analysis.compute.workers import nested_worker, resolve_workers, run_tasks
 
-from ctilc_runtime.experiment.runtime_config import load_runtime_config
 from ctilc_runtime.experiment.arm_plants import arm_plant_set
 from ctilc_runtime.output.atomic import dumps_json
 
@@ -22,8 +21,13 @@ def _text(result) -> str:
 
 
 def test_parallel_analyze_equals_serial():
-    """The paper's arm (6 joints, both coupled conditions): 8 tasks over 2 forked workers."""
-    config = load_runtime_config()
+    """A 3-joint arm (examples/arms/three_link.xml, both coupled conditions): 5 tasks over 2 forked workers.
+    The split into tasks does not depend on the arm; the paper's 6 joints cost 5x the suite's time here."""
+    from pathlib import Path
+
+    from ctilc_runtime.experiment.arm_config import load_arm_config
+
+    config = load_arm_config(robot=str(Path(__file__).resolve().parents[1] / "examples" / "arms" / "three_link.xml"))
     plant_set = arm_plant_set(config)
     serial = analyze(config, plant_set=plant_set, workers=1)
     parallel = analyze(config, plant_set=plant_set, workers=2)

@@ -17,6 +17,14 @@ def paper_result():
     return code, json.loads(out.getvalue())
 
 
+def _exit_code(argv: list[str]) -> int:
+    """``main``'s exit status, as ``sys.exit(main())`` gives it (argparse's own errors exit through SystemExit)."""
+    try:
+        return main(argv, out=io.StringIO())
+    except SystemExit as exc:
+        return int(exc.code)
+
+
 def test_contract_six_joints(paper_result):
     """Every joint's verdicts hold on the paper's setup; the coupled arm converges but not monotonically: exit 0.
 
@@ -81,9 +89,17 @@ def test_large_delay_and_heavy_arm_break_the_sampled_condition():
     (["--config", "/tmp"], "--config: expected a TOML file, got the directory"),
     (["--set", "bogus"], "--set: expected SECTION.KEY=VALUE"),
 ])
-def test_bad_input_exit_2(args, needle):
-    proc = subprocess.run([sys.executable, "-m", "ctilc_runtime.cli", "analyze", *args], capture_output=True, text=True)
-    assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
+def test_bad_input_exit_2(args, needle, capsys):
+    code = _exit_code(["analyze", *args])                      # what the console script calls
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_bad_input_exit_2_as_a_process():
+    proc = subprocess.run([sys.executable, "-m", "ctilc_runtime.cli", "analyze", "--set", "pd.kp=-1"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "pd.kp[0]: expected a value in [1e-06, 1e+10], got -1" in proc.stderr
+    assert "Traceback" not in proc.stderr
 
 
 def test_out_dir_writes_files(tmp_path):

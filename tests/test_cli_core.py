@@ -10,6 +10,14 @@ import pytest
 from ctilc_runtime.cli import main
 
 
+def _exit_code(argv: list[str]) -> int:
+    """``main``'s exit status, as ``sys.exit(main())`` gives it (argparse's own errors exit through SystemExit)."""
+    try:
+        return main(argv, out=io.StringIO())
+    except SystemExit as exc:
+        return int(exc.code)
+
+
 def run(*argv):
     out = io.StringIO()
     code = main(list(argv), out=out)
@@ -59,7 +67,20 @@ def test_check_fails_with_exit_1_for_nonminimum_phase_gains():
     (["--kp", "abc", "--kd", "1", "--T", "1e-3"], "argument --kp: invalid float value"),
     (["--kd", "1", "--T", "1e-3"], "required: --kp"),
 ])
-def test_check_bad_input_exit_2_one_line_no_traceback(args, needle):
+def test_check_bad_input_exit_2_one_line_no_traceback(args, needle, capsys):
+    # In this process (main() is what the console script calls); the real process once, below.
+    code = _exit_code(["check", *args])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert needle in err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--kp", "-1", "--kd", "1", "--T", "1e-3"], "kp: expected a finite number > 0"),
+    (["--kp", "abc", "--kd", "1", "--T", "1e-3"], "argument --kp: invalid float value"),
+])
+def test_check_bad_input_as_a_process(args, needle):
     proc = run_process("check", *args)
     assert proc.returncode == 2
     assert needle in proc.stderr

@@ -8,14 +8,20 @@ analysis itself is tested in test_dob_numeric.py.
 from __future__ import annotations
 
 import io
-import subprocess
-import sys
 import json
 
 import numpy as np
 import pytest
 
 from ctilc_runtime.cli import main
+
+
+def _exit_code(argv: list[str]) -> int:
+    """``main``'s exit status, as ``sys.exit(main())`` gives it (argparse's own errors exit through SystemExit)."""
+    try:
+        return main(argv, out=io.StringIO())
+    except SystemExit as exc:
+        return int(exc.code)
 
 
 def run(argv: list[str]) -> tuple[int, str]:
@@ -122,6 +128,7 @@ def test_max_cutoff_writes_figures(tmp_path) -> None:
     (["dob", "--order", "2", "--cutoff-hz", "15", "--out", "x"], "--out: expected only together with --max-cutoff"),
     (["dob", "--max-cutoff", "--phase-margin-deg", "200"], "--phase-margin-deg: expected a value in (0, 90)"),
 ])
-def test_options_that_would_be_ignored_or_impossible_are_refused(argv, fragment):
-    proc = subprocess.run([sys.executable, "-m", "ctilc_runtime.cli", *argv], capture_output=True, text=True)
-    assert proc.returncode == 2 and fragment in proc.stderr and "Traceback" not in proc.stderr
+def test_options_that_would_be_ignored_or_impossible_are_refused(argv, fragment, capsys):
+    code = _exit_code(argv)                                    # what the console script calls
+    err = capsys.readouterr().err
+    assert code == 2 and fragment in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
