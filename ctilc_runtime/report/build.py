@@ -223,9 +223,12 @@ def _dob(config: Config, ctx: SectionContext | None = None) -> Section:
           "Largest cutoff (Hz) keeping the sampled loop stable for every inertia ratio in [0.5, 2]:", "",
           "| joint | cutoff (Hz) | max stable, d = 0 | with PM >= 30 deg, d = 0 | max stable, d = 1 | "
           "with PM >= 30 deg, d = 1 |", "|---|---|---|---|---|---|"]
+    def hz(x: float | None) -> str:                 # None: no cutoff in the scanned range keeps it (another arm's gains)
+        return "none" if x is None else f"{x:.4g}"
+
     for a, b in zip(reports["delay_0"].joints, reports["delay_1"].joints):
-        md.append(f"| {a.joint} | {a.cutoff_hz:g} | {a.bound.max_stable_cutoff_hz:.4g} | {a.bound.max_pm_cutoff_hz:.4g} | "
-                  f"{b.bound.max_stable_cutoff_hz:.4g} | {b.bound.max_pm_cutoff_hz:.4g} |")
+        md.append(f"| {a.joint} | {a.cutoff_hz:g} | {hz(a.bound.max_stable_cutoff_hz)} | {hz(a.bound.max_pm_cutoff_hz)} | "
+                  f"{hz(b.bound.max_stable_cutoff_hz)} | {hz(b.bound.max_pm_cutoff_hz)} |")
     passed = proof.proven and reports["delay_0"].given_cutoffs_stable
     return Section("dob", data, "\n".join(md) + "\n", figures, passed)
 
