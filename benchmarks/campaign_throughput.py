@@ -13,8 +13,8 @@ then the wall time of ``--points`` points on the local executor and on a
 dask LocalCluster with ``--workers`` processes.  Scaling model:
 wall(N, W) = s + ceil(N / W) * c with ``c`` the in-process point cost and
 ``s`` (start-up and scheduling overhead) fitted from each executor's wall
-time.  Target (issue 15): ``point_cost_over_run`` = the point's wall time
-in the campaign worker / ``ctilc run`` alone <= 1.5.
+time.  Targets: ``point_cost_over_run`` = the point's wall time
+in the campaign worker / ``ctilc run`` alone <= 1.5; ``local_points_per_hour`` >= 60 on 2 workers.
 With ``--json`` one JSON object with a ``targets`` entry.
 """
 
@@ -80,6 +80,7 @@ def measure(n_points: int, workers: int) -> dict[str, float]:
         out[f"{executor}_wall_s"] = wall
         out[f"{executor}_point_in_worker_s"] = float(sum(walls) / len(walls))
         out[f"{executor}_points_per_min"] = 60.0 * n_points / wall
+        out[f"{executor}_points_per_hour"] = 3600.0 * n_points / wall
         out[f"{executor}_overhead_s"] = wall - math.ceil(n_points / workers) * point_s
         run_alone.append(_ctilc_run_s(spec, knobs))      # interleaved: the same load as the campaigns
     run_alone_s = float(np.median(run_alone))
@@ -102,7 +103,9 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     args = ap.parse_args()
     res = measure(args.points, args.workers)
-    targets = {"point_cost_over_run": ("<=", 1.5)}
+    # Issue 26: >= 60 points per hour on 2 workers, the default (ltv) prediction included (it is: the
+    # campaign's runs validate with the default model).
+    targets = {"point_cost_over_run": ("<=", 1.5), "local_points_per_hour": (">=", 60.0)}
     emit(judge(res, targets), args.json, width=28)
     return 0
 

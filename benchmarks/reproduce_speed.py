@@ -1,8 +1,8 @@
 """Benchmark `ctilc reproduce`: simulated seconds per wall second (cold and warm proof cache), and --quick.
 
-Targets (issue 17), measured in one run of this script, each command once:
+Targets, measured in one run of this script, each command once:
 
-- the whole command, warm proof cache (the second run into a fresh cache folder): >= 20 simulated
+- the whole command, warm proof cache (the second run into a fresh cache folder): >= 40 simulated
   seconds per wall second; the cold-cache figure (first run) is printed beside it;
 - ``--quick`` (warm) <= 1/3 of the full command's (warm) wall time.  Printed beside it:
   ``quick_floor_s``, ``--quick`` without its runs and laws sections (``_quick_floor.py``), the part
@@ -99,7 +99,7 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     res = measure()
-    targets = {"sim_per_wall_whole_command_warm": (">=", 20.0), "quick_over_full": ("<=", 1 / 3)}
+    targets = {"sim_per_wall_whole_command_warm": (">=", 40.0), "quick_over_full": ("<=", 1 / 3)}
     res["printed"] = ["sim_per_wall_whole_command_cold", "wall_s_warm_cache", "wall_s_cold_cache", "quick_wall_s",
                       "quick_floor_s", "quick_floor_over_full"]
     emit(judge(res, targets), args.json)
