@@ -18,6 +18,10 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
+from ilc_analysis.compute.moved_modules import install as _install_moved_modules
+
+_install_moved_modules()             # 0.1 module paths (ctilc_runtime.experiment.config, ...) still import
+
 #: Public name -> module that defines it.
 _API = {
     "RobotModel": "ctilc_runtime.sim.robot", "load_robot": "ctilc_runtime.sim.robot",

@@ -20,6 +20,9 @@ Below them all, the foundation: :mod:`~ilc_analysis.exceptions`,
 #: The toolkit's version (also ``ctilc_runtime.__version__`` and the ``ctilc`` distribution's).
 __version__ = "0.2.0"
 
+from ilc_analysis.compute.moved_modules import install as _install_moved_modules
+
+_install_moved_modules()             # 0.1 module paths import with a deprecation warning
 from ilc_analysis.analysis import Analysis, analyze
 from ilc_analysis.config.schema import Config, load_config
 from ilc_analysis.systems.discretize import discretize, impulse_invariant, tustin, zoh

@@ -16,8 +16,19 @@ __all__ = ["as_float", "positive_float", "positive_int", "nonneg_int", "as_float
            "is_subnormal", "deprecated_alias", "warn_deprecated"]
 
 
-def warn_deprecated(old: str, new: str, *, stacklevel: int = 3) -> None:
-    """A :class:`~ilc_analysis.exceptions.CtilcDeprecationWarning` saying that ``old`` is now ``new``."""
+def warn_deprecated(old: str, new: str, *, stacklevel: int | None = None) -> None:
+    """A :class:`~ilc_analysis.exceptions.CtilcDeprecationWarning` saying that ``old`` is now ``new``.
+
+    Attributed to the first caller outside the toolkit's packages (``stacklevel`` None), so that Python's
+    default filters show it in a user's script (a DeprecationWarning is shown where ``__main__`` triggers it)."""
+    if stacklevel is None:
+        import sys
+        from pathlib import Path
+
+        ours = (str(Path(__file__).resolve().parent), str(Path(__file__).resolve().parents[1] / "ctilc_runtime"))
+        frame, stacklevel = sys._getframe(1), 2                # noqa: SLF001 - the caller's frame
+        while frame is not None and frame.f_code.co_filename.startswith(ours):
+            frame, stacklevel = frame.f_back, stacklevel + 1
     warnings.warn(f"{old} is deprecated; use {new}", CtilcDeprecationWarning, stacklevel=stacklevel)
 
 

@@ -280,3 +280,77 @@ def test_design_q_and_import_bag_take_the_new_names():
     d = p.parse_args(["import-bag", "x.mcap", "--ilc-input", "/u", "--trial-marker", "/m", "--kind", "command",
                       "--dt-s", "0.001", "--out", "o"])
     assert c.ilc_type == d.ilc_type == "command"
+
+
+def _changelog_moves() -> list[tuple[str, str]]:
+    """The moved-module table of CHANGELOG.md (the documented promise, read independently of the code)."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "CHANGELOG.md").read_text()
+    return [tuple(re.findall(r"`([^`]+)`", line)) for line in text.splitlines()
+            if re.match(r"\| `(ilc_analysis|ctilc_runtime)\.[\w.]+` \| `", line)]
+
+
+def test_every_moved_module_still_imports_as_the_new_one_with_a_warning():
+    """Every old path of the table: a sub-package of its own now (ilc_analysis.dob, ...), or it imports as
+    the new module itself after a CtilcDeprecationWarning (in a fresh interpreter: none imported before)."""
+    import subprocess
+    import sys
+
+    moves = _changelog_moves()
+    assert len(moves) >= 40
+    script = "\n".join([
+        "import importlib, importlib.util, warnings",
+        "from ilc_analysis.exceptions import CtilcDeprecationWarning",
+        f"moves = {moves!r}",
+        "aliased = 0",
+        "for old, new in moves:",
+        "    if importlib.util.find_spec(old).origin is not None:",
+        "        continue                      # a sub-package of the new layout has the name",
+        "    with warnings.catch_warnings():",
+        "        warnings.simplefilter('error')",
+        "        try:",
+        "            importlib.import_module(old)",
+        "            raise SystemExit(f'no warning for {old}')",
+        "        except CtilcDeprecationWarning as w:",
+        "            assert new in str(w), (old, str(w))",
+        "    with warnings.catch_warnings():",
+        "        warnings.simplefilter('ignore')",
+        "        assert importlib.import_module(old) is importlib.import_module(new), (old, new)",
+        "    aliased += 1",
+        "print('ok', aliased)",
+    ])
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stdout.split() == ["ok", "37"], proc.stdout + proc.stderr[-2000:]
+
+
+@pytest.mark.parametrize("flag", ["--ilc-type", "--kind"])
+def test_import_bag_names_the_ilc_type_flag_typed(flag, tmp_path, capsys):
+    import io
+
+    from ctilc_runtime.cli import main
+
+    argv = ["import-bag", str(tmp_path / "x.mcap"), "--ilc-input", "/a", "--trial-marker", "/b", flag, "foo",
+            "--dt-s", "0.001", "--out", str(tmp_path / "t")]
+    assert main(argv, out=io.StringIO()) == 2
+    err = capsys.readouterr().err
+    assert f"error: {flag}: expected 'control' or 'command', got 'foo'" in err and len(err.splitlines()) == 1
+
+
+def test_deprecation_warnings_point_at_the_users_line_and_show_by_default(tmp_path):
+    """Python shows a DeprecationWarning by default only where __main__ triggers it: each warning must be
+    attributed to the user's line, not to the toolkit's frame that raised it."""
+    import subprocess
+    import sys
+
+    script = tmp_path / "user_script.py"
+    script.write_text("from ilc_analysis import from_zpk, unit_filter, p_law, check_gain_pair\n"
+                      "law = p_law(from_zpk([], [0.5], 0.5, dt_s=1e-3), unit_filter(1e-3), gain=0.8, kind='control')\n"
+                      "g = check_gain_pair(3600.0, 120.0, 1e-3)\n"
+                      "g.usable\n"
+                      "import ilc_analysis.laws\n")
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True)   # default filters
+    assert proc.returncode == 0, proc.stderr
+    for line in (2, 4, 5):
+        assert f"user_script.py:{line}: CtilcDeprecationWarning" in proc.stderr, proc.stderr

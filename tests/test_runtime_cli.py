@@ -94,9 +94,10 @@ def test_printed_law_diverges_exit_1_naming_joint_and_iteration(capsys, tmp_path
 
 
 @pytest.mark.parametrize("argv,fragment", [
-    (["--iterations", "-2"], "iterations: expected an integer >= 1, got -2"),
-    (["--iterations", "0"], "iterations: expected an integer >= 1"),
-    (["--iterations", "1"], "iterations: expected an integer >= 2"),
+    (["--iterations", "-2"], "iterations: expected an integer in [2, 200], got -2"),
+    (["--iterations", "0"], "iterations: expected an integer in [2, 200], got 0"),
+    (["--iterations", "1"], "iterations: expected an integer in [2, 200], got 1"),
+    (["--iterations", "201"], "iterations: expected an integer in [2, 200], got 201"),
     (["--iterations", "many"], "iterations: expected an integer"),
     (["--duration-s", "0"], "--duration-s: expected a finite number > 0"),
     (["--duration-s", "0.0005"], "experiment.duration_s: expected >= 2 trajectory.ramp_s = 1 s"),   # issue 27: keys

@@ -21,7 +21,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 def _quiet_early_signals() -> None:
     """SIGINT/SIGTERM while the ``ctilc`` process is still importing (before ``main`` installs its handlers)
-    end it quietly: one line, exit 130/143 (issue 27: a KeyboardInterrupt traceback through the imports).
+    end it quietly: one line, exit 130/143 (reliability review: a KeyboardInterrupt traceback through the imports).
     Only in the console script or ``python -m ctilc_runtime.cli``, never in a program that imports the CLI."""
     import signal
     import sys

@@ -89,7 +89,7 @@ class _Interrupted:
     partial report can still be written.
 
     A KeyboardInterrupt raised while Python runs a finalizer (``__del__``, a weakref callback) cannot
-    propagate: Python prints "Exception ignored in ..." and the interrupt is lost (issue 27, seen on
+    propagate: Python prints "Exception ignored in ..." and the interrupt is lost (reliability review, seen on
     SIGTERM of ``reproduce``).  While the command runs, ``sys.unraisablehook`` catches that case quietly
     and delivers the interrupt again (from SIGALRM, 1 ms later) to the code the finalizer interrupted.
     """

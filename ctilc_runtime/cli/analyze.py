@@ -11,7 +11,7 @@ Exit 0 when every condition holds (lemma, DOB, both ILC types on the
 nominal and the sampled plant, and the coupled arm converges: some certified
 ||E^j||_inf < 1, j <= 10), 1 when any fails, 2 for bad input.  With
 ``--require monotone`` the coupled arm must converge monotonically
-(||E||_inf < 1, the condition before issue 24).
+(||E||_inf < 1, the condition before 0.2).
 """
 
 from __future__ import annotations

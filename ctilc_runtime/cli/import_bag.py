@@ -38,7 +38,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 
     dt = bounded_float("dt_s", args.dt_s, 1e-6, 1.0, unit="s")
     ts = import_bag(args.bag, args.out, joint_states=args.joint_states, ilc_input=args.ilc_input,
-                    trial_marker=args.trial_marker, kind=args.ilc_type, dt_s=dt, desired=args.desired)
+                    trial_marker=args.trial_marker, ilc_type=args.ilc_type, dt_s=dt, desired=args.desired)
     out.write(f"wrote {len(ts.trials)} trials of {ts.trials[0].t_s.size} samples, joints {list(ts.joints)}, "
               f"to {ts.path}\n")
     return 0

@@ -81,7 +81,7 @@ def run(args: argparse.Namespace, out: IO[str]) -> int:
 def _refuse_overwrite(target: Path, trials: Path) -> None:
     """No --out onto a trial log's name (``meta.toml``, ``trial_*`` of any extension or case) in any trial-log
     folder, nor into a folder another ctilc command wrote (review findings: learn replaced its own trial log, a
-    run's results.json, and dropped a file into another trial set of a run folder; issue 27:
+    run's results.json, and dropped a file into another trial set of a run folder; reliability review:
     ``--out set/trial_003.parquet`` made the set unreadable)."""
     from ilc_analysis.exceptions import InvalidParameter
     from ctilc_runtime.output.manifest import writer_of

@@ -28,7 +28,7 @@ def register(subs: argparse._SubParsersAction) -> None:
     p = subs.add_parser("run", help="run CT / CT+DOB / both ILCs on the simulated arm and validate",
                         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_config_args(p, trajectory=True)
-    p.add_argument("--iterations", default=None, help="trials per ILC configuration (>= 1; experiment.iterations)")
+    p.add_argument("--iterations", default=None, help="trials per ILC configuration, 2..200 (trial 0 without ILC; experiment.iterations)")
     p.add_argument("--duration-s", default=None, dest="duration_s", help="trial length in s (experiment.duration_s)")
     p.add_argument("--out", type=Path, default=None, help="output directory (trials, results.json, figures)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -36,16 +36,14 @@ def register(subs: argparse._SubParsersAction) -> None:
 
 
 def _overrides(args: argparse.Namespace) -> list[str]:
-    from ilc_analysis.arguments import positive_float, positive_int
+    from ilc_analysis.arguments import positive_float
 
     extra = []
     if args.iterations is not None:
-        n = positive_int("iterations", args.iterations)
-        if n < 2:
-            from ilc_analysis.exceptions import InvalidParameter
+        from ilc_analysis.arguments import bounded_int
 
-            raise InvalidParameter(f"iterations: expected an integer >= 2 (trial 0 runs without ILC; validation "
-                                   f"needs a learning trial), got {n}")
+        # [2, 200]: trial 0 runs without ILC and validation needs a learning trial (docs: how-to/bounds)
+        n = bounded_int("iterations", args.iterations, 2, 200)
         extra.append(f"experiment.iterations={n}")
     if args.duration_s is not None:
         extra.append(f"experiment.duration_s={positive_float('duration_s', args.duration_s)!r}")

@@ -152,7 +152,7 @@ def arm_defaults(config: Config, *, include_explicit: bool = False) -> ArmDefaul
         mass_kg=config.get("mismatch.payload_mass_kg") if "mismatch.payload_mass_kg" in config.explicit else None)
     values = [Derived("trajectory.q0_deg", list(config.get("trajectory.q0_deg")),
                       "rest pose: per joint the test pose value or +-90 deg from it, inside the inner 80 % of the "
-                      "range with room for the motion; the one with the least gravity load (|G_i| / torque limit) "
+                      "range with room for the motion; the one with the least gravity load (gravity torque over torque limit, largest joint) "
                       "whose tool Jacobian has a condition number below 100"),
               armature_key, *payload_keys, *disturbance_defaults(robot, q0, armature_kgm2=armature)]
     if config.get("trajectory.kind") == "file":       # the file's motion: no pose or excursion of the multi-sine

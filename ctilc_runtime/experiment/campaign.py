@@ -38,7 +38,7 @@ points; after each chunk its records are written to
 renamed, numbered after the highest part present).  A crash, a kill or
 Ctrl-C at any instant keeps every finished chunk.  Rerunning the same spec
 with the same ``--out`` resumes: the part files are read in place (never
-moved aside: issue 27, a resume killed during its spec check lost them
+moved aside: reliability review, a resume killed during its spec check lost them
 all), records whose ``spec_hash`` and knobs match are kept and only the
 missing points run.  A part file that cannot be read is named in
 ``damaged_parts`` (and a note), kept as it is, and its points are run

@@ -8,11 +8,11 @@ trial's marker):
   order is the set's), ``position`` the measured q (rad);
 * ``--desired`` (sensor_msgs/msg/JointState, ``position`` = q_d in rad; default ``/joint_states_desired``);
 * ``--ilc-input`` (sensor_msgs/msg/JointState ``position`` or std_msgs/msg/Float64MultiArray ``data``):
-  the ILC input applied (u_ILC in rad/s^2 or r in rad, per ``--kind``);
+  the ILC input applied (u_ILC in rad/s^2 or r in rad, per ``--ilc-type``);
 * ``--trial-marker`` (any type): one message at the start of every trial.
 
 Every JointState message is mapped by its ``name`` field onto the joints of the first measured message
-(a bag whose publishers order the joints differently would otherwise swap them: issue 27); a message
+(a bag whose publishers order the joints differently would otherwise swap them: reliability review); a message
 naming other joints is refused, one without names is taken in order.  Float64MultiArray carries no
 names: its values are taken in the joints' order.
 
@@ -159,10 +159,23 @@ def _check_bag(bag: Path) -> None:
 
 
 def import_bag(bag: str | Path, out_dir: str | Path, *, joint_states: str, ilc_input: str, trial_marker: str,
-               kind: str, dt_s: float, desired: str = "/joint_states_desired") -> trial_log.TrialSet:
-    """Write the trials of a ROS 2 bag as a trial-log set in ``out_dir`` and read it back (checked)."""
+               ilc_type: str | None = None, dt_s: float, desired: str = "/joint_states_desired",
+               kind: str | None = None) -> trial_log.TrialSet:
+    """Write the trials of a ROS 2 bag as a trial-log set in ``out_dir`` and read it back (checked).
+
+    ``ilc_type`` is ``"control"`` or ``"command"`` (``kind``: its name before 0.2, deprecated)."""
+    if kind is not None:
+        import warnings
+
+        from ilc_analysis.exceptions import CtilcDeprecationWarning
+
+        if ilc_type is not None:
+            raise InvalidParameter("ilc_type, kind: expected one of them (kind is its old name), got both")
+        warnings.warn("import_bag(kind=...) is ilc_type=... since 0.2.0", CtilcDeprecationWarning, stacklevel=2)
+        ilc_type = kind
+    kind = ilc_type
     if kind not in ("control", "command"):
-        raise InvalidParameter(f"--kind: expected 'control' or 'command', got {kind!r}")
+        raise InvalidParameter(f"ilc_type: expected 'control' or 'command', got {kind!r}")
     bag = Path(bag)
     _check_bag(bag)
     topics = {"joint_states": joint_states, "desired": desired, "ilc_input": ilc_input, "trial_marker": trial_marker}

@@ -164,7 +164,7 @@ def _close_quietly(client: Any, cluster: Any) -> None:
 
 def _quiet_dask() -> None:
     """Silence the loggers an interrupted dask client and cluster write to while they are torn down
-    (cancelled tasks, "Task exception was never retrieved"; issue 27)."""
+    (cancelled tasks, "Task exception was never retrieved"; reliability review)."""
     import logging
 
     for name in ("distributed", "asyncio", "tornado", "bokeh"):

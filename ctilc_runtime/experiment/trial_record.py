@@ -8,7 +8,7 @@ file written beside the trials.  ``learn`` and ``validate`` rebuild the same rec
 configuration they were given (:func:`settings_record`) and refuse a disagreement
 (:func:`check_agreement`), naming the key and both values, unless the user asks ``--as-law`` what
 another law would have done: a set recorded with the P-type law learned as inversion gave an input off
-by 4.96 on a scale of 3.77 (issue 27).
+by 4.96 on a scale of 3.77 (reliability review).
 
 Values are compared exactly: the record is written with ``repr`` (shortest round trip) from the very
 configuration file the set carries, so an unchanged configuration rebuilds it bit for bit.

@@ -177,7 +177,7 @@ def check_inputs(setup: LoggedSetup, ts: TrialSet | None = None) -> None:
 
     Trial k + 1 of a set ``ctilc run`` (or a controller applying ``ctilc learn``) logged carries
     v^{k+1} = update(v^k, e^k) on its first n - advance samples and 0 after them; an input scaled, zeroed or
-    taken from another trial (issue 27: ``validate`` gave the same verdicts on such logs) is refused naming
+    taken from another trial (reliability review: ``validate`` gave the same verdicts on such logs) is refused naming
     the trial, the joint and the row.
     """
     ts = setup.trials if ts is None else ts
@@ -304,7 +304,7 @@ class SetValidation:
 
 def _companion(ts: TrialSet, key: str, *, kind: str, noise: bool, min_trials: int) -> TrialSet | None:
     """The companion set ``related.<key>`` names (None when the meta names none; a named but missing folder is
-    refused: issue 27, it silently switched to the noisy definition)."""
+    refused: reliability review, it silently switched to the noisy definition)."""
     if key not in ts.meta.get("related", {}):
         return None
     path = ts.related[key]

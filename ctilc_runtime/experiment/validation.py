@@ -43,7 +43,7 @@ Converged error (the noisy trials)
     noise-free record: the response to the non-repetitive disturbance alone,
     which no ILC removes), and converged RMS / floor.
 
-Prediction models (issue 24; :mod:`ctilc_runtime.experiment.run_predictions`)
+Prediction models (since 0.2; :mod:`ctilc_runtime.experiment.run_predictions`)
     ``lti`` (the coupled loop above), ``lti_friction`` (the same with the
     arm's viscous damping) and ``ltv`` (the whole closed loop linearized along
     the run's noise-free trial 0).  Every prediction is made by each model

@@ -1,6 +1,6 @@
 """One command at a time per output folder: a POSIX record lock on ``DIR/.ctilc-lock``.
 
-Two ``ctilc campaign --out D`` at once appended the same points twice (30 rows for 20 points, issue 27);
+Two ``ctilc campaign --out D`` at once appended the same points twice (30 rows for 20 points, reliability review);
 any two commands writing one folder interleave their files.  :func:`acquire` takes an exclusive,
 non-blocking ``fcntl.lockf`` lock on the folder's lock file and refuses the folder when another process
 holds it, naming that process.

@@ -16,7 +16,7 @@ anything is computed:
 * with ``keep=True`` (a resumable command: ``campaign``) nothing is moved:
   the folder's files stay where they are and are read in place, and the
   manifest keeps listing them (a resume killed at any instant loses no
-  finished record: issue 27).
+  finished record: reliability review).
 
 The folder is locked for the command (:mod:`ctilc_runtime.output.folder_lock`:
 a second command on the same ``--out`` is refused while the first runs; a

@@ -66,7 +66,7 @@ def _plain_power(label: str) -> str:
 class PlainLogFormatter(LogFormatterSciNotation):
     """matplotlib's log tick labels (same ticks labelled, same numbers) as plain text with Unicode
     superscripts: each distinct mathtext label cost ~12 ms of parsing per process, a fifth of the report's
-    rendering time (measured, issue 17)."""
+    rendering time (measured)."""
 
     def __call__(self, x: float, pos: int | None = None) -> str:
         return _plain_power(super().__call__(x, pos))

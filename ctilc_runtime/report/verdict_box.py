@@ -406,7 +406,7 @@ def simulation_block(sections: Mapping[str, Mapping[str, Any]]) -> list[dict[str
 #: (id, header, block) of the matrix columns.
 MATRIX_COLUMNS = (("lemma", "lemma", "paper"), ("nominal_control", "nominal ctrl", "paper"),
                   ("nominal_command", "nominal cmd", "paper"), ("sampled_stable", "sampled loop", "stricter"),
-                  ("dob_pm", "DOB PM", "stricter"), ("sampled_control", "sampled ctrl", "stricter"),
+                  ("dob_pm", "DOB PM, worst of delay 0, 1", "stricter"), ("sampled_control", "sampled ctrl", "stricter"),
                   ("sampled_command", "sampled cmd", "stricter"), ("inertia_x2", "inertia ×2", "stricter"),
                   ("lifted", "lifted", "stricter"), ("run_control", "run ctrl", "simulation"),
                   ("run_command", "run cmd", "simulation"))

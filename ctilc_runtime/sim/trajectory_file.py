@@ -171,7 +171,7 @@ def _npy_header(fh: Any, path: Path, name: str) -> tuple[tuple[int, ...], np.dty
 
 
 def _check_npz_index(path: Path) -> None:
-    """The members' uncompressed sizes from the zip index, before anything is decompressed (issue 27: a small
+    """The members' uncompressed sizes from the zip index, before anything is decompressed (reliability review: a small
     .npz expanded to 4.8 GB before the row count was checked)."""
     import zipfile
 

@@ -1,7 +1,7 @@
 """A long computation that a signal can stop: run it in a forked child, wait for it in short polls.
 
 Python runs signal handlers between bytecodes, so SIGINT/SIGTERM wait for a LAPACK call to return; one
-eigenvalue problem of the exact robust-stability test at ``delay_samples`` = 50 runs for minutes (issue 27:
+eigenvalue problem of the exact robust-stability test at ``delay_samples`` = 50 runs for minutes (reliability review:
 ``design`` ignored SIGTERM for over 60 s inside one call).  :func:`run_interruptible` forks a child that
 computes ``fn(*args, **kwargs)`` and sends the result back through a pipe, while the parent waits in polls
 of 0.1 s: a signal is handled at once, the child is killed, and the interrupt propagates as it would have.

@@ -1,7 +1,7 @@
 """Worker processes that end with the process that started them.
 
 A pool worker blocks on its task queue; when its parent is killed (SIGKILL, a crash) nothing tells it, and
-it waits for ever (issue 27: a campaign killed at random instants left its spawned workers behind, each
+it waits for ever (reliability review: a campaign killed at random instants left its spawned workers behind, each
 holding memory).  :func:`die_with_parent` is a pool ``initializer``: on Linux it asks the kernel to send
 the worker SIGKILL when its parent thread exits (``prctl(PR_SET_PDEATHSIG)``), and it exits at once if
 the parent is already gone.  Elsewhere it does nothing.
