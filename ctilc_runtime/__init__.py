@@ -17,10 +17,25 @@ from __future__ import annotations
 
 import importlib
 from typing import Any
+import importlib.abc
+import sys
 
-from ilc_analysis.compute.moved_modules import install as _install_moved_modules
 
-_install_moved_modules()             # 0.1 module paths (ctilc_runtime.experiment.config, ...) still import
+class _OldPaths(importlib.abc.MetaPathFinder):
+    """0.1 module paths of this package (``ctilc_runtime.experiment.config``, ...), reached only when no module
+    has the name: handed to :mod:`ilc_analysis.compute.moved_modules`, imported then and not before, so that
+    ``import ctilc_runtime`` stays light (the CLI installs its signal handling before the heavy imports)."""
+
+    def find_spec(self, fullname: str, path: Any = None, target: Any = None) -> Any:
+        if not fullname.startswith("ctilc_runtime."):
+            return None
+        from ilc_analysis.compute import moved_modules
+
+        return moved_modules.find_spec(fullname)
+
+
+if not any(isinstance(f, _OldPaths) for f in sys.meta_path):
+    sys.meta_path.append(_OldPaths())
 
 #: Public name -> module that defines it.
 _API = {

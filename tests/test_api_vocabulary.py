@@ -354,3 +354,15 @@ def test_deprecation_warnings_point_at_the_users_line_and_show_by_default(tmp_pa
     assert proc.returncode == 0, proc.stderr
     for line in (2, 4, 5):
         assert f"user_script.py:{line}: CtilcDeprecationWarning" in proc.stderr, proc.stderr
+
+
+def test_importing_the_runtime_package_stays_light():
+    """``import ctilc_runtime`` (what the console script does before it installs its signal handling) loads
+    neither the analysis nor scipy or MuJoCo: a Ctrl-C during start-up must end in one line.  The old-path
+    finder it installs defers its import until an old path is asked for."""
+    import subprocess
+    import sys
+
+    code = "import ctilc_runtime, sys; print(sorted(m for m in ('ilc_analysis', 'scipy', 'mujoco') if m in sys.modules))"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stdout.strip() == "[]", proc.stdout + proc.stderr

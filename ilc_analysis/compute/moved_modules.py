@@ -15,7 +15,7 @@ import sys
 import warnings
 from types import ModuleType
 
-__all__ = ["MOVED_MODULES", "install"]
+__all__ = ["MOVED_MODULES", "install", "find_spec"]
 
 #: Old module path -> new module path (0.1 -> 0.2).
 MOVED_MODULES: dict[str, str] = {
@@ -84,3 +84,8 @@ def install() -> None:
     """Add the finder to ``sys.meta_path`` once (idempotent)."""
     if not any(isinstance(f, _MovedModuleFinder) for f in sys.meta_path):
         sys.meta_path.append(_MovedModuleFinder())
+
+
+def find_spec(fullname: str) -> importlib.machinery.ModuleSpec | None:
+    """The spec of an old path (None for any other name), for a finder that defers to this one."""
+    return _MovedModuleFinder().find_spec(fullname)
