@@ -482,3 +482,31 @@ def test_the_report_states_the_arms_defaults_and_import():
     for key in ("mismatch.payload_mass_kg", "disturbance.repetitive_amplitude_nm", "trajectory.peak_deg"):
         assert f"| `{key}` |" in md and data["defaults"][key]["reason"]
     assert data["robot_import"]["tool_frame"] == "tool0"
+
+
+_TWO_REVOLUTE = """<robot name="r">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0 0 0.1"/><mass value="1.0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.005" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0 0 0.05"/><mass value="0.3"/>
+    <inertia ixx="0.001" iyy="0.001" izz="0.0005" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="shoulder" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="50" velocity="3"/></joint>
+  <joint name="{name}" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0 0 0.2"/>
+    <axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="5" velocity="3"/></joint>
+</robot>
+"""
+
+
+@pytest.mark.parametrize("part", ["finger", "gripper", "jaw", "claw", "thumb", "hand"])
+def test_auto_locks_a_revolute_joint_named_like_an_end_effector(part, tmp_path):
+    """auto: a revolute joint whose name contains finger/gripper/jaw/claw/thumb/hand below an arm joint is
+    locked (docs/tutorials/my-urdf.md); with another name it stays in the chain."""
+    from ctilc_runtime.sim.robot.model import ChainOptions, load_robot
+
+    for name, locked in ((f"left_{part}_joint", True), ("elbow", False)):
+        f = tmp_path / f"{name}.urdf"
+        f.write_text(_TWO_REVOLUTE.format(name=name))
+        robot = load_robot(model=str(f), chain=ChainOptions("auto"))
+        assert robot.joint_names == (("shoulder",) if locked else ("shoulder", "elbow")), name
+        assert (name in robot.chain.locked) is locked
