@@ -366,3 +366,25 @@ def test_importing_the_runtime_package_stays_light():
     code = "import ctilc_runtime, sys; print(sorted(m for m in ('ilc_analysis', 'scipy', 'mujoco') if m in sys.modules))"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stdout.strip() == "[]", proc.stdout + proc.stderr
+
+
+def test_make_law_takes_its_old_keyword_and_convergence_names_the_plant():
+    import warnings
+
+    import control
+
+    from ilc_analysis import convergence, from_zpk, make_law, robust_filter
+    from ilc_analysis.exceptions import CtilcDeprecationWarning
+
+    p = from_zpk([], [0.5], 0.5, dt_s=1e-3)
+    q = robust_filter(order=2, cutoff_hz=50.0, dt_s=1e-3)
+    with pytest.warns(CtilcDeprecationWarning, match=r"make_law\(kind=\.\.\.\)"):
+        old = make_law(kind="control", plant_nominal=p, q=q)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        new = make_law("control", p, q)
+    assert convergence(old, p).hinf == convergence(new, p).hinf          # the same law
+    with pytest.raises(InvalidParameter, match=r"^plant: expected a discrete-time system"):
+        convergence(new, control.tf([1], [1, 1]))
+    with pytest.raises(InvalidParameter, match=r"^plant: expected the law's sampling period dt_s = 0.001 s, got 0.002 s"):
+        convergence(new, control.tf([0.5], [1, -0.5], 0.002))

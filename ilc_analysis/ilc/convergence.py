@@ -224,16 +224,47 @@ def law_dict(name: str, params: dict[str, Any], q: RobustFilter, advance: int, i
     return out
 
 
-def make_law(ilc_type: str, plant_nominal: Any, q: RobustFilter, *, variant: str = "derived") -> LearningLaw:
+def make_law(ilc_type: str | None = None, plant_nominal: Any = None, q: RobustFilter | None = None, *,
+             variant: str = "derived", kind: str | None = None) -> LearningLaw:
     """The learning law of ``ilc_type`` ("control" or "command") by plant inversion of ``plant_nominal``.
 
     ``variant="derived"`` uses L = (z P)^{-1} and sign -1; ``"printed"``
-    uses the paper's L = P^{-1} and sign +1 exactly as printed.
+    uses the paper's L = P^{-1} and sign +1 exactly as printed.  ``kind`` is the deprecated name of
+    ``ilc_type`` (0.1); ``plant_nominal`` and ``q`` are required.
     """
+    if kind is not None:
+        if ilc_type is not None:
+            raise InvalidParameter("ilc_type, kind: expected one of them (kind is its old name), got both")
+        warn_deprecated("make_law(kind=...)", "make_law(ilc_type=...)")
+        ilc_type = kind
+    for name, value in (("plant_nominal", plant_nominal), ("q", q)):
+        if value is None:
+            raise InvalidParameter(f"{name}: expected a value (make_law(ilc_type, plant_nominal, q)), got None")
     if ilc_type not in ILC_TYPES:
         raise InvalidParameter(f"ilc_type: expected 'control' or 'command', got {ilc_type!r}")
     k = learning_operator(plant_nominal, variant=variant)
     return LearningLaw(ilc_type, q, k, lti_filter(k.causal), -1.0 if variant == "derived" else 1.0)
+
+
+def plant_argument(law: Any, plant: Any) -> Any:
+    """``plant`` checked at the boundary: a SISO discrete-time system (``Lti``, python-control, scipy.signal or
+    ``(num, den, dt)``) at the law's sampling period, as an :class:`Lti`; errors name ``plant``.  An
+    :class:`Advanced` (the toolkit's own operator) passes as it is."""
+    from ilc_analysis.exceptions import InvalidType
+
+    if isinstance(plant, Advanced):
+        return plant
+    try:
+        p = as_lti(plant)
+    except (InvalidParameter, InvalidType) as exc:
+        raise type(exc)(f"plant: {str(exc).partition(': ')[2] or exc}") from None
+    if p.dt_s is None:
+        raise InvalidParameter("plant: expected a discrete-time system (a sampling period dt_s > 0), got a "
+                               "continuous-time one (discretize it first: ilc_analysis.discretize)")
+    dt = getattr(getattr(law, "q", None), "dt_s", None)
+    if dt is not None and not np.isclose(p.dt_s, dt, rtol=1e-9, atol=0.0):
+        raise InvalidParameter(f"plant: expected the law's sampling period dt_s = {dt:g} s, got {p.dt_s:g} s")
+    return p
 
 
 def error_operator(law: Any, plant: Any) -> Advanced:
@@ -244,6 +275,7 @@ def error_operator(law: Any, plant: Any) -> Advanced:
     ``error_symbol(plant)``: a causal system with the magnitude of their
     trial-to-trial symbol on the unit circle.
     """
+    plant = plant_argument(law, plant)
     if hasattr(law, "error_symbol"):
         return Advanced.of(law.error_symbol(plant))
     p = Advanced.of(plant)
@@ -315,6 +347,7 @@ def convergence(law: LearningLaw, plant: Any, *, grid_points: int = 1000) -> Con
     the offending pole.  ``grid_points`` sizes the grid cross-check only;
     the upper bound does not depend on it.
     """
+    plant = plant_argument(law, plant)
     stable = stability_verdict(plant)
     n = linf_norm(error_operator(law, plant), grid_points=grid_points)
     if not stable.holds:
