@@ -9,13 +9,13 @@ from ilc_analysis.exceptions import InvalidParameter, InvalidType
 from ilc_analysis.systems.lti import Lti, as_lti, feedback_unity, from_zpk, series
 
 
-def assert_roots_close(actual, desired, *, atol):
-    """Compare root sets by greedy nearest matching (order-free)."""
+def assert_roots_close(actual, desired, *, atol, rtol=0.0):
+    """Compare root sets by greedy nearest matching (order-free): |a - r| <= atol + rtol |r|."""
     actual, desired = list(np.asarray(actual, complex)), list(np.asarray(desired, complex))
     assert len(actual) == len(desired), (actual, desired)
     for r in desired:
         i = int(np.argmin([abs(r - a) for a in actual]))
-        assert abs(actual[i] - r) <= atol, (actual, desired)
+        assert abs(actual[i] - r) <= atol + rtol * abs(r), (actual, desired)
         actual.pop(i)
 
 
@@ -53,13 +53,16 @@ def test_discrete_conversion_keeps_dt():
 
 def test_zeros_and_poles_match_slycot_via_python_control():
     rng = np.random.default_rng(3)
+    np.random.seed(3)                        # control.rss draws from NumPy's global generator: seeded here
     for _ in range(10):
         g = control.rss(4, 1, 1)
         g = control.ss(g.A, g.B, g.C, rng.normal(size=(1, 1)))
         sys = as_lti(g)
         # python-control zeros() uses slycot ab08nd: an independent algorithm.
-        # 1e-8: simple zeros of a random 4-state system; QZ error ~1e-14 times conditioning.
-        assert_roots_close(sys.zeros(), g.zeros(), atol=1e-8)
+        # 1e-8 (absolute, plus relative to the zero's modulus): simple zeros of a random 4-state system; the
+        # QZ error is ~1e-14 times conditioning times the modulus (an unseeded run met a zero at |z| = 307
+        # with 1.7e-8 absolute, 5e-11 relative, error).
+        assert_roots_close(sys.zeros(), g.zeros(), atol=1e-8, rtol=1e-8)
         assert_roots_close(sys.poles(), g.poles(), atol=1e-10)
 
 
