@@ -27,7 +27,6 @@ instead of 48 cutoffs; every section is still computed.
 from __future__ import annotations
 
 import importlib
-import os
 import time
 import warnings
 from dataclasses import dataclass, field, replace
@@ -41,6 +40,7 @@ from ilc_analysis.exceptions import SimulationDiverged
 from ilc_analysis.results import joints_phrase
 
 from ctilc_runtime.output.atomic import write_bytes, write_json, write_text
+from ctilc_runtime.report.section_pool import section_workers, start_pool as _pool, stop_pool as _stop_pool
 
 __all__ = ["Section", "SectionSpec", "SectionContext", "Report", "build_report", "write_report", "SECTIONS",
            "SECTION_ORDER", "QUICK_OVERRIDES", "TIMING_NAME"]
@@ -405,43 +405,6 @@ def _save_section(section: Section, out_dir: Path) -> None:
     write_json(out_dir / "sections" / f"{section.name}.json", section.data)
     for name, png in section.figures.items():
         write_bytes(out_dir / "figures" / name, png)
-
-
-def section_workers(n_sections: int) -> int:
-    """Pool processes for ``n_sections`` pool sections: min(CPU count, sections); ``CTILC_REPORT_WORKERS``
-    overrides (1: every section in this process, one after the other)."""
-    env = os.environ.get("CTILC_REPORT_WORKERS", "").strip()
-    if env:
-        from ilc_analysis.arguments import bounded_int
-
-        return bounded_int("CTILC_REPORT_WORKERS", env, 1, 64)
-    return max(1, min(os.cpu_count() or 1, n_sections))
-
-
-def _pool(workers: int):
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor
-
-    # fork: the workers start with this process's imports and configuration (spawn elsewhere).
-    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    from ilc_analysis.compute.parent_death import die_with_parent
-
-    return ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(method), initializer=die_with_parent,
-                               initargs=(os.getpid(),))
-
-
-def _stop_pool(pool) -> None:
-    """Cancel what has not started and end the workers now (after an interrupt).
-
-    The workers are taken before ``shutdown``, which forgets them (taken after it, none was ended and a
-    worker computing a section lived on until the parent exited).  SIGKILL: a worker writes nothing (its
-    section comes back to this process), so nothing is lost."""
-    procs = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
-        proc.kill()
-    for proc in procs:
-        proc.join(timeout=5.0)
 
 
 def _failure(name: str, exc: BaseException) -> str:
