@@ -16,9 +16,9 @@ The names below are the public API; they are imported on first use, so
 from __future__ import annotations
 
 import importlib
-from typing import Any
 import importlib.abc
 import sys
+from typing import Any
 
 
 class _OldPaths(importlib.abc.MetaPathFinder):
